@@ -1,0 +1,77 @@
+//! Ray queries behind one interface, with interchangeable backends:
+//!
+//! | backend | what | when |
+//! |---|---|---|
+//! | `brute` | tests every triangle | the oracle in tests |
+//! | `obvhs` | pure-Rust compressed wide BVH (obvhs' CWBVH, PLOC build) | default without Embree |
+//! | `embree` | Intel Embree 3 through `embree.rs` | when `build.rs` finds libembree3 |
+//!
+//! Besides closest hit and occlusion, an accelerator answers "which triangles have their
+//! centre within r of p", the query the near field of irradiance decomposition sums over.
+
+pub mod brute;
+pub mod bvh;
+
+use glam::Vec3;
+
+use crate::geometry::{Geometry, Hit, Ray};
+
+pub trait Accelerator: Send + Sync {
+    fn name(&self) -> &'static str;
+    /// Closest hit with `ray.t_min < t < ray.t_max`.
+    fn intersect(&self, ray: &Ray) -> Option<Hit>;
+    /// Whether anything lies on the open segment `(t_min, t_max)`.
+    fn occluded(&self, ray: &Ray) -> bool;
+    /// Appends to `out` every triangle whose centroid lies within `radius` of `center`.
+    fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>);
+}
+
+/// Which backend to build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AccelKind {
+    Brute,
+    Obvhs,
+    Embree,
+}
+
+impl AccelKind {
+    /// The fastest backend available in this build.
+    pub fn best_available() -> Self {
+        if embree_available() {
+            AccelKind::Embree
+        } else {
+            AccelKind::Obvhs
+        }
+    }
+}
+
+/// Whether this binary was built with the Embree backend.
+pub fn embree_available() -> bool {
+    false
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum AccelError {
+    #[error("the Embree backend is not available in this build (libembree3 was not found when it was compiled); use --accel obvhs")]
+    EmbreeUnavailable,
+    #[error("Embree failed: {0}")]
+    Embree(String),
+}
+
+pub fn build(kind: AccelKind, geometry: &Geometry) -> Result<Box<dyn Accelerator>, AccelError> {
+    match kind {
+        AccelKind::Brute => Ok(Box::new(brute::BruteForce::new(geometry))),
+        AccelKind::Obvhs => Ok(Box::new(bvh::ObvhsBvh::new(geometry))),
+        AccelKind::Embree => Err(AccelError::EmbreeUnavailable),
+    }
+}
+
+/// Centroids of every triangle, the points the near-field query tests.
+pub(crate) fn centroids(geometry: &Geometry) -> Vec<Vec3> {
+    (0..geometry.triangle_count() as u32)
+        .map(|i| {
+            let [a, b, c] = geometry.vertices(i);
+            (a + b + c) / 3.0
+        })
+        .collect()
+}

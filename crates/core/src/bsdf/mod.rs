@@ -1,0 +1,73 @@
+//! Surface scattering. BSDFs are a closed set (an enum, one `match` per method) evaluated in
+//! a local shading frame whose +z is the shading normal on the side the ray arrived from.
+//!
+//! Convention: `eval` returns f(wo, wi) without the cosine; `sample` returns the sampled
+//! direction, f and its solid-angle pdf. A `Material` adds sidedness: a one-sided material
+//! (Mitsuba's default) is black seen from the back of its surface.
+
+pub mod diffuse;
+
+use glam::{Vec2, Vec3};
+
+pub use diffuse::Diffuse;
+
+use crate::Color;
+
+#[derive(Clone, Debug)]
+pub enum Bsdf {
+    Diffuse(Diffuse),
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    pub wi: Vec3,
+    pub f: Color,
+    pub pdf: f32,
+    /// A Dirac delta lobe: `f` and `pdf` are both relative to the delta, and light sampling
+    /// cannot reach this direction.
+    pub is_delta: bool,
+}
+
+impl Bsdf {
+    #[inline]
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
+        match self {
+            Bsdf::Diffuse(b) => b.eval(wo, wi),
+        }
+    }
+
+    #[inline]
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Bsdf::Diffuse(b) => b.pdf(wo, wi),
+        }
+    }
+
+    #[inline]
+    pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
+        match self {
+            Bsdf::Diffuse(b) => b.sample(wo, u),
+        }
+    }
+
+    /// Directional-hemispherical reflectance estimate, used for the albedo AOV.
+    pub fn albedo(&self) -> Color {
+        match self {
+            Bsdf::Diffuse(b) => b.reflectance,
+        }
+    }
+
+    /// Whether the BSDF has a non-delta component that light sampling can serve.
+    pub fn has_smooth_component(&self) -> bool {
+        match self {
+            Bsdf::Diffuse(_) => true,
+        }
+    }
+}
+
+/// A BSDF together with the sides of the surface it scatters on.
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub bsdf: Bsdf,
+    pub two_sided: bool,
+}

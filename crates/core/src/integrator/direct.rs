@@ -1,0 +1,76 @@
+//! Next-event estimation with multiple importance sampling, shared by every method: one
+//! light sample per shading point, chosen by power, weighted against the BSDF's own
+//! sampling with the power heuristic (Veach 1997, §9.2.4). The matching weight for a
+//! BSDF-sampled ray that lands on a light is `emission_mis_weight`.
+
+use glam::Vec3;
+
+use super::TraceCounters;
+use crate::bsdf::Bsdf;
+use crate::geometry::ray::shadow_segment;
+use crate::math::Frame;
+use crate::sampling::warp::power_heuristic;
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::Color;
+
+/// A shading point as seen by direct lighting: position, geometric normal and shading
+/// frame on the side the ray arrived from, and `wo` in that frame.
+pub struct ShadingPoint<'a> {
+    pub p: Vec3,
+    pub ng: Vec3,
+    pub frame: Frame,
+    pub wo_local: Vec3,
+    pub bsdf: &'a Bsdf,
+}
+
+/// Reflected radiance toward `wo` from one light sample, MIS-weighted. Uses 3 sampler
+/// dimensions.
+pub fn estimate_direct(
+    scene: &Scene,
+    sp: &ShadingPoint<'_>,
+    sampler: &mut Sampler,
+    counters: &mut TraceCounters,
+) -> Color {
+    let u_select = sampler.next_1d();
+    let u_light = sampler.next_2d();
+    if scene.lights.is_empty() || !sp.bsdf.has_smooth_component() {
+        return Color::ZERO;
+    }
+    let Some(ls) = scene
+        .lights
+        .sample(&scene.geometry, sp.p, u_select, u_light)
+    else {
+        return Color::ZERO;
+    };
+    // Reflection only: the light must be on the side the ray came from.
+    if ls.wi.dot(sp.ng) <= 0.0 {
+        return Color::ZERO;
+    }
+    let wi_local = sp.frame.to_local(ls.wi);
+    let f = sp.bsdf.eval(sp.wo_local, wi_local) * wi_local.z.abs();
+    if f == Color::ZERO {
+        return Color::ZERO;
+    }
+    counters.shadow_rays += 1;
+    if scene.occluded(&shadow_segment(sp.p, sp.ng, ls.p, ls.n)) {
+        return Color::ZERO;
+    }
+    let bsdf_pdf = sp.bsdf.pdf(sp.wo_local, wi_local);
+    let weight = power_heuristic(ls.pdf, bsdf_pdf);
+    f * ls.le * (weight / ls.pdf)
+}
+
+/// MIS weight of emission found by a BSDF-sampled ray from `p_prev` (sampled with solid-
+/// angle density `bsdf_pdf`) hitting light `light` at `q` with normal `n`.
+pub fn emission_mis_weight(
+    scene: &Scene,
+    light: usize,
+    p_prev: Vec3,
+    bsdf_pdf: f32,
+    q: Vec3,
+    n: Vec3,
+) -> f32 {
+    let light_pdf = scene.lights.pdf(&scene.geometry, light, p_prev, q, n);
+    power_heuristic(bsdf_pdf, light_pdf)
+}

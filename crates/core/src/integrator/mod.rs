@@ -1,0 +1,67 @@
+//! Integrators: an open set of whole-image methods behind `Integrator`, most of them a
+//! per-sample `PixelEstimator` run by the shared tile loop in `render`.
+//!
+//! | name | method | file |
+//! |---|---|---|
+//! | `path` | unidirectional path tracing with NEE and MIS (the ground truth) | `path.rs` |
+
+pub mod direct;
+pub mod params;
+pub mod path;
+
+pub use params::{ParamError, ParamValue, Params};
+
+use crate::film::PixelSample;
+use crate::geometry::Ray;
+use crate::render::{Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+
+/// Counts of traced rays, kept per tile and summed in tile order.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TraceCounters {
+    pub rays: u64,
+    pub shadow_rays: u64,
+}
+
+/// Radiance along one camera ray.
+pub trait PixelEstimator: Sync {
+    fn estimate(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> PixelSample;
+}
+
+/// A whole-image rendering method.
+pub trait Integrator: Sync {
+    fn name(&self) -> &'static str;
+    fn render(
+        &self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        progress: &dyn ProgressSink,
+        cancel: &Cancel,
+    ) -> RenderOutcome;
+}
+
+/// The integrators this build knows, by name.
+pub const INTEGRATORS: &[&str] = &["path"];
+
+/// Builds an integrator by name; `params` must all be consumed (an unknown name is an
+/// error, as is a value of the wrong type).
+pub fn create(name: &str, params: &mut Params) -> Result<Box<dyn Integrator>, ParamError> {
+    let integrator: Box<dyn Integrator> = match name {
+        "path" => Box::new(path::PathIntegrator::from_params(params)?),
+        other => {
+            return Err(ParamError::UnknownIntegrator(
+                other.to_string(),
+                INTEGRATORS.join(", "),
+            ))
+        }
+    };
+    params.finish()?;
+    Ok(integrator)
+}

@@ -1,0 +1,180 @@
+//! Unidirectional path tracing: the ground truth every other method is measured against.
+//! At each vertex, next-event estimation (one light sample) and BSDF sampling are combined
+//! with the power heuristic; Russian roulette from `rr_depth` on with survival probability
+//! min(max throughput, 0.95), as in Mitsuba 3, so images agree with its references.
+//!
+//! | parameter | default | meaning |
+//! |---|---|---|
+//! | `max_depth` | -1 | longest path in segments (1: emitters seen directly, 2: direct light); -1 unbounded |
+//! | `rr_depth` | 5 | vertex from which Russian roulette may end paths |
+//! | `hide_emitters` | false | emitters seen directly from the camera are black |
+//!
+//! Scene snippet: `<integrator type="path"><integer name="max_depth" value="-1"/></integrator>`
+
+use super::direct::{emission_mis_weight, estimate_direct, ShadingPoint};
+use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
+use crate::film::PixelSample;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::math::Frame;
+use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::Color;
+
+#[derive(Clone, Debug)]
+pub struct PathIntegrator {
+    pub max_depth: i32,
+    pub rr_depth: u32,
+    pub hide_emitters: bool,
+}
+
+impl Default for PathIntegrator {
+    fn default() -> Self {
+        PathIntegrator {
+            max_depth: -1,
+            rr_depth: 5,
+            hide_emitters: false,
+        }
+    }
+}
+
+impl PathIntegrator {
+    pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
+        params.set_integrator("path");
+        let d = Self::default();
+        let max_depth = params.integer("max_depth", d.max_depth as i64)?;
+        if max_depth < -1 || max_depth > i32::MAX as i64 {
+            return Err(params.out_of_range(
+                "max_depth",
+                "must be -1 (unbounded) or a non-negative depth",
+            ));
+        }
+        let rr_depth = params.integer("rr_depth", d.rr_depth as i64)?;
+        if !(1..=u32::MAX as i64).contains(&rr_depth) {
+            return Err(params.out_of_range("rr_depth", "must be at least 1"));
+        }
+        let hide_emitters = params.boolean("hide_emitters", d.hide_emitters)?;
+        Ok(PathIntegrator {
+            max_depth: max_depth as i32,
+            rr_depth: rr_depth as u32,
+            hide_emitters,
+        })
+    }
+}
+
+impl Integrator for PathIntegrator {
+    fn name(&self) -> &'static str {
+        "path"
+    }
+
+    fn render(
+        &self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        progress: &dyn ProgressSink,
+        cancel: &Cancel,
+    ) -> RenderOutcome {
+        render::render_tiles(scene, self, settings, progress, cancel)
+    }
+}
+
+impl PixelEstimator for PathIntegrator {
+    fn estimate(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> PixelSample {
+        let mut out = PixelSample::default();
+        let mut radiance = Color::ZERO;
+        let mut throughput = Color::ONE;
+        let mut depth: u32 = 0;
+        // The previous vertex and how the current ray left it, for MIS on emission hits.
+        let mut prev_p = ray.o;
+        let mut prev_pdf = 0.0f32;
+        let mut prev_delta = true;
+        loop {
+            counters.rays += 1;
+            let Some(hit) = scene.intersect(&ray) else {
+                break;
+            };
+            let si = scene.geometry.surface(&hit);
+            let wo = -ray.d;
+            let front = si.ng.dot(wo) > 0.0;
+
+            if let Some((light_index, light)) = scene.area_light(si.prim) {
+                let le = light.le(si.ng, wo);
+                if le != Color::ZERO {
+                    if depth == 0 {
+                        if !self.hide_emitters {
+                            radiance += throughput * le;
+                        }
+                    } else if prev_delta {
+                        radiance += throughput * le;
+                    } else {
+                        let w =
+                            emission_mis_weight(scene, light_index, prev_p, prev_pdf, si.p, si.ng);
+                        radiance += throughput * le * w;
+                    }
+                }
+            }
+
+            let material = scene.material(si.prim);
+            if depth == 0 {
+                out.albedo = material.bsdf.albedo();
+                out.normal = si.ns;
+            }
+            depth += 1;
+            if self.max_depth >= 0 && depth >= self.max_depth as u32 {
+                break;
+            }
+            if !front && !material.two_sided {
+                break;
+            }
+            let (ng, ns) = if front {
+                (si.ng, si.ns)
+            } else {
+                (-si.ng, -si.ns)
+            };
+            let frame = Frame::from_normal(ns);
+            let wo_local = frame.to_local(wo);
+            let sp = ShadingPoint {
+                p: si.p,
+                ng,
+                frame,
+                wo_local,
+                bsdf: &material.bsdf,
+            };
+
+            radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+
+            let u = sampler.next_2d();
+            let Some(bs) = material.bsdf.sample(wo_local, u) else {
+                break;
+            };
+            let wi = frame.to_world(bs.wi);
+            // Reflection must stay on the side it came from, whatever the shading normal says.
+            if wi.dot(ng) <= 0.0 {
+                break;
+            }
+            throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
+            prev_p = si.p;
+            prev_pdf = bs.pdf;
+            prev_delta = bs.is_delta;
+            ray = Ray::new(offset_origin(si.p, ng, wi), wi);
+
+            let u_rr = sampler.next_1d();
+            if depth >= self.rr_depth {
+                let q = throughput.max_element().min(0.95);
+                if !(u_rr < q) {
+                    break;
+                }
+                throughput /= q;
+            }
+        }
+        out.radiance = radiance;
+        out
+    }
+}

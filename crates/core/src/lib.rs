@@ -1,0 +1,30 @@
+//! Parallax: a physically based global-illumination renderer.
+//!
+//! The core library never sees strings, XML or terminals: scenes arrive as plain data
+//! (`scene::SceneBuilder`), progress leaves through `render::ProgressSink`.
+//!
+//! Layout: `math` and `sampling` at the bottom; `geometry` and `accel` for ray queries;
+//! `bsdf`, `light`, `camera` for what a ray meets; `scene` binds them; `integrator`
+//! estimates radiance per pixel sample; `render` drives tiles and waves; `film` and
+//! `image` hold and write the result.
+
+// Only `accel::embree` may opt out (it binds a C library); everything else is safe Rust.
+#![deny(unsafe_code)]
+
+pub mod accel;
+pub mod bsdf;
+pub mod camera;
+pub mod film;
+pub mod geometry;
+pub mod image;
+pub mod integrator;
+pub mod light;
+pub mod math;
+pub mod render;
+pub mod sampling;
+pub mod scene;
+
+pub use glam::{Mat4, Vec2, Vec3};
+
+/// Linear sRGB radiometric triple (radiance, irradiance or reflectance, by context).
+pub type Color = glam::Vec3;

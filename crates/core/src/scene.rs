@@ -1,0 +1,211 @@
+//! A renderable scene: world-space triangles with a material and optionally an area light
+//! each, the light set, the camera and a built accelerator. Scene files never reach here;
+//! `parallax-scene` parses them and feeds a `SceneBuilder`.
+
+use glam::{Vec2, Vec3};
+
+use crate::accel::{self, AccelError, AccelKind, Accelerator};
+use crate::bsdf::Material;
+use crate::camera::Camera;
+use crate::geometry::{Geometry, Hit, Ray};
+use crate::light::{AreaLight, Light, LightSet};
+use crate::Color;
+
+pub const NO_LIGHT: u32 = u32::MAX;
+
+pub struct Scene {
+    pub geometry: Geometry,
+    pub materials: Vec<Material>,
+    pub triangle_material: Vec<u32>,
+    /// Light index per triangle, or `NO_LIGHT`.
+    pub triangle_light: Vec<u32>,
+    pub lights: LightSet,
+    pub camera: Camera,
+    pub accel: Box<dyn Accelerator>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error("mesh '{name}': {message}")]
+    BadMesh { name: String, message: String },
+    #[error("mesh '{name}' refers to material {material}, but only {count} materials exist")]
+    BadMaterial {
+        name: String,
+        material: u32,
+        count: usize,
+    },
+    #[error(transparent)]
+    Accel(#[from] AccelError),
+}
+
+#[derive(Default)]
+pub struct SceneBuilder {
+    geometry: Geometry,
+    materials: Vec<Material>,
+    triangle_material: Vec<u32>,
+    triangle_emission: Vec<Option<Color>>,
+}
+
+/// One mesh as handed to the builder (world space).
+pub struct MeshInput<'a> {
+    pub name: &'a str,
+    pub positions: &'a [Vec3],
+    /// Empty, or one per position.
+    pub normals: &'a [Vec3],
+    /// Empty, or one per position.
+    pub uvs: &'a [Vec2],
+    pub triangles: &'a [[u32; 3]],
+    pub material: u32,
+    /// Front-side radiance of an area light on every triangle of the mesh.
+    pub emission: Option<Color>,
+}
+
+impl SceneBuilder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn add_material(&mut self, material: Material) -> u32 {
+        self.materials.push(material);
+        (self.materials.len() - 1) as u32
+    }
+
+    /// Validates and appends a mesh. Degenerate (zero-area) triangles are kept out.
+    pub fn add_mesh(&mut self, mesh: &MeshInput<'_>) -> Result<(), BuildError> {
+        let bad = |message: String| BuildError::BadMesh {
+            name: mesh.name.to_string(),
+            message,
+        };
+        if mesh.material as usize >= self.materials.len() {
+            return Err(BuildError::BadMaterial {
+                name: mesh.name.to_string(),
+                material: mesh.material,
+                count: self.materials.len(),
+            });
+        }
+        if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
+            return Err(bad(format!(
+                "vertex {i} is not finite ({})",
+                mesh.positions[i]
+            )));
+        }
+        if !mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len() {
+            return Err(bad(format!(
+                "{} normals for {} vertices",
+                mesh.normals.len(),
+                mesh.positions.len()
+            )));
+        }
+        if !mesh.uvs.is_empty() && mesh.uvs.len() != mesh.positions.len() {
+            return Err(bad(format!(
+                "{} uvs for {} vertices",
+                mesh.uvs.len(),
+                mesh.positions.len()
+            )));
+        }
+        let n = mesh.positions.len() as u32;
+        if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
+            return Err(bad(format!("triangle {t:?} indexes past the {n} vertices")));
+        }
+        if let Some(e) = mesh
+            .emission
+            .filter(|e| !e.is_finite() || e.min_element() < 0.0)
+        {
+            return Err(bad(format!("emission {e} must be finite and non-negative")));
+        }
+        let normals: Vec<Vec3> = mesh
+            .normals
+            .iter()
+            .map(|v| {
+                if v.is_finite() {
+                    v.normalize_or_zero()
+                } else {
+                    Vec3::ZERO
+                }
+            })
+            .collect();
+        let kept: Vec<[u32; 3]> = mesh
+            .triangles
+            .iter()
+            .copied()
+            .filter(|t| {
+                let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+                (b - a).cross(c - a).length_squared() > 0.0
+            })
+            .collect();
+        let range = self
+            .geometry
+            .append(mesh.positions, &normals, mesh.uvs, &kept);
+        self.triangle_material
+            .extend(std::iter::repeat_n(mesh.material, range.len()));
+        let emission = mesh.emission.filter(|e| e.max_element() > 0.0);
+        self.triangle_emission
+            .extend(std::iter::repeat_n(emission, range.len()));
+        Ok(())
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.geometry.triangle_count()
+    }
+
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.geometry.bounds()
+    }
+
+    pub fn build(self, camera: Camera, accel: AccelKind) -> Result<Scene, BuildError> {
+        let mut lights = Vec::new();
+        let mut triangle_light = vec![NO_LIGHT; self.geometry.triangle_count()];
+        for (prim, e) in self.triangle_emission.iter().enumerate() {
+            if let Some(radiance) = e {
+                triangle_light[prim] = lights.len() as u32;
+                lights.push(Light::Area(AreaLight {
+                    prim: prim as u32,
+                    radiance: *radiance,
+                }));
+            }
+        }
+        let lights = LightSet::new(lights, &self.geometry);
+        let accel = accel::build(accel, &self.geometry)?;
+        Ok(Scene {
+            geometry: self.geometry,
+            materials: self.materials,
+            triangle_material: self.triangle_material,
+            triangle_light,
+            lights,
+            camera,
+            accel,
+        })
+    }
+}
+
+impl Scene {
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.accel.intersect(ray)
+    }
+
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.accel.occluded(ray)
+    }
+
+    #[inline]
+    pub fn material(&self, prim: u32) -> &Material {
+        &self.materials[self.triangle_material[prim as usize] as usize]
+    }
+
+    #[inline]
+    pub fn area_light(&self, prim: u32) -> Option<(usize, &AreaLight)> {
+        let index = self.triangle_light[prim as usize];
+        if index == NO_LIGHT {
+            return None;
+        }
+        match &self.lights.lights[index as usize] {
+            Light::Area(l) => Some((index as usize, l)),
+        }
+    }
+
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.geometry.bounds()
+    }
+}

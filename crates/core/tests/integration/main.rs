@@ -1,0 +1,7 @@
+//! Integration tests of the renderer core: one binary, one module per concern.
+
+mod accel;
+mod chi2;
+mod common;
+mod determinism;
+mod furnace;
