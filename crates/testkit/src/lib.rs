@@ -155,7 +155,8 @@ mod tests {
         // P(1, x) = 1 − e^−x; P(1/2, x) = erf(√x).
         assert!((gamma_p(1.0, 2.0) - (1.0 - (-2.0f64).exp())).abs() < 1e-12);
         assert!((gamma_p(0.5, 1.0) - 0.842_700_792_949_714_9).abs() < 1e-10);
-        assert!((gamma_p(10.0, 30.0) - 0.999_999_929_0).abs() < 1e-8);
+        // 1 − e^−30 Σ_{k<10} 30^k / k!
+        assert!((gamma_p(10.0, 30.0) - 0.999_992_878_249_137).abs() < 1e-10);
         assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
     }
 
@@ -167,9 +168,13 @@ mod tests {
             *g += if i % 2 == 0 { 7.0 } else { -7.0 };
         }
         assert!(chi_square(&good, &expected).p_value > 0.5);
-        let mut bad = expected.clone();
+        // χ² = 2 · 60² / 100 = 72 more on 49 dof: p ≈ 0.02, a misfit at 5%.
+        let mut bad = good.clone();
         bad[0] += 60.0;
         bad[1] -= 60.0;
+        assert!(chi_square(&bad, &expected).p_value < 0.05);
+        bad[2] += 60.0;
+        bad[3] -= 60.0;
         assert!(chi_square(&bad, &expected).p_value < 1e-6);
     }
 

@@ -1,9 +1,12 @@
 //! Surface scattering. BSDFs are a closed set (an enum, one `match` per method) evaluated in
-//! a local shading frame whose +z is the shading normal on the side the ray arrived from.
+//! the local shading frame of the surface, +z along the shading normal on the front side
+//! (the winding order's side), as in Mitsuba: a BSDF sees from `wo.z < 0` that the ray
+//! arrived from the back.
 //!
 //! Convention: `eval` returns f(wo, wi) without the cosine; `sample` returns the sampled
-//! direction, f and its solid-angle pdf. A `Material` adds sidedness: a one-sided material
-//! (Mitsuba's default) is black seen from the back of its surface.
+//! direction, f and its solid-angle pdf. A `Material` adds sidedness: a one-sided reflector
+//! (Mitsuba's default) is black seen from the back; a two-sided one (`twosided`) mirrors
+//! both directions to the front before asking its BSDF.
 
 pub mod diffuse;
 
@@ -70,4 +73,47 @@ impl Bsdf {
 pub struct Material {
     pub bsdf: Bsdf,
     pub two_sided: bool,
+}
+
+#[inline]
+fn flip_z(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, v.y, -v.z)
+}
+
+impl Material {
+    /// Whether a query from `wo` must be mirrored to the front (Mitsuba's `twosided`).
+    #[inline]
+    fn mirrored(&self, wo: Vec3) -> bool {
+        self.two_sided && wo.z < 0.0
+    }
+
+    #[inline]
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
+        if self.mirrored(wo) {
+            self.bsdf.eval(flip_z(wo), flip_z(wi))
+        } else {
+            self.bsdf.eval(wo, wi)
+        }
+    }
+
+    #[inline]
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if self.mirrored(wo) {
+            self.bsdf.pdf(flip_z(wo), flip_z(wi))
+        } else {
+            self.bsdf.pdf(wo, wi)
+        }
+    }
+
+    #[inline]
+    pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
+        if self.mirrored(wo) {
+            self.bsdf.sample(flip_z(wo), u).map(|s| BsdfSample {
+                wi: flip_z(s.wi),
+                ..s
+            })
+        } else {
+            self.bsdf.sample(wo, u)
+        }
+    }
 }

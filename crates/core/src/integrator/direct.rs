@@ -6,7 +6,7 @@
 use glam::Vec3;
 
 use super::TraceCounters;
-use crate::bsdf::Bsdf;
+use crate::bsdf::Material;
 use crate::geometry::ray::shadow_segment;
 use crate::math::Frame;
 use crate::sampling::warp::power_heuristic;
@@ -14,14 +14,24 @@ use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
 
-/// A shading point as seen by direct lighting: position, geometric normal and shading
-/// frame on the side the ray arrived from, and `wo` in that frame.
+/// A shading point as seen by direct lighting: position, front-side geometric normal,
+/// the shading frame (front side) and `wo` in that frame.
 pub struct ShadingPoint<'a> {
     pub p: Vec3,
     pub ng: Vec3,
     pub frame: Frame,
     pub wo_local: Vec3,
-    pub bsdf: &'a Bsdf,
+    pub material: &'a Material,
+}
+
+impl ShadingPoint<'_> {
+    /// A world direction and its local form must lie on the same side of the surface for
+    /// the geometric and the shading normal alike; otherwise interpolated normals would
+    /// let light through the surface.
+    #[inline]
+    pub fn sides_agree(&self, w: Vec3, w_local: Vec3) -> bool {
+        w.dot(self.ng) * w_local.z > 0.0
+    }
 }
 
 /// Reflected radiance toward `wo` from one light sample, MIS-weighted. Uses 3 sampler
@@ -34,7 +44,7 @@ pub fn estimate_direct(
 ) -> Color {
     let u_select = sampler.next_1d();
     let u_light = sampler.next_2d();
-    if scene.lights.is_empty() || !sp.bsdf.has_smooth_component() {
+    if scene.lights.is_empty() || !sp.material.bsdf.has_smooth_component() {
         return Color::ZERO;
     }
     let Some(ls) = scene
@@ -43,12 +53,11 @@ pub fn estimate_direct(
     else {
         return Color::ZERO;
     };
-    // Reflection only: the light must be on the side the ray came from.
-    if ls.wi.dot(sp.ng) <= 0.0 {
+    let wi_local = sp.frame.to_local(ls.wi);
+    if !sp.sides_agree(ls.wi, wi_local) {
         return Color::ZERO;
     }
-    let wi_local = sp.frame.to_local(ls.wi);
-    let f = sp.bsdf.eval(sp.wo_local, wi_local) * wi_local.z.abs();
+    let f = sp.material.eval(sp.wo_local, wi_local) * wi_local.z.abs();
     if f == Color::ZERO {
         return Color::ZERO;
     }
@@ -56,7 +65,7 @@ pub fn estimate_direct(
     if scene.occluded(&shadow_segment(sp.p, sp.ng, ls.p, ls.n)) {
         return Color::ZERO;
     }
-    let bsdf_pdf = sp.bsdf.pdf(sp.wo_local, wi_local);
+    let bsdf_pdf = sp.material.pdf(sp.wo_local, wi_local);
     let weight = power_heuristic(ls.pdf, bsdf_pdf);
     f * ls.le * (weight / ls.pdf)
 }

@@ -102,7 +102,6 @@ impl PixelEstimator for PathIntegrator {
             };
             let si = scene.geometry.surface(&hit);
             let wo = -ray.d;
-            let front = si.ng.dot(wo) > 0.0;
 
             if let Some((light_index, light)) = scene.area_light(si.prim) {
                 let le = light.le(si.ng, wo);
@@ -130,40 +129,34 @@ impl PixelEstimator for PathIntegrator {
             if self.max_depth >= 0 && depth >= self.max_depth as u32 {
                 break;
             }
-            if !front && !material.two_sided {
-                break;
-            }
-            let (ng, ns) = if front {
-                (si.ng, si.ns)
-            } else {
-                (-si.ng, -si.ns)
-            };
-            let frame = Frame::from_normal(ns);
+            let frame = Frame::from_normal(si.ns);
             let wo_local = frame.to_local(wo);
             let sp = ShadingPoint {
                 p: si.p,
-                ng,
+                ng: si.ng,
                 frame,
                 wo_local,
-                bsdf: &material.bsdf,
+                material,
             };
+            if !sp.sides_agree(wo, wo_local) {
+                break;
+            }
 
             radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
 
             let u = sampler.next_2d();
-            let Some(bs) = material.bsdf.sample(wo_local, u) else {
+            let Some(bs) = material.sample(wo_local, u) else {
                 break;
             };
             let wi = frame.to_world(bs.wi);
-            // Reflection must stay on the side it came from, whatever the shading normal says.
-            if wi.dot(ng) <= 0.0 {
+            if !sp.sides_agree(wi, bs.wi) {
                 break;
             }
             throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
             prev_p = si.p;
             prev_pdf = bs.pdf;
             prev_delta = bs.is_delta;
-            ray = Ray::new(offset_origin(si.p, ng, wi), wi);
+            ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
 
             let u_rr = sampler.next_1d();
             if depth >= self.rr_depth {

@@ -1,0 +1,85 @@
+//! `parallax info SCENE`: what the renderer makes of a scene file.
+
+use clap::Args;
+
+use crate::SceneArgs;
+
+#[derive(Args)]
+pub struct InfoArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+}
+
+pub fn run(args: InfoArgs) -> anyhow::Result<()> {
+    let desc = parallax_scene::load(&args.scene.scene, &args.scene.load_options()?)?;
+    let built = parallax_scene::instantiate(&desc, args.scene.accel_kind())?;
+    let scene = &built.scene;
+    let (lo, hi) = scene.bounds();
+    println!("scene      {}", args.scene.scene.display());
+    println!("shapes     {}", desc.shapes.len());
+    println!("triangles  {}", scene.geometry.triangle_count());
+    println!("vertices   {}", scene.geometry.positions.len());
+    println!("materials  {}", desc.materials.len());
+    for (i, m) in desc.materials.iter().enumerate() {
+        println!(
+            "  [{i}] {:<16} {:?}{}",
+            m.name.as_deref().unwrap_or("(unnamed)"),
+            m.kind,
+            if m.two_sided { " two-sided" } else { "" }
+        );
+    }
+    let emissive: Vec<_> = desc
+        .shapes
+        .iter()
+        .filter(|s| s.emission.is_some())
+        .collect();
+    println!(
+        "lights     {} area-light triangles on {} shapes",
+        scene.lights.lights.len(),
+        emissive.len()
+    );
+    for s in emissive {
+        println!(
+            "  {:<16} radiance {}",
+            s.name,
+            s.emission.unwrap_or_default()
+        );
+    }
+    println!(
+        "bounds     {lo} .. {hi}  (diagonal {:.4})",
+        (hi - lo).length()
+    );
+    match &desc.camera {
+        Some(c) => println!(
+            "camera     {}x{}, fov {}° ({:?}), spp {}",
+            c.film.width,
+            c.film.height,
+            c.fov_degrees,
+            c.fov_axis,
+            c.sampler.sample_count.map_or("-".into(), |s| s.to_string())
+        ),
+        None => println!("camera     none in the file (framed automatically)"),
+    }
+    if let Some(i) = &desc.integrator {
+        println!(
+            "integrator {} {:?}",
+            i.kind,
+            i.params
+                .iter()
+                .map(|(k, v, _)| format!("{k}={v:?}"))
+                .collect::<Vec<_>>()
+        );
+    }
+    println!(
+        "accel      {} ({:.3} s to build)",
+        scene.accel.name(),
+        built.accel_build_seconds
+    );
+    for n in &built.notes {
+        println!("note       {n}");
+    }
+    for w in &desc.warnings {
+        println!("warning    {w}");
+    }
+    Ok(())
+}

@@ -1,0 +1,236 @@
+//! `parallax render`: load, build, render in waves, write the image (and `--stats`).
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use clap::Args;
+use parallax_core::image::{self, Layers};
+use parallax_core::integrator::{self, ParamValue, Params};
+use parallax_core::render::{Cancel, RenderSettings};
+
+use crate::progress::Progress;
+use crate::SceneArgs;
+
+/// Samples per pixel when neither the command line nor the scene file says.
+pub const DEFAULT_SPP: u32 = 16;
+
+#[derive(Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Output image: .exr (with albedo and normal layers), .pfm or .png.
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Rendering method (default: the scene file's, else `path`).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Samples per pixel (default: the scene file's, else 16).
+    #[arg(long)]
+    pub spp: Option<u32>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores). The image does not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Stop at the first sample-wave boundary after this many seconds and write the image.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Set an integrator parameter (typed and checked; unknown names are errors).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Write timings and counters as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    pub stats: Option<PathBuf>,
+}
+
+fn peak_memory_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn default_output(scene: &Path) -> PathBuf {
+    let stem = scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "render".into());
+    PathBuf::from(format!("{stem}.exr"))
+}
+
+pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    if args.spp == Some(0) {
+        bail!("--spp must be at least 1");
+    }
+    if let Some(t) = args.time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("--time-limit must be a positive number of seconds");
+        }
+    }
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(&args.scene.scene));
+    // Fail on an unwritable or unknown output before spending time rendering.
+    match output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("exr" | "pfm" | "png") => {}
+        _ => bail!(
+            "{}: unknown output format (use .exr, .pfm or .png)",
+            output.display()
+        ),
+    }
+
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().context("starting worker threads")?;
+    pool.install(|| render_in_pool(&args, &output, pool.current_num_threads()))
+}
+
+fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let desc = parallax_scene::load(&args.scene.scene, &args.scene.load_options()?)?;
+    for w in &desc.warnings {
+        tracing::warn!("{w}");
+    }
+    let load_seconds = t0.elapsed().as_secs_f64();
+    let accel = args.scene.accel_kind();
+    let built = parallax_scene::instantiate(&desc, accel)?;
+    for n in &built.notes {
+        tracing::info!("{n}");
+    }
+    let scene = &built.scene;
+
+    let file_integrator = desc.integrator.as_ref();
+    let name = match (&args.integrator, file_integrator) {
+        (Some(n), _) => n.clone(),
+        (None, Some(f)) => f.kind.clone(),
+        (None, None) => "path".to_string(),
+    };
+    let mut params = Params::new();
+    if let Some(f) = file_integrator.filter(|f| f.kind == name) {
+        for (k, v, loc) in &f.params {
+            let value = match v {
+                parallax_scene::ParamValue::Integer(i) => ParamValue::Integer(*i),
+                parallax_scene::ParamValue::Float(x) => ParamValue::Float(*x),
+                parallax_scene::ParamValue::Boolean(b) => ParamValue::Boolean(*b),
+                parallax_scene::ParamValue::String(s) => ParamValue::String(s.clone()),
+                parallax_scene::ParamValue::Rgb(c) => ParamValue::String(format!("{c}")),
+            };
+            params.push(k, value, loc.to_string());
+        }
+    }
+    for s in &args.set {
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| anyhow::anyhow!("--set {s}: expected NAME=VALUE"))?;
+        params.push(k.trim(), ParamValue::parse_cli(v.trim()), "--set");
+    }
+    let integrator = integrator::create(&name, &mut params)?;
+
+    let spp = args.spp.or(built.file_spp).unwrap_or(DEFAULT_SPP).max(1);
+    let settings = RenderSettings {
+        spp,
+        seed: args.seed,
+        time_limit: args.time_limit.map(Duration::from_secs_f64),
+        ..Default::default()
+    };
+    tracing::info!(
+        "{}: {} triangles, {} lights, {}x{}, {} spp, integrator {}, accel {} ({:.2} s), {} threads",
+        args.scene.scene.display(),
+        scene.geometry.triangle_count(),
+        scene.lights.lights.len(),
+        scene.camera.width,
+        scene.camera.height,
+        spp,
+        integrator.name(),
+        scene.accel.name(),
+        built.accel_build_seconds,
+        threads
+    );
+
+    let cancel = Cancel::new();
+    {
+        let c = cancel.clone();
+        // A second Ctrl-C while we finish the wave and write still gets the default action
+        // from the shell's point of view only if the handler is gone; we keep it simple.
+        let _ = ctrlc::set_handler(move || {
+            eprintln!(
+                "\ninterrupted: finishing at the current wave boundary and writing the image"
+            );
+            c.cancel();
+        });
+    }
+    let progress = Progress::for_stderr();
+    let outcome = integrator.render(scene, &settings, &progress, &cancel);
+    if outcome.stopped_early {
+        tracing::warn!("stopped early after {} of {} spp", outcome.spp_done, spp);
+    }
+    let render_seconds: f64 = outcome.phases.iter().map(|(_, s)| s).sum();
+
+    let images = outcome.film.develop();
+    image::write(
+        output,
+        &images.beauty,
+        &Layers {
+            named: vec![("albedo", &images.albedo), ("normal", &images.normal)],
+        },
+    )
+    .with_context(|| format!("writing {}", output.display()))?;
+    let rays = outcome.counters.rays + outcome.counters.shadow_rays;
+    tracing::info!(
+        "wrote {} ({} spp, {:.2} s, {:.2} M rays/s)",
+        output.display(),
+        outcome.spp_done,
+        render_seconds,
+        rays as f64 / render_seconds.max(1e-9) / 1e6
+    );
+
+    if let Some(stats_path) = &args.stats {
+        let phases: serde_json::Map<String, serde_json::Value> = [
+            ("load".to_string(), load_seconds),
+            ("accel_build".to_string(), built.accel_build_seconds),
+        ]
+        .into_iter()
+        .chain(outcome.phases.iter().cloned())
+        .map(|(k, v)| (k, serde_json::json!(v)))
+        .collect();
+        let v = serde_json::json!({
+            "scene": args.scene.scene,
+            "output": output,
+            "integrator": integrator.name(),
+            "accel": scene.accel.name(),
+            "threads": threads,
+            "resolution": [scene.camera.width, scene.camera.height],
+            "spp_requested": spp,
+            "spp": outcome.spp_done,
+            "stopped_early": outcome.stopped_early,
+            "seed": args.seed,
+            "triangles": scene.geometry.triangle_count(),
+            "seconds": phases,
+            "total_seconds": t0.elapsed().as_secs_f64(),
+            "rays": { "camera_and_bounce": outcome.counters.rays, "shadow": outcome.counters.shadow_rays, "total": rays },
+            "rays_per_second": rays as f64 / render_seconds.max(1e-9),
+            "peak_memory_bytes": peak_memory_bytes(),
+        });
+        let text = serde_json::to_string_pretty(&v)?;
+        image::atomic_write(stats_path, |tmp| {
+            std::fs::write(tmp, &text).map_err(|e| parallax_core::image::ImageError::Io {
+                path: tmp.to_path_buf(),
+                message: e.to_string(),
+            })
+        })
+        .with_context(|| format!("writing {}", stats_path.display()))?;
+    }
+    Ok(())
+}
