@@ -28,27 +28,12 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
             if m.two_sided { " two-sided" } else { "" }
         );
     }
-    let emissive: Vec<_> = desc
-        .shapes
-        .iter()
-        .filter(|s| s.emission.is_some())
-        .collect();
-    println!(
-        "lights     {} area-light triangles on {} shapes",
-        scene.lights.lights.len(),
-        emissive.len()
-    );
+    let emissive: Vec<_> = desc.shapes.iter().filter(|s| s.emission.is_some()).collect();
+    println!("lights     {} area-light triangles on {} shapes", scene.lights.lights.len(), emissive.len());
     for s in emissive {
-        println!(
-            "  {:<16} radiance {}",
-            s.name,
-            s.emission.unwrap_or_default()
-        );
+        println!("  {:<16} radiance {}", s.name, s.emission.unwrap_or_default());
     }
-    println!(
-        "bounds     {lo} .. {hi}  (diagonal {:.4})",
-        (hi - lo).length()
-    );
+    println!("bounds     {lo} .. {hi}  (diagonal {:.4})", (hi - lo).length());
     match &desc.camera {
         Some(c) => println!(
             "camera     {}x{}, fov {}° ({:?}), spp {}",
@@ -64,17 +49,10 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         println!(
             "integrator {} {:?}",
             i.kind,
-            i.params
-                .iter()
-                .map(|(k, v, _)| format!("{k}={v:?}"))
-                .collect::<Vec<_>>()
+            i.params.iter().map(|(k, v, _)| format!("{k}={v:?}")).collect::<Vec<_>>()
         );
     }
-    println!(
-        "accel      {} ({:.3} s to build)",
-        scene.accel.name(),
-        built.accel_build_seconds
-    );
+    println!("accel      {} ({:.3} s to build)", scene.accel.name(), built.accel_build_seconds);
     for n in &built.notes {
         println!("note       {n}");
     }

@@ -11,11 +11,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
-#[command(
-    name = "parallax",
-    version,
-    about = "A physically based global-illumination renderer"
-)]
+#[command(name = "parallax", version, about = "A physically based global-illumination renderer")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -62,9 +58,7 @@ impl SceneArgs {
     pub fn load_options(&self) -> anyhow::Result<parallax_scene::LoadOptions> {
         let mut defines = Vec::new();
         for d in &self.define {
-            let (k, v) = d
-                .split_once('=')
-                .ok_or_else(|| anyhow::anyhow!("-D {d}: expected NAME=VALUE"))?;
+            let (k, v) = d.split_once('=').ok_or_else(|| anyhow::anyhow!("-D {d}: expected NAME=VALUE"))?;
             defines.push((k.trim().to_string(), v.to_string()));
         }
         Ok(parallax_scene::LoadOptions {

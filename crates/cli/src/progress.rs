@@ -62,13 +62,7 @@ impl ProgressSink for Progress {
                 b.set_message(phase.to_string());
                 *bar.lock().unwrap_or_else(|e| e.into_inner()) = Some(b);
             }
-            Progress::Log {
-                total: t,
-                done,
-                next_report,
-                phase: p,
-                start,
-            } => {
+            Progress::Log { total: t, done, next_report, phase: p, start } => {
                 t.store(total, Ordering::SeqCst);
                 done.store(0, Ordering::SeqCst);
                 next_report.store(total / 10, Ordering::SeqCst);
@@ -86,42 +80,20 @@ impl ProgressSink for Progress {
                     b.inc(amount);
                 }
             }
-            Progress::Log {
-                total,
-                done,
-                next_report,
-                phase,
-                start,
-            } => {
+            Progress::Log { total, done, next_report, phase, start } => {
                 let now = done.fetch_add(amount, Ordering::SeqCst) + amount;
                 let total = total.load(Ordering::SeqCst).max(1);
                 let next = next_report.load(Ordering::SeqCst);
                 if now >= next
                     && next_report
-                        .compare_exchange(
-                            next,
-                            next + total / 10,
-                            Ordering::SeqCst,
-                            Ordering::SeqCst,
-                        )
+                        .compare_exchange(next, next + total / 10, Ordering::SeqCst, Ordering::SeqCst)
                         .is_ok()
                 {
-                    let elapsed = start
-                        .lock()
-                        .unwrap_or_else(|e| e.into_inner())
-                        .elapsed()
-                        .as_secs_f64();
+                    let elapsed = start.lock().unwrap_or_else(|e| e.into_inner()).elapsed().as_secs_f64();
                     let frac = now as f64 / total as f64;
-                    let eta = if frac > 0.0 {
-                        elapsed / frac - elapsed
-                    } else {
-                        0.0
-                    };
+                    let eta = if frac > 0.0 { elapsed / frac - elapsed } else { 0.0 };
                     let p = phase.lock().unwrap_or_else(|e| e.into_inner()).clone();
-                    tracing::info!(
-                        "{p}: {:.0}% ({elapsed:.1} s, about {eta:.0} s left)",
-                        frac * 100.0
-                    );
+                    tracing::info!("{p}: {:.0}% ({elapsed:.1} s, about {eta:.0} s left)", frac * 100.0);
                 }
             }
         }
@@ -135,15 +107,8 @@ impl ProgressSink for Progress {
                 }
             }
             Progress::Log { phase, start, .. } => {
-                let elapsed = start
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .elapsed()
-                    .as_secs_f64();
-                tracing::info!(
-                    "{}: done in {elapsed:.2} s",
-                    phase.lock().unwrap_or_else(|e| e.into_inner())
-                );
+                let elapsed = start.lock().unwrap_or_else(|e| e.into_inner()).elapsed().as_secs_f64();
+                tracing::info!("{}: done in {elapsed:.2} s", phase.lock().unwrap_or_else(|e| e.into_inner()));
             }
         }
     }

@@ -52,10 +52,7 @@ fn peak_memory_bytes() -> Option<u64> {
 }
 
 fn default_output(scene: &Path) -> PathBuf {
-    let stem = scene
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "render".into());
+    let stem = scene.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
     PathBuf::from(format!("{stem}.exr"))
 }
 
@@ -68,22 +65,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             bail!("--time-limit must be a positive number of seconds");
         }
     }
-    let output = args
-        .output
-        .clone()
-        .unwrap_or_else(|| default_output(&args.scene.scene));
+    let output = args.output.clone().unwrap_or_else(|| default_output(&args.scene.scene));
     // Fail on an unwritable or unknown output before spending time rendering.
-    match output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .as_deref()
-    {
+    match output.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
         Some("exr" | "pfm" | "png") => {}
-        _ => bail!(
-            "{}: unknown output format (use .exr, .pfm or .png)",
-            output.display()
-        ),
+        _ => bail!("{}: unknown output format (use .exr, .pfm or .png)", output.display()),
     }
 
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -131,9 +117,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         }
     }
     for s in &args.set {
-        let (k, v) = s
-            .split_once('=')
-            .ok_or_else(|| anyhow::anyhow!("--set {s}: expected NAME=VALUE"))?;
+        let (k, v) = s.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {s}: expected NAME=VALUE"))?;
         params.push(k.trim(), ParamValue::parse_cli(v.trim()), "--set");
     }
     let integrator = integrator::create(&name, &mut params)?;
@@ -165,9 +149,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         // A second Ctrl-C while we finish the wave and write still gets the default action
         // from the shell's point of view only if the handler is gone; we keep it simple.
         let _ = ctrlc::set_handler(move || {
-            eprintln!(
-                "\ninterrupted: finishing at the current wave boundary and writing the image"
-            );
+            eprintln!("\ninterrupted: finishing at the current wave boundary and writing the image");
             c.cancel();
         });
     }
@@ -182,9 +164,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
     image::write(
         output,
         &images.beauty,
-        &Layers {
-            named: vec![("albedo", &images.albedo), ("normal", &images.normal)],
-        },
+        &Layers { named: vec![("albedo", &images.albedo), ("normal", &images.normal)] },
     )
     .with_context(|| format!("writing {}", output.display()))?;
     let rays = outcome.counters.rays + outcome.counters.shadow_rays;
@@ -197,14 +177,12 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
     );
 
     if let Some(stats_path) = &args.stats {
-        let phases: serde_json::Map<String, serde_json::Value> = [
-            ("load".to_string(), load_seconds),
-            ("accel_build".to_string(), built.accel_build_seconds),
-        ]
-        .into_iter()
-        .chain(outcome.phases.iter().cloned())
-        .map(|(k, v)| (k, serde_json::json!(v)))
-        .collect();
+        let phases: serde_json::Map<String, serde_json::Value> =
+            [("load".to_string(), load_seconds), ("accel_build".to_string(), built.accel_build_seconds)]
+                .into_iter()
+                .chain(outcome.phases.iter().cloned())
+                .map(|(k, v)| (k, serde_json::json!(v)))
+                .collect();
         let v = serde_json::json!({
             "scene": args.scene.scene,
             "output": output,

@@ -86,15 +86,7 @@ impl Camera {
             }
         };
         let origin = to_world.transform_point3(Vec3::ZERO);
-        Ok(Camera {
-            to_world,
-            width,
-            height,
-            tan_half,
-            near_clip,
-            far_clip,
-            origin,
-        })
+        Ok(Camera { to_world, width, height, tan_half, near_clip, far_clip, origin })
     }
 
     /// The primary ray through film position `film` (pixels; (0,0) is the top-left corner
@@ -103,21 +95,12 @@ impl Camera {
     pub fn generate_ray(&self, film: Vec2) -> Ray {
         let u = film.x / self.width as f32;
         let v = film.y / self.height as f32;
-        let local = Vec3::new(
-            (1.0 - 2.0 * u) * self.tan_half.x,
-            (1.0 - 2.0 * v) * self.tan_half.y,
-            1.0,
-        );
+        let local = Vec3::new((1.0 - 2.0 * u) * self.tan_half.x, (1.0 - 2.0 * v) * self.tan_half.y, 1.0);
         // Clip planes are depths along the view axis; local.z = 1, so depth z is at
         // distance z·|local| along the normalised ray.
         let len = local.length();
         let d = self.to_world.transform_vector3(local).normalize();
-        Ray {
-            o: self.origin,
-            d,
-            t_min: self.near_clip * len,
-            t_max: self.far_clip * len,
-        }
+        Ray { o: self.origin, d, t_min: self.near_clip * len, t_max: self.far_clip * len }
     }
 
     pub fn origin(&self) -> Vec3 {
@@ -136,22 +119,10 @@ impl Camera {
         let forward = (center - eye).normalize();
         let left = Vec3::Y.cross(forward).normalize();
         let up = forward.cross(left);
-        let to_world = Mat4::from_cols(
-            left.extend(0.0),
-            up.extend(0.0),
-            forward.extend(0.0),
-            eye.extend(1.0),
-        );
+        let to_world =
+            Mat4::from_cols(left.extend(0.0), up.extend(0.0), forward.extend(0.0), eye.extend(1.0));
         let near = (distance - radius).max(distance * 1e-4);
-        Camera::new(
-            to_world,
-            fov,
-            FovAxis::Smaller,
-            width,
-            height,
-            near,
-            distance + 2.0 * radius,
-        )
+        Camera::new(to_world, fov, FovAxis::Smaller, width, height, near, distance + 2.0 * radius)
     }
 }
 
@@ -163,12 +134,7 @@ mod tests {
         let forward = (target - origin).normalize();
         let left = up.cross(forward).normalize();
         let up = forward.cross(left);
-        Mat4::from_cols(
-            left.extend(0.0),
-            up.extend(0.0),
-            forward.extend(0.0),
-            origin.extend(1.0),
-        )
+        Mat4::from_cols(left.extend(0.0), up.extend(0.0), forward.extend(0.0), origin.extend(1.0))
     }
 
     #[test]
@@ -179,11 +145,7 @@ mod tests {
         assert!((r.d - Vec3::Z).length() < 1e-6);
         // Left edge of the image: 45° to the camera's left, up × forward = +x here.
         let left = cam.generate_ray(Vec2::new(0.0, 50.0));
-        assert!(
-            (left.d.x - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-5,
-            "{}",
-            left.d
-        );
+        assert!((left.d.x - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-5, "{}", left.d);
         let top = cam.generate_ray(Vec2::new(100.0, 0.0));
         assert!(top.d.y > 0.0, "top of the image looks up");
         assert!((top.d.y / top.d.z - 0.5).abs() < 1e-5);

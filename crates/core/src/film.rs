@@ -61,11 +61,7 @@ pub struct FilmImages {
 
 impl Film {
     pub fn new(width: u32, height: u32) -> Self {
-        Film {
-            width,
-            height,
-            pixels: vec![PixelSums::default(); width as usize * height as usize],
-        }
+        Film { width, height, pixels: vec![PixelSums::default(); width as usize * height as usize] }
     }
 
     #[inline]
@@ -83,28 +79,14 @@ impl Film {
             let data = self
                 .pixels
                 .iter()
-                .map(|p| {
-                    if p.count > 0 {
-                        f(p) / p.count as f32
-                    } else {
-                        Vec3::ZERO
-                    }
-                })
+                .map(|p| if p.count > 0 { f(p) / p.count as f32 } else { Vec3::ZERO })
                 .collect();
             Image::from_pixels(self.width, self.height, data)
         };
         let normal = {
-            let data = self
-                .pixels
-                .iter()
-                .map(|p| p.normal.normalize_or_zero())
-                .collect();
+            let data = self.pixels.iter().map(|p| p.normal.normalize_or_zero()).collect();
             Image::from_pixels(self.width, self.height, data)
         };
-        FilmImages {
-            beauty: mean(|p| p.radiance),
-            albedo: mean(|p| p.albedo),
-            normal,
-        }
+        FilmImages { beauty: mean(|p| p.radiance), albedo: mean(|p| p.albedo), normal }
     }
 }

@@ -19,10 +19,12 @@ pub mod geometry;
 pub mod image;
 pub mod integrator;
 pub mod light;
+pub mod material;
 pub mod math;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod texture;
 
 pub use glam::{Mat4, Vec2, Vec3};
 

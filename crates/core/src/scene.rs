@@ -5,10 +5,10 @@
 use glam::{Vec2, Vec3};
 
 use crate::accel::{self, AccelError, AccelKind, Accelerator};
-use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::geometry::{Geometry, Hit, Ray};
 use crate::light::{AreaLight, Light, LightSet};
+use crate::material::Material;
 use crate::Color;
 
 pub const NO_LIGHT: u32 = u32::MAX;
@@ -29,11 +29,7 @@ pub enum BuildError {
     #[error("mesh '{name}': {message}")]
     BadMesh { name: String, message: String },
     #[error("mesh '{name}' refers to material {material}, but only {count} materials exist")]
-    BadMaterial {
-        name: String,
-        material: u32,
-        count: usize,
-    },
+    BadMaterial { name: String, material: u32, count: usize },
     #[error(transparent)]
     Accel(#[from] AccelError),
 }
@@ -72,10 +68,7 @@ impl SceneBuilder {
 
     /// Validates and appends a mesh. Degenerate (zero-area) triangles are kept out.
     pub fn add_mesh(&mut self, mesh: &MeshInput<'_>) -> Result<(), BuildError> {
-        let bad = |message: String| BuildError::BadMesh {
-            name: mesh.name.to_string(),
-            message,
-        };
+        let bad = |message: String| BuildError::BadMesh { name: mesh.name.to_string(), message };
         if mesh.material as usize >= self.materials.len() {
             return Err(BuildError::BadMaterial {
                 name: mesh.name.to_string(),
@@ -84,45 +77,25 @@ impl SceneBuilder {
             });
         }
         if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
-            return Err(bad(format!(
-                "vertex {i} is not finite ({})",
-                mesh.positions[i]
-            )));
+            return Err(bad(format!("vertex {i} is not finite ({})", mesh.positions[i])));
         }
         if !mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len() {
-            return Err(bad(format!(
-                "{} normals for {} vertices",
-                mesh.normals.len(),
-                mesh.positions.len()
-            )));
+            return Err(bad(format!("{} normals for {} vertices", mesh.normals.len(), mesh.positions.len())));
         }
         if !mesh.uvs.is_empty() && mesh.uvs.len() != mesh.positions.len() {
-            return Err(bad(format!(
-                "{} uvs for {} vertices",
-                mesh.uvs.len(),
-                mesh.positions.len()
-            )));
+            return Err(bad(format!("{} uvs for {} vertices", mesh.uvs.len(), mesh.positions.len())));
         }
         let n = mesh.positions.len() as u32;
         if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
             return Err(bad(format!("triangle {t:?} indexes past the {n} vertices")));
         }
-        if let Some(e) = mesh
-            .emission
-            .filter(|e| !e.is_finite() || e.min_element() < 0.0)
-        {
+        if let Some(e) = mesh.emission.filter(|e| !e.is_finite() || e.min_element() < 0.0) {
             return Err(bad(format!("emission {e} must be finite and non-negative")));
         }
         let normals: Vec<Vec3> = mesh
             .normals
             .iter()
-            .map(|v| {
-                if v.is_finite() {
-                    v.normalize_or_zero()
-                } else {
-                    Vec3::ZERO
-                }
-            })
+            .map(|v| if v.is_finite() { v.normalize_or_zero() } else { Vec3::ZERO })
             .collect();
         let kept: Vec<[u32; 3]> = mesh
             .triangles
@@ -133,14 +106,10 @@ impl SceneBuilder {
                 (b - a).cross(c - a).length_squared() > 0.0
             })
             .collect();
-        let range = self
-            .geometry
-            .append(mesh.positions, &normals, mesh.uvs, &kept);
-        self.triangle_material
-            .extend(std::iter::repeat_n(mesh.material, range.len()));
+        let range = self.geometry.append(mesh.positions, &normals, mesh.uvs, &kept);
+        self.triangle_material.extend(std::iter::repeat_n(mesh.material, range.len()));
         let emission = mesh.emission.filter(|e| e.max_element() > 0.0);
-        self.triangle_emission
-            .extend(std::iter::repeat_n(emission, range.len()));
+        self.triangle_emission.extend(std::iter::repeat_n(emission, range.len()));
         Ok(())
     }
 
@@ -158,10 +127,7 @@ impl SceneBuilder {
         for (prim, e) in self.triangle_emission.iter().enumerate() {
             if let Some(radiance) = e {
                 triangle_light[prim] = lights.len() as u32;
-                lights.push(Light::Area(AreaLight {
-                    prim: prim as u32,
-                    radiance: *radiance,
-                }));
+                lights.push(Light::Area(AreaLight { prim: prim as u32, radiance: *radiance }));
             }
         }
         let lights = LightSet::new(lights, &self.geometry);

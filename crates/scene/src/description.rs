@@ -26,11 +26,7 @@ pub struct SourceLoc {
 impl SourceLoc {
     /// A location for data that has no line of its own (a whole file, a generated default).
     pub fn file_only(file: Arc<PathBuf>) -> Self {
-        Self {
-            file,
-            line: 0,
-            column: 0,
-        }
+        Self { file, line: 0, column: 0 }
     }
 }
 
@@ -185,15 +181,9 @@ pub enum SceneError {
 
 impl SceneError {
     pub fn at(loc: &SourceLoc, message: impl Into<String>) -> Self {
-        SceneError::At {
-            loc: loc.clone(),
-            message: message.into(),
-        }
+        SceneError::At { loc: loc.clone(), message: message.into() }
     }
     pub fn file(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
-        SceneError::File {
-            path: path.into(),
-            message: message.into(),
-        }
+        SceneError::File { path: path.into(), message: message.into() }
     }
 }

@@ -6,9 +6,10 @@ use std::time::Instant;
 
 use glam::Vec3;
 use parallax_core::accel::AccelKind;
-use parallax_core::bsdf::{Bsdf, Diffuse, Material};
 use parallax_core::camera::{Camera, FovAxis as CoreFovAxis};
+use parallax_core::material::{Material, MaterialModel};
 use parallax_core::scene::{MeshInput, Scene, SceneBuilder};
+use parallax_core::texture::Texture;
 
 use crate::description::{FovAxis, MaterialKind, SceneDescription, SceneError};
 
@@ -30,34 +31,22 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
     let mut builder = SceneBuilder::new();
     let mut material_ids = Vec::with_capacity(desc.materials.len());
     for m in &desc.materials {
-        let bsdf = match &m.kind {
-            MaterialKind::Diffuse { reflectance } => Bsdf::Diffuse(Diffuse {
-                reflectance: *reflectance,
-            }),
+        let model = match &m.kind {
+            MaterialKind::Diffuse { reflectance } => {
+                MaterialModel::Diffuse { reflectance: Texture::Constant(*reflectance) }
+            }
         };
-        material_ids.push(builder.add_material(Material {
-            bsdf,
-            two_sided: m.two_sided,
-        }));
+        material_ids.push(builder.add_material(Material { model, two_sided: m.two_sided }));
     }
     let mut default_material = None;
     let mut input_triangles = 0usize;
     for shape in &desc.shapes {
         let material = match shape.material {
             Some(i) => *material_ids.get(i).ok_or_else(|| {
-                SceneError::at(
-                    &shape.loc,
-                    format!("shape '{}' refers to a missing material", shape.name),
-                )
+                SceneError::at(&shape.loc, format!("shape '{}' refers to a missing material", shape.name))
             })?,
-            None => *default_material.get_or_insert_with(|| {
-                builder.add_material(Material {
-                    bsdf: Bsdf::Diffuse(Diffuse {
-                        reflectance: Vec3::splat(0.5),
-                    }),
-                    two_sided: false,
-                })
-            }),
+            None => *default_material
+                .get_or_insert_with(|| builder.add_material(Material::diffuse(Vec3::splat(0.5)))),
         };
         input_triangles += shape.mesh.indices.len();
         builder
@@ -74,15 +63,10 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
     }
     let dropped = input_triangles - builder.triangle_count();
     if dropped > 0 {
-        notes.push(format!(
-            "{dropped} degenerate (zero-area) triangles were dropped"
-        ));
+        notes.push(format!("{dropped} degenerate (zero-area) triangles were dropped"));
     }
     if builder.triangle_count() == 0 {
-        return Err(SceneError::file(
-            &desc.source,
-            "the scene has no triangles to render",
-        ));
+        return Err(SceneError::file(&desc.source, "the scene has no triangles to render"));
     }
 
     let (camera, file_spp) = match &desc.camera {
@@ -109,9 +93,8 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
         None => {
             let (lo, hi) = builder.bounds();
             let (w, h) = DEFAULT_FRAMING_SIZE;
-            let camera = Camera::framing(lo, hi, w, h).map_err(|e| {
-                SceneError::file(&desc.source, format!("cannot frame the scene: {e}"))
-            })?;
+            let camera = Camera::framing(lo, hi, w, h)
+                .map_err(|e| SceneError::file(&desc.source, format!("cannot frame the scene: {e}")))?;
             notes.push(format!(
                 "the file has no camera: framed the scene's bounds ({lo} to {hi}) from +z with a 40° view at {w}x{h}"
             ));
@@ -120,17 +103,10 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
     };
 
     let start = Instant::now();
-    let scene = builder
-        .build(camera, accel)
-        .map_err(|e| SceneError::file(&desc.source, e.to_string()))?;
+    let scene = builder.build(camera, accel).map_err(|e| SceneError::file(&desc.source, e.to_string()))?;
     let accel_build_seconds = start.elapsed().as_secs_f64();
     if scene.lights.is_empty() {
         notes.push("the scene has no light sources: the image will be black".to_string());
     }
-    Ok(Instantiated {
-        scene,
-        notes,
-        accel_build_seconds,
-        file_spp,
-    })
+    Ok(Instantiated { scene, notes, accel_build_seconds, file_spp })
 }

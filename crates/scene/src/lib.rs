@@ -67,10 +67,7 @@ fn load_from(
     if !files.is_file(path) {
         return Err(SceneError::file(path, "no such scene file"));
     }
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("xml") => mitsuba::load(files, path, options),
         Some("obj") => obj::load(files, path, options),
@@ -91,17 +88,13 @@ mod tests {
 
     #[test]
     fn dispatch_on_extension() {
-        let files = MemFiles::default()
-            .with("/a/scene.gltf", "{}")
-            .with("/a/noext", "");
-        let err = load_from(&files, Path::new("/a/scene.gltf"), &LoadOptions::default())
-            .unwrap_err()
-            .to_string();
+        let files = MemFiles::default().with("/a/scene.gltf", "{}").with("/a/noext", "");
+        let err =
+            load_from(&files, Path::new("/a/scene.gltf"), &LoadOptions::default()).unwrap_err().to_string();
         assert!(err.contains("unsupported scene format '.gltf'"), "{err}");
         assert!(load_from(&files, Path::new("/a/noext"), &LoadOptions::default()).is_err());
-        let err = load_from(&files, Path::new("/a/missing.xml"), &LoadOptions::default())
-            .unwrap_err()
-            .to_string();
+        let err =
+            load_from(&files, Path::new("/a/missing.xml"), &LoadOptions::default()).unwrap_err().to_string();
         assert!(err.contains("no such scene file"), "{err}");
     }
 }

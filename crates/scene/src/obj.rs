@@ -30,9 +30,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::description::{
-    MaterialDesc, MaterialKind, SceneDescription, SceneError, ShapeDesc, SourceLoc,
-};
+use crate::description::{MaterialDesc, MaterialKind, SceneDescription, SceneError, ShapeDesc, SourceLoc};
 use crate::mesh::{self, objfile};
 use crate::source::{self, FileSource};
 use crate::warnings::Warnings;
@@ -62,17 +60,10 @@ pub(crate) fn load(
     };
     let file = objfile::parse_obj(&text, &load_mtl).map_err(|m| SceneError::file(path, m))?;
     if let Some((name, why)) = file.bad_mtl.first() {
-        return Err(SceneError::file(
-            path,
-            format!("material library '{name}': {why}"),
-        ));
+        return Err(SceneError::file(path, format!("material library '{name}': {why}")));
     }
     for (name, used) in renamed.into_inner() {
-        warnings.push(format!(
-            "{}: mtllib '{name}' not found; using '{}'",
-            path.display(),
-            used.display()
-        ));
+        warnings.push(format!("{}: mtllib '{name}' not found; using '{}'", path.display(), used.display()));
     }
     for name in &file.missing_mtl {
         warnings.push(format!(
@@ -125,17 +116,14 @@ pub(crate) fn load(
             *n = n.normalize_or_zero();
         }
         mesh.uvs.iter_mut().for_each(|uv| uv.y = 1.0 - uv.y);
-        mesh::validate(&mesh)
-            .map_err(|m| SceneError::file(path, format!("object '{}': {m}", model.name)))?;
+        mesh::validate(&mesh).map_err(|m| SceneError::file(path, format!("object '{}': {m}", model.name)))?;
         let (material, emitted) = match model.material.filter(|&i| i < materials.len()) {
             Some(i) => (i, emission[i]),
             None => {
                 let i = *default_material.get_or_insert_with(|| {
                     materials.push(MaterialDesc {
                         name: Some("(default: diffuse 0.5)".into()),
-                        kind: MaterialKind::Diffuse {
-                            reflectance: Vec3::splat(0.5),
-                        },
+                        kind: MaterialKind::Diffuse { reflectance: Vec3::splat(0.5) },
                         two_sided: true,
                         loc: file_loc.clone(),
                     });
@@ -175,30 +163,17 @@ fn convert_material(
     let kd = match m.diffuse {
         Some(kd) => Vec3::from_array(kd),
         None => {
-            w.once("mtl-no-kd", || {
-                format!("{p}: material '{name}' has no Kd; diffuse 0.5 grey is used")
-            });
+            w.once("mtl-no-kd", || format!("{p}: material '{name}' has no Kd; diffuse 0.5 grey is used"));
             Vec3::splat(0.5)
         }
     };
     let clamped = kd.clamp(Vec3::ZERO, Vec3::ONE);
     if !kd.is_finite() || clamped != kd {
-        w.once("mtl-kd-range", || {
-            format!("{p}: material '{name}': Kd {kd:?} is clamped to [0, 1]")
-        });
+        w.once("mtl-kd-range", || format!("{p}: material '{name}': Kd {kd:?} is clamped to [0, 1]"));
     }
-    let clamped = if clamped.is_finite() {
-        clamped
-    } else {
-        Vec3::splat(0.5)
-    };
-    let ke = m.emissive.map(Vec3::from_array).map(|e| {
-        if e.is_finite() {
-            e.max(Vec3::ZERO)
-        } else {
-            Vec3::ZERO
-        }
-    });
+    let clamped = if clamped.is_finite() { clamped } else { Vec3::splat(0.5) };
+    let ke =
+        m.emissive.map(Vec3::from_array).map(|e| if e.is_finite() { e.max(Vec3::ZERO) } else { Vec3::ZERO });
     let ke = ke.filter(|e| *e != Vec3::ZERO);
 
     let textures = [
@@ -209,9 +184,10 @@ fn convert_material(
         &m.shininess_texture,
         &m.dissolve_texture,
     ];
-    let unknown_maps = m.unknown_param.keys().any(|k| {
-        k.starts_with("map_") || matches!(k.as_str(), "bump" | "disp" | "decal" | "refl" | "norm")
-    });
+    let unknown_maps = m
+        .unknown_param
+        .keys()
+        .any(|k| k.starts_with("map_") || matches!(k.as_str(), "bump" | "disp" | "decal" | "refl" | "norm"));
     if textures.iter().any(|t| t.is_some()) || unknown_maps {
         w.once("mtl-textures", || {
             format!("{p}: material '{name}': MTL textures (map_Kd, bump, ...) are not supported; the plain Kd colour is used")
@@ -222,22 +198,15 @@ fn convert_material(
             format!("{p}: material '{name}': specular Ks is not supported; rendered as diffuse Kd")
         });
     }
-    let tr = m
-        .unknown_param
-        .get("Tr")
-        .and_then(|t| t.split_whitespace().next()?.parse::<f32>().ok());
+    let tr = m.unknown_param.get("Tr").and_then(|t| t.split_whitespace().next()?.parse::<f32>().ok());
     if m.dissolve.is_some_and(|d| d < 1.0) || tr.is_some_and(|t| t > 0.0) {
         w.once("mtl-transparency", || {
-            format!(
-                "{p}: material '{name}': transparency (d, Tr) is not supported; rendered opaque"
-            )
+            format!("{p}: material '{name}': transparency (d, Tr) is not supported; rendered opaque")
         });
     }
     let desc = MaterialDesc {
         name: Some(name.clone()),
-        kind: MaterialKind::Diffuse {
-            reflectance: clamped,
-        },
+        kind: MaterialKind::Diffuse { reflectance: clamped },
         two_sided: true,
         loc: loc.clone(),
     };
@@ -255,9 +224,7 @@ mod tests {
 
     #[test]
     fn models_materials_and_emission() {
-        let files = MemFiles::default()
-            .with("/o/a.obj", OBJ)
-            .with("/o/box.mtl", MTL);
+        let files = MemFiles::default().with("/o/a.obj", OBJ).with("/o/box.mtl", MTL);
         let d = load(&files, Path::new("/o/a.obj"), &Default::default()).unwrap();
         assert!(d.camera.is_none() && d.integrator.is_none());
         let names: Vec<&str> = d.shapes.iter().map(|s| s.name.as_str()).collect();
@@ -273,10 +240,7 @@ mod tests {
         let other = &d.materials[d.shapes[2].material.unwrap()];
         assert!(other.two_sided);
         let all = d.warnings.join("\n");
-        assert!(
-            all.contains("mtllib 'sub/box.mtl' not found; using '/o/box.mtl'"),
-            "{all}"
-        );
+        assert!(all.contains("mtllib 'sub/box.mtl' not found; using '/o/box.mtl'"), "{all}");
         assert!(all.contains("material 'nope'"), "{all}");
         assert!(all.contains("specular Ks"), "{all}");
         assert!(all.contains("textures"), "{all}");
@@ -288,21 +252,15 @@ mod tests {
         let d = load(&files, Path::new("/o/a.obj"), &Default::default()).unwrap();
         assert_eq!(d.materials.len(), 1);
         assert!(
-            d.warnings
-                .iter()
-                .any(|w| w.contains("material library 'sub/box.mtl' not found")),
+            d.warnings.iter().any(|w| w.contains("material library 'sub/box.mtl' not found")),
             "{:?}",
             d.warnings
         );
         let files = MemFiles::default().with("/o/a.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n");
-        let err = load(&files, Path::new("/o/a.obj"), &Default::default())
-            .unwrap_err()
-            .to_string();
+        let err = load(&files, Path::new("/o/a.obj"), &Default::default()).unwrap_err().to_string();
         assert!(err.contains("non-finite"), "{err}");
         let files = MemFiles::default().with("/o/a.obj", "v 0 0 0\nf 1 2 7\n");
-        let err = load(&files, Path::new("/o/a.obj"), &Default::default())
-            .unwrap_err()
-            .to_string();
+        let err = load(&files, Path::new("/o/a.obj"), &Default::default()).unwrap_err().to_string();
         assert!(err.starts_with("/o/a.obj: line 2"), "{err}");
     }
 
@@ -328,16 +286,12 @@ mod tests {
                     0 => {
                         t.remove(at);
                     }
-                    1 => t
-                        .splice(at..at, INSERTS[next(INSERTS.len())].bytes())
-                        .for_each(drop),
+                    1 => t.splice(at..at, INSERTS[next(INSERTS.len())].bytes()).for_each(drop),
                     _ => t.truncate(at),
                 }
             }
             let [o, m] = texts.map(|b| String::from_utf8_lossy(&b).into_owned());
-            let files = MemFiles::default()
-                .with("/o/a.obj", &o)
-                .with("/o/box.mtl", &m);
+            let files = MemFiles::default().with("/o/a.obj", &o).with("/o/box.mtl", &m);
             let r = std::panic::catch_unwind(|| {
                 load(&files, Path::new("/o/a.obj"), &Default::default()).map(|_| ())
             });

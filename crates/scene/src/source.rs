@@ -39,18 +39,10 @@ impl FileSource for OsFiles {
 
 /// Resolves `name` against `dirs` in order (the first existing file wins); absolute names
 /// are taken as they are. Returns the candidates tried when none exists.
-pub(crate) fn resolve(
-    files: &dyn FileSource,
-    name: &str,
-    dirs: &[&Path],
-) -> Result<PathBuf, Vec<PathBuf>> {
+pub(crate) fn resolve(files: &dyn FileSource, name: &str, dirs: &[&Path]) -> Result<PathBuf, Vec<PathBuf>> {
     let p = Path::new(name);
     if p.is_absolute() {
-        return if files.is_file(p) {
-            Ok(p.to_path_buf())
-        } else {
-            Err(vec![p.to_path_buf()])
-        };
+        return if files.is_file(p) { Ok(p.to_path_buf()) } else { Err(vec![p.to_path_buf()]) };
     }
     let mut tried: Vec<PathBuf> = Vec::new();
     for dir in dirs {
@@ -84,10 +76,7 @@ impl MemFiles {
 #[cfg(test)]
 impl FileSource for MemFiles {
     fn read_text(&self, path: &Path) -> io::Result<String> {
-        self.files
-            .get(path)
-            .cloned()
-            .ok_or_else(|| io::Error::new(io::ErrorKind::NotFound, "no such file"))
+        self.files.get(path).cloned().ok_or_else(|| io::Error::new(io::ErrorKind::NotFound, "no such file"))
     }
 
     fn is_file(&self, path: &Path) -> bool {

@@ -65,13 +65,9 @@ pub(crate) struct Converted {
 
 /// Mitsuba's XYZ → linear sRGB (Rec. 709) matrix; its entries are `f32` constants there.
 pub(crate) fn xyz_to_srgb(xyz: DVec3) -> DVec3 {
-    const M: [[f32; 3]; 3] = [
-        [3.240479, -1.53715, -0.498535],
-        [-0.969256, 1.875991, 0.041556],
-        [0.055648, -0.204043, 1.057311],
-    ];
-    let row =
-        |r: [f32; 3]| f64::from(r[0]) * xyz.x + f64::from(r[1]) * xyz.y + f64::from(r[2]) * xyz.z;
+    const M: [[f32; 3]; 3] =
+        [[3.240479, -1.53715, -0.498535], [-0.969256, 1.875991, 0.041556], [0.055648, -0.204043, 1.057311]];
+    let row = |r: [f32; 3]| f64::from(r[0]) * xyz.x + f64::from(r[1]) * xyz.y + f64::from(r[2]) * xyz.z;
     DVec3::new(row(M[0]), row(M[1]), row(M[2]))
 }
 
@@ -142,26 +138,17 @@ fn clamp(rgb: DVec3, role: ColorRole) -> Converted {
         ColorRole::Reflectance => rgb.clamp(DVec3::ZERO, DVec3::ONE),
         ColorRole::Emission => rgb.max(DVec3::ZERO),
     };
-    Converted {
-        rgb: clamped,
-        clamped_from: (clamped != rgb).then_some(rgb),
-    }
+    Converted { rgb: clamped, clamped_from: (clamped != rgb).then_some(rgb) }
 }
 
 /// A `wavelength:value` list (already checked with [`check_pairs`]) to linear sRGB.
 pub(crate) fn pairs_to_srgb(pairs: &[(f64, f64)], role: ColorRole) -> Converted {
     let (Some(first), Some(last)) = (pairs.first(), pairs.last()) else {
-        return Converted {
-            rgb: DVec3::ZERO,
-            clamped_from: None,
-        };
+        return Converted { rgb: DVec3::ZERO, clamped_from: None };
     };
     let value = |w: f64| {
         // Largest index with pairs[idx].0 <= w, kept within [0, len - 2].
-        let idx = pairs
-            .partition_point(|p| p.0 <= w)
-            .saturating_sub(1)
-            .min(pairs.len().saturating_sub(2));
+        let idx = pairs.partition_point(|p| p.0 <= w).saturating_sub(1).min(pairs.len().saturating_sub(2));
         let (w0, v0) = pairs[idx];
         let (w1, v1) = pairs[(idx + 1).min(pairs.len() - 1)];
         if w1 == w0 {
@@ -213,10 +200,7 @@ mod tests {
     fn assert_rel(got: DVec3, want: [f64; 3], tol: f64) {
         for k in 0..3 {
             let (g, w) = (got[k], want[k]);
-            assert!(
-                (g - w).abs() <= tol * w.abs().max(1e-6),
-                "component {k}: got {got:?}, want {want:?}"
-            );
+            assert!((g - w).abs() <= tol * w.abs().max(1e-6), "component {k}: got {got:?}, want {want:?}");
         }
     }
 
@@ -241,12 +225,8 @@ mod tests {
 
     #[test]
     fn cornell_reflectances_match_mitsuba() {
-        for (list, want) in [
-            (WHITE, MI_WHITE),
-            (RED, MI_RED),
-            (GREEN, MI_GREEN),
-            (LIGHT_REFL, MI_LIGHT_REFL),
-        ] {
+        for (list, want) in [(WHITE, MI_WHITE), (RED, MI_RED), (GREEN, MI_GREEN), (LIGHT_REFL, MI_LIGHT_REFL)]
+        {
             let pairs = parse(list);
             check_pairs(&pairs).unwrap();
             let c = pairs_to_srgb(&pairs, ColorRole::Reflectance);
@@ -264,31 +244,17 @@ mod tests {
     #[test]
     fn uniform_and_clamping_match_mitsuba() {
         // Mitsuba 3.9.1 scalar_rgb: <spectrum name="radiance" value="1"/> -> [1.20479, 0.948291, 0.908916]
-        assert_rel(
-            uniform_to_srgb(1.0, ColorRole::Emission),
-            [1.204794, 0.948291, 0.908916],
-            1e-6,
-        );
-        assert_rel(
-            uniform_to_srgb(0.3, ColorRole::Reflectance),
-            [0.3, 0.3, 0.3],
-            1e-12,
-        );
+        assert_rel(uniform_to_srgb(1.0, ColorRole::Emission), [1.204794, 0.948291, 0.908916], 1e-6);
+        assert_rel(uniform_to_srgb(0.3, ColorRole::Reflectance), [0.3, 0.3, 0.3], 1e-12);
         // "400:1.5, 700:1.5" reflectance: Mitsuba warns about [1.49301, 1.49963, 1.49236] and clamps to 1.
         let c = pairs_to_srgb(&[(400.0, 1.5), (700.0, 1.5)], ColorRole::Reflectance);
         assert_eq!(c.rgb, DVec3::ONE);
         assert_rel(c.clamped_from.unwrap(), [1.49301, 1.49963, 1.49236], 1e-5);
         // "600:0, 650:1, 700:0" reflectance: [0.369566, -0.0263817, -0.0041921] -> [0.369566, 0, 0]
-        let c = pairs_to_srgb(
-            &[(600.0, 0.0), (650.0, 1.0), (700.0, 0.0)],
-            ColorRole::Reflectance,
-        );
+        let c = pairs_to_srgb(&[(600.0, 0.0), (650.0, 1.0), (700.0, 0.0)], ColorRole::Reflectance);
         assert_rel(c.rgb, [0.369566, 0.0, 0.0], 1e-5);
         // "440:0, 450:10, 460:0" radiance: [0.133045, -0.165825, 1.75353] -> [0.133045, 0, 1.75353]
-        let c = pairs_to_srgb(
-            &[(440.0, 0.0), (450.0, 10.0), (460.0, 0.0)],
-            ColorRole::Emission,
-        );
+        let c = pairs_to_srgb(&[(440.0, 0.0), (450.0, 10.0), (460.0, 0.0)], ColorRole::Emission);
         assert_rel(c.rgb, [0.133045, 0.0, 1.75353], 1e-5);
         // "300:1, 900:1" radiance (beyond the tables): [1.20488, 0.948228, 0.909267]
         let c = pairs_to_srgb(&[(300.0, 1.0), (900.0, 1.0)], ColorRole::Emission);
@@ -298,11 +264,7 @@ mod tests {
     #[test]
     fn blackbody_matches_the_shared_references() {
         // shared/references/contemporary-bathroom-mitsuba/scene-mi3.xml: 3500 K -> 2172.67, 1239.45, 563.58
-        assert_rel(
-            blackbody_to_srgb(3500.0, 1.0),
-            [2172.67, 1239.45, 563.58],
-            5e-6,
-        );
+        assert_rel(blackbody_to_srgb(3500.0, 1.0), [2172.67, 1239.45, 563.58], 5e-6);
     }
 
     #[test]

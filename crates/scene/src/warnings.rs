@@ -56,9 +56,6 @@ mod tests {
         w.once("a", || "second a".into());
         w.once("a", || "third a".into());
         w.once("b", || "first b".into());
-        assert_eq!(
-            w.finish(),
-            vec!["first a (2 more like this)", "plain", "first b"]
-        );
+        assert_eq!(w.finish(), vec!["first a (2 more like this)", "plain", "first b"]);
     }
 }

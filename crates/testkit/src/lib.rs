@@ -126,12 +126,7 @@ pub fn chi_square(observed: &[f64], expected: &[f64]) -> ChiSquare {
     }
     let dof = dof.saturating_sub(1).max(1);
     let p_value = 1.0 - gamma_p(dof as f64 / 2.0, stat / 2.0);
-    ChiSquare {
-        statistic: stat,
-        degrees_of_freedom: dof,
-        p_value,
-        pooled_cells,
-    }
+    ChiSquare { statistic: stat, degrees_of_freedom: dof, p_value, pooled_cells }
 }
 
 /// The significance for one of `tests` χ² tests run together, Šidák-corrected so the whole

@@ -19,28 +19,16 @@ fn renders_the_default_scene_to_exr_png_and_stats() {
         "--stats",
         stats.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let img = Image::read(&exr).unwrap();
     assert_eq!((img.width, img.height), (48, 48));
     assert!(img.pixels.iter().all(|p| p.is_finite()));
-    assert!(
-        img.mean().min_element() > 0.01,
-        "the box is lit: mean {}",
-        img.mean()
-    );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert!(img.mean().min_element() > 0.01, "the box is lit: mean {}", img.mean());
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     assert_eq!(json["spp"], 4);
     assert!(json["rays"]["total"].as_u64().unwrap() > 48 * 48 * 4);
     for phase in ["load", "accel_build", "render"] {
-        assert!(
-            json["seconds"][phase].as_f64().is_some(),
-            "phase {phase} in {json}"
-        );
+        assert!(json["seconds"][phase].as_f64().is_some(), "phase {phase} in {json}");
     }
 
     let png = scratch("default.png");
@@ -54,20 +42,11 @@ fn renders_the_default_scene_to_exr_png_and_stats() {
         "-o",
         png.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::metadata(&png).unwrap().len() > 0);
 
     // The image compares with itself perfectly.
-    let out = parallax(&[
-        "compare",
-        exr.to_str().unwrap(),
-        exr.to_str().unwrap(),
-        "--json",
-    ]);
+    let out = parallax(&["compare", exr.to_str().unwrap(), exr.to_str().unwrap(), "--json"]);
     assert!(out.status.success());
     let c: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(c["rel_mse"], 0.0);
@@ -100,10 +79,7 @@ fn fails_with(args: &[&str], needle: &str) {
     let out = parallax(args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{args:?} should fail");
-    assert!(
-        err.contains(needle),
-        "{args:?}: expected '{needle}' in: {err}"
-    );
+    assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
     assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
 }
 
@@ -111,53 +87,20 @@ fn fails_with(args: &[&str], needle: &str) {
 fn bad_input_gives_clear_errors() {
     let scene = workspace_root().join("scenes/cornell-box.xml");
     let s = scene.to_str().unwrap();
+    fails_with(&["render", "/nonexistent/scene.xml"], "/nonexistent/scene.xml");
+    fails_with(&["render", s, "--set", "max_deph=3", "-o", scratch("x.exr").to_str().unwrap()], "max_deph");
     fails_with(
-        &["render", "/nonexistent/scene.xml"],
-        "/nonexistent/scene.xml",
-    );
-    fails_with(
-        &[
-            "render",
-            s,
-            "--set",
-            "max_deph=3",
-            "-o",
-            scratch("x.exr").to_str().unwrap(),
-        ],
-        "max_deph",
-    );
-    fails_with(
-        &[
-            "render",
-            s,
-            "--set",
-            "max_depth=abc",
-            "-o",
-            scratch("x.exr").to_str().unwrap(),
-        ],
+        &["render", s, "--set", "max_depth=abc", "-o", scratch("x.exr").to_str().unwrap()],
         "max_depth",
     );
+    fails_with(&["render", s, "-o", scratch("x.bmp").to_str().unwrap()], "unknown output format");
     fails_with(
-        &["render", s, "-o", scratch("x.bmp").to_str().unwrap()],
-        "unknown output format",
-    );
-    fails_with(
-        &[
-            "render",
-            s,
-            "--integrator",
-            "nope",
-            "-o",
-            scratch("x.exr").to_str().unwrap(),
-        ],
+        &["render", s, "--integrator", "nope", "-o", scratch("x.exr").to_str().unwrap()],
         "unknown integrator",
     );
     fails_with(&["render", s, "--spp", "0"], "--spp");
     let bad = scratch("bad.xml");
     std::fs::write(&bad, "<scene version=\"3.0.0\">\n  <shape type=\"rectangle\">\n    <float name=\"nonsense\" value=\"1\"/>\n  </shape>\n</scene>\n").unwrap();
     fails_with(&["render", bad.to_str().unwrap()], "bad.xml:3:");
-    fails_with(
-        &["compare", "/nonexistent/a.exr", "/nonexistent/b.exr"],
-        "/nonexistent/a.exr",
-    );
+    fails_with(&["compare", "/nonexistent/a.exr", "/nonexistent/b.exr"], "/nonexistent/a.exr");
 }

@@ -14,13 +14,8 @@ pub struct BruteForce {
 
 impl BruteForce {
     pub fn new(geometry: &Geometry) -> Self {
-        let triangles = (0..geometry.triangle_count() as u32)
-            .map(|i| geometry.vertices(i))
-            .collect();
-        BruteForce {
-            triangles,
-            centroids: super::centroids(geometry),
-        }
+        let triangles = (0..geometry.triangle_count() as u32).map(|i| geometry.vertices(i)).collect();
+        BruteForce { triangles, centroids: super::centroids(geometry) }
     }
 }
 
@@ -36,12 +31,7 @@ impl Accelerator for BruteForce {
         for (i, [a, b, c]) in self.triangles.iter().enumerate() {
             if let Some((t, b1, b2)) = shear.intersect(*a, *b, *c, ray.t_min, t_max) {
                 t_max = t;
-                best = Some(Hit {
-                    t,
-                    prim: i as u32,
-                    b1,
-                    b2,
-                });
+                best = Some(Hit { t, prim: i as u32, b1, b2 });
             }
         }
         best
@@ -49,9 +39,7 @@ impl Accelerator for BruteForce {
 
     fn occluded(&self, ray: &Ray) -> bool {
         let shear = RayShear::new(ray);
-        self.triangles
-            .iter()
-            .any(|[a, b, c]| shear.intersect(*a, *b, *c, ray.t_min, ray.t_max).is_some())
+        self.triangles.iter().any(|[a, b, c]| shear.intersect(*a, *b, *c, ray.t_min, ray.t_max).is_some())
     }
 
     fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>) {

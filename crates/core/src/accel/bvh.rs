@@ -57,30 +57,14 @@ impl ObvhsBvh {
             })
             .collect();
         let mut build_time = Duration::ZERO;
-        let bvh = obvhs::cwbvh::builder::build_cwbvh(
-            &boxes,
-            BvhBuildParams::medium_build(),
-            &mut build_time,
-        );
-        let triangles = bvh
-            .primitive_indices
-            .iter()
-            .map(|&i| geometry.vertices(i))
-            .collect();
+        let bvh = obvhs::cwbvh::builder::build_cwbvh(&boxes, BvhBuildParams::medium_build(), &mut build_time);
+        let triangles = bvh.primitive_indices.iter().map(|&i| geometry.vertices(i)).collect();
 
         let centroids = super::centroids(geometry);
-        let boxes: Vec<Aabb> = centroids
-            .iter()
-            .map(|&c| Aabb::from_point(c.into()))
-            .collect();
+        let boxes: Vec<Aabb> = centroids.iter().map(|&c| Aabb::from_point(c.into())).collect();
         let centroid_bvh =
             obvhs::bvh2::builder::build_bvh2(&boxes, BvhBuildParams::fast_build(), &mut build_time);
-        ObvhsBvh {
-            bvh,
-            triangles,
-            centroid_bvh,
-            centroids,
-        }
+        ObvhsBvh { bvh, triangles, centroid_bvh, centroids }
     }
 
     /// The traversal ray: origin moved back by `ORIGIN_SHIFT` (for unit directions; the
@@ -88,12 +72,7 @@ impl ObvhsBvh {
     fn to_obvhs(ray: &Ray) -> obvhs::ray::Ray {
         let o = ray.o - ray.d * ORIGIN_SHIFT;
         let d = Vec3A::from(ray.d) + Vec3A::ZERO;
-        obvhs::ray::Ray::new(
-            Vec3A::from(o),
-            d,
-            ray.t_min + ORIGIN_SHIFT,
-            ray.t_max + ORIGIN_SHIFT,
-        )
+        obvhs::ray::Ray::new(Vec3A::from(o), d, ray.t_min + ORIGIN_SHIFT, ray.t_max + ORIGIN_SHIFT)
     }
 }
 
@@ -110,19 +89,17 @@ impl Accelerator for ObvhsBvh {
         let mut hit = RayHit::none();
         let mut bary = (0.0f32, 0.0f32);
         let t_min = ray.t_min;
-        let found = self
-            .bvh
-            .ray_traverse(Self::to_obvhs(ray), &mut hit, |r, id| {
-                let [a, b, c] = self.triangles[id];
-                match shear.intersect(a, b, c, t_min, r.tmax - ORIGIN_SHIFT) {
-                    // Accept exactly when the traversal will (the shift can round).
-                    Some((t, b1, b2)) if t + ORIGIN_SHIFT < r.tmax => {
-                        bary = (b1, b2);
-                        t + ORIGIN_SHIFT
-                    }
-                    _ => f32::INFINITY,
+        let found = self.bvh.ray_traverse(Self::to_obvhs(ray), &mut hit, |r, id| {
+            let [a, b, c] = self.triangles[id];
+            match shear.intersect(a, b, c, t_min, r.tmax - ORIGIN_SHIFT) {
+                // Accept exactly when the traversal will (the shift can round).
+                Some((t, b1, b2)) if t + ORIGIN_SHIFT < r.tmax => {
+                    bary = (b1, b2);
+                    t + ORIGIN_SHIFT
                 }
-            });
+                _ => f32::INFINITY,
+            }
+        });
         // `bary` belongs to the last accepted candidate, which is the closest: traversal
         // only accepts a candidate nearer than every earlier one.
         found.then(|| Hit {
@@ -149,10 +126,8 @@ impl Accelerator for ObvhsBvh {
 
     fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>) {
         let r2 = radius * radius;
-        let query = Aabb::new(
-            Vec3A::from(center - Vec3::splat(radius)),
-            Vec3A::from(center + Vec3::splat(radius)),
-        );
+        let query =
+            Aabb::new(Vec3A::from(center - Vec3::splat(radius)), Vec3A::from(center + Vec3::splat(radius)));
         self.centroid_bvh.aabb_traverse(query, |bvh, node_index| {
             let node = &bvh.nodes[node_index as usize];
             for k in node.first_index..node.first_index + node.prim_count {

@@ -46,11 +46,6 @@ impl Diffuse {
         if pdf <= 0.0 {
             return None;
         }
-        Some(BsdfSample {
-            wi,
-            f: self.reflectance * FRAC_1_PI,
-            pdf,
-            is_delta: false,
-        })
+        Some(BsdfSample { wi, f: self.reflectance * FRAC_1_PI, pdf, is_delta: false })
     }
 }

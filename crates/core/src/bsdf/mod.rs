@@ -4,9 +4,10 @@
 //! arrived from the back.
 //!
 //! Convention: `eval` returns f(wo, wi) without the cosine; `sample` returns the sampled
-//! direction, f and its solid-angle pdf. A `Material` adds sidedness: a one-sided reflector
-//! (Mitsuba's default) is black seen from the back; a two-sided one (`twosided`) mirrors
-//! both directions to the front before asking its BSDF.
+//! direction, f and its solid-angle pdf. Every parameter here is a plain value: textures
+//! are resolved first (`material::Material::at`), and `SurfaceBsdf` adds sidedness: a
+//! one-sided reflector (Mitsuba's default) is black seen from the back; a two-sided one
+//! (`twosided`) mirrors both directions to the front before asking its BSDF.
 
 pub mod diffuse;
 
@@ -68,9 +69,9 @@ impl Bsdf {
     }
 }
 
-/// A BSDF together with the sides of the surface it scatters on.
+/// The BSDF at one surface point, with the sides it scatters on.
 #[derive(Clone, Debug)]
-pub struct Material {
+pub struct SurfaceBsdf {
     pub bsdf: Bsdf,
     pub two_sided: bool,
 }
@@ -80,7 +81,7 @@ fn flip_z(v: Vec3) -> Vec3 {
     Vec3::new(v.x, v.y, -v.z)
 }
 
-impl Material {
+impl SurfaceBsdf {
     /// Whether a query from `wo` must be mirrored to the front (Mitsuba's `twosided`).
     #[inline]
     fn mirrored(&self, wo: Vec3) -> bool {
@@ -108,10 +109,7 @@ impl Material {
     #[inline]
     pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
         if self.mirrored(wo) {
-            self.bsdf.sample(flip_z(wo), u).map(|s| BsdfSample {
-                wi: flip_z(s.wi),
-                ..s
-            })
+            self.bsdf.sample(flip_z(wo), u).map(|s| BsdfSample { wi: flip_z(s.wi), ..s })
         } else {
             self.bsdf.sample(wo, u)
         }

@@ -36,11 +36,7 @@ impl Geometry {
     #[inline]
     pub fn vertices(&self, prim: u32) -> [Vec3; 3] {
         let [a, b, c] = self.triangles[prim as usize];
-        [
-            self.positions[a as usize],
-            self.positions[b as usize],
-            self.positions[c as usize],
-        ]
+        [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
     }
 
     /// Appends a mesh, offsetting its indices; returns the range of new triangle indices.
@@ -58,20 +54,14 @@ impl Geometry {
         if normals.len() == positions.len() {
             self.normals.extend_from_slice(normals);
         } else {
-            self.normals
-                .extend(std::iter::repeat_n(Vec3::ZERO, positions.len()));
+            self.normals.extend(std::iter::repeat_n(Vec3::ZERO, positions.len()));
         }
         if uvs.len() == positions.len() {
             self.uvs.extend_from_slice(uvs);
         } else {
-            self.uvs
-                .extend(std::iter::repeat_n(Vec2::ZERO, positions.len()));
+            self.uvs.extend(std::iter::repeat_n(Vec2::ZERO, positions.len()));
         }
-        self.triangles.extend(
-            triangles
-                .iter()
-                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
-        );
+        self.triangles.extend(triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
         first..self.triangles.len() as u32
     }
 
@@ -104,14 +94,7 @@ impl Geometry {
             ns = -ns;
         }
         let uv = self.uvs[ia] * b0 + self.uvs[ib] * b1 + self.uvs[ic] * b2;
-        SurfaceHit {
-            p,
-            t,
-            ng,
-            ns,
-            uv,
-            prim,
-        }
+        SurfaceHit { p, t, ng, ns, uv, prim }
     }
 
     pub fn surface(&self, hit: &Hit) -> SurfaceHit {

@@ -16,21 +16,11 @@ pub struct Ray {
 
 impl Ray {
     pub fn new(o: Vec3, d: Vec3) -> Self {
-        Ray {
-            o,
-            d,
-            t_min: 0.0,
-            t_max: f32::INFINITY,
-        }
+        Ray { o, d, t_min: 0.0, t_max: f32::INFINITY }
     }
 
     pub fn segment(o: Vec3, d: Vec3, t_max: f32) -> Self {
-        Ray {
-            o,
-            d,
-            t_min: 0.0,
-            t_max,
-        }
+        Ray { o, d, t_min: 0.0, t_max }
     }
 
     #[inline]
@@ -74,10 +64,5 @@ pub fn shadow_segment(p: Vec3, ng: Vec3, target: Vec3, target_ng: Vec3) -> Ray {
     let end = offset_origin(target, target_ng, -dir0);
     let d = end - o;
     let dist = d.length();
-    Ray {
-        o,
-        d: d / dist,
-        t_min: 0.0,
-        t_max: dist * (1.0 - 1e-4),
-    }
+    Ray { o, d: d / dist, t_min: 0.0, t_max: dist * (1.0 - 1e-4) }
 }

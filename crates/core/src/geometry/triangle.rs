@@ -41,27 +41,12 @@ impl RayShear {
         if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
-        RayShear {
-            kx,
-            ky,
-            kz,
-            sx: d[kx] / d[kz],
-            sy: d[ky] / d[kz],
-            sz: 1.0 / d[kz],
-            origin: ray.o,
-        }
+        RayShear { kx, ky, kz, sx: d[kx] / d[kz], sy: d[ky] / d[kz], sz: 1.0 / d[kz], origin: ray.o }
     }
 
     /// `(t, b1, b2)` for a hit with `t_min < t < t_max`; barycentrics of v1 and v2.
     #[inline]
-    pub fn intersect(
-        &self,
-        v0: Vec3,
-        v1: Vec3,
-        v2: Vec3,
-        t_min: f32,
-        t_max: f32,
-    ) -> Option<(f32, f32, f32)> {
+    pub fn intersect(&self, v0: Vec3, v1: Vec3, v2: Vec3, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
         let a = v0 - self.origin;
         let b = v1 - self.origin;
         let c = v2 - self.origin;
@@ -78,8 +63,7 @@ impl RayShear {
         if u == 0.0 || v == 0.0 || w == 0.0 {
             // Edge case: redo the 2D edge functions in double precision so shared edges
             // are decided consistently.
-            let f =
-                |p: f32, q: f32, r: f32, s: f32| (p as f64 * q as f64 - r as f64 * s as f64) as f32;
+            let f = |p: f32, q: f32, r: f32, s: f32| (p as f64 * q as f64 - r as f64 * s as f64) as f32;
             u = f(cx, by, cy, bx);
             v = f(ax, cy, ay, cx);
             w = f(bx, ay, by, ax);
@@ -129,9 +113,7 @@ mod tests {
     #[test]
     fn misses_outside_and_outside_the_segment() {
         let (v0, v1, v2) = (Vec3::ZERO, Vec3::X, Vec3::Y);
-        assert!(
-            intersect_triangle(&Ray::new(Vec3::new(0.8, 0.8, 1.0), -Vec3::Z), v0, v1, v2).is_none()
-        );
+        assert!(intersect_triangle(&Ray::new(Vec3::new(0.8, 0.8, 1.0), -Vec3::Z), v0, v1, v2).is_none());
         let short = Ray::segment(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.5);
         assert!(intersect_triangle(&short, v0, v1, v2).is_none());
     }

@@ -15,15 +15,8 @@ fn channels_of(prefix: &str, image: &Image, names: [&str; 3]) -> [AnyChannel<Fla
             "G" | "Y" => 1,
             _ => 2,
         };
-        let name = if prefix.is_empty() {
-            n.to_string()
-        } else {
-            format!("{prefix}.{n}")
-        };
-        AnyChannel::new(
-            name.as_str(),
-            FlatSamples::F32(image.pixels.iter().map(|p| p[idx]).collect()),
-        )
+        let name = if prefix.is_empty() { n.to_string() } else { format!("{prefix}.{n}") };
+        AnyChannel::new(name.as_str(), FlatSamples::F32(image.pixels.iter().map(|p| p[idx]).collect()))
     })
 }
 
@@ -31,18 +24,9 @@ pub fn write(path: &Path, beauty: &Image, layers: &Layers<'_>) -> Result<(), Ima
     let mut list: Vec<AnyChannel<FlatSamples>> = channels_of("", beauty, ["R", "G", "B"]).into();
     for (name, img) in &layers.named {
         if img.width != beauty.width || img.height != beauty.height {
-            return Err(ImageError::SizeMismatch(
-                beauty.width,
-                beauty.height,
-                img.width,
-                img.height,
-            ));
+            return Err(ImageError::SizeMismatch(beauty.width, beauty.height, img.width, img.height));
         }
-        let axes = if *name == "normal" {
-            ["X", "Y", "Z"]
-        } else {
-            ["R", "G", "B"]
-        };
+        let axes = if *name == "normal" { ["X", "Y", "Z"] } else { ["R", "G", "B"] };
         list.extend(channels_of(name, img, axes));
     }
     let layer = exr::prelude::Layer::new(
@@ -52,24 +36,14 @@ pub fn write(path: &Path, beauty: &Image, layers: &Layers<'_>) -> Result<(), Ima
         AnyChannels::sort(SmallVec::from_vec(list)),
     );
     use exr::prelude::WritableImage;
-    exr::prelude::Image::from_layer(layer)
-        .write()
-        .to_file(path)
-        .map_err(|e| ImageError::io(path, e))
+    exr::prelude::Image::from_layer(layer).write().to_file(path).map_err(|e| ImageError::io(path, e))
 }
 
 pub fn read(path: &Path) -> Result<Image, ImageError> {
-    let image =
-        exr::prelude::read_first_flat_layer_from_file(path).map_err(|e| ImageError::io(path, e))?;
+    let image = exr::prelude::read_first_flat_layer_from_file(path).map_err(|e| ImageError::io(path, e))?;
     let layer = &image.layer_data;
     let (w, h) = (layer.size.0, layer.size.1);
-    let find = |name: &str| {
-        layer
-            .channel_data
-            .list
-            .iter()
-            .find(|c| c.name.to_string() == name)
-    };
+    let find = |name: &str| layer.channel_data.list.iter().find(|c| c.name.to_string() == name);
     let mut pixels = vec![Vec3::ZERO; w * h];
     for (k, name) in ["R", "G", "B"].iter().enumerate() {
         let ch = find(name).ok_or_else(|| ImageError::io(path, format!("no channel {name}")))?;

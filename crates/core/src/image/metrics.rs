@@ -24,9 +24,7 @@ pub struct Comparison {
 
 fn check_sizes(a: &Image, b: &Image) -> Result<(), ImageError> {
     if a.width != b.width || a.height != b.height {
-        return Err(ImageError::SizeMismatch(
-            a.width, a.height, b.width, b.height,
-        ));
+        return Err(ImageError::SizeMismatch(a.width, a.height, b.width, b.height));
     }
     Ok(())
 }
@@ -58,11 +56,7 @@ pub fn rel_mse(image: &Image, reference: &Image) -> Result<f64, ImageError> {
 /// relMSE of 4x-downsampled images over all but the worst 0.1% of blocks.
 pub fn robust_rel_mse(image: &Image, reference: &Image) -> Result<f64, ImageError> {
     check_sizes(image, reference)?;
-    let factor = if image.width >= 4 && image.height >= 4 {
-        4
-    } else {
-        1
-    };
+    let factor = if image.width >= 4 && image.height >= 4 { 4 } else { 1 };
     let mut per = rel_mse_per_pixel(&image.downsample(factor), &reference.downsample(factor))?;
     per.sort_by(|a, b| a.total_cmp(b));
     let keep = per.len() - per.len() / 1000;
@@ -108,8 +102,7 @@ pub fn error_map(image: &Image, reference: &Image) -> Result<Image, ImageError> 
     let pixels = per
         .iter()
         .map(|&e| {
-            let t = ((e.max(1e-12).log10() + 4.0) / 4.0).clamp(0.0, 1.0) as f32
-                * (stops.len() - 1) as f32;
+            let t = ((e.max(1e-12).log10() + 4.0) / 4.0).clamp(0.0, 1.0) as f32 * (stops.len() - 1) as f32;
             let i = (t.floor() as usize).min(stops.len() - 2);
             stops[i].lerp(stops[i + 1], t - i as f32)
         })
@@ -123,11 +116,7 @@ mod tests {
 
     #[test]
     fn identical_images_score_zero_and_ratio_one() {
-        let img = Image::from_pixels(
-            8,
-            8,
-            (0..64).map(|i| Vec3::splat(i as f32 / 64.0)).collect(),
-        );
+        let img = Image::from_pixels(8, 8, (0..64).map(|i| Vec3::splat(i as f32 / 64.0)).collect());
         let c = compare(&img, &img).unwrap();
         assert_eq!(c.rel_mse, 0.0);
         assert_eq!(c.rmse, 0.0);

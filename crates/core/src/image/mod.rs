@@ -31,33 +31,18 @@ pub enum ImageError {
 
 impl ImageError {
     pub(crate) fn io(path: &Path, message: impl ToString) -> Self {
-        ImageError::Io {
-            path: path.to_path_buf(),
-            message: message.to_string(),
-        }
+        ImageError::Io { path: path.to_path_buf(), message: message.to_string() }
     }
 }
 
 impl Image {
     pub fn new(width: u32, height: u32) -> Self {
-        Image {
-            width,
-            height,
-            pixels: vec![Vec3::ZERO; width as usize * height as usize],
-        }
+        Image { width, height, pixels: vec![Vec3::ZERO; width as usize * height as usize] }
     }
 
     pub fn from_pixels(width: u32, height: u32, pixels: Vec<Vec3>) -> Self {
-        assert_eq!(
-            pixels.len(),
-            width as usize * height as usize,
-            "pixel count must match the size"
-        );
-        Image {
-            width,
-            height,
-            pixels,
-        }
+        assert_eq!(pixels.len(), width as usize * height as usize, "pixel count must match the size");
+        Image { width, height, pixels }
     }
 
     #[inline]
@@ -66,15 +51,12 @@ impl Image {
     }
 
     pub fn mean(&self) -> Vec3 {
-        let sum = self.pixels.iter().fold([0.0f64; 3], |a, p| {
-            [a[0] + p.x as f64, a[1] + p.y as f64, a[2] + p.z as f64]
-        });
+        let sum = self
+            .pixels
+            .iter()
+            .fold([0.0f64; 3], |a, p| [a[0] + p.x as f64, a[1] + p.y as f64, a[2] + p.z as f64]);
         let n = self.pixels.len().max(1) as f64;
-        Vec3::new(
-            (sum[0] / n) as f32,
-            (sum[1] / n) as f32,
-            (sum[2] / n) as f32,
-        )
+        Vec3::new((sum[0] / n) as f32, (sum[1] / n) as f32, (sum[2] / n) as f32)
     }
 
     /// Box-downsamples by an integer factor (partial blocks at the edges are dropped).
@@ -101,9 +83,7 @@ impl Image {
         match extension(path).as_deref() {
             Some("exr") => exr_io::read(path),
             Some("pfm") => pfm::read(path),
-            _ => Err(ImageError::UnknownFormat {
-                path: path.to_path_buf(),
-            }),
+            _ => Err(ImageError::UnknownFormat { path: path.to_path_buf() }),
         }
     }
 }
@@ -119,16 +99,12 @@ pub fn write(path: &Path, beauty: &Image, layers: &Layers<'_>) -> Result<(), Ima
         Some("exr") => atomic_write(path, |tmp| exr_io::write(tmp, beauty, layers)),
         Some("pfm") => atomic_write(path, |tmp| pfm::write(tmp, beauty)),
         Some("png") => atomic_write(path, |tmp| png::write(tmp, beauty)),
-        _ => Err(ImageError::UnknownFormat {
-            path: path.to_path_buf(),
-        }),
+        _ => Err(ImageError::UnknownFormat { path: path.to_path_buf() }),
     }
 }
 
 fn extension(path: &Path) -> Option<String> {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
+    path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase())
 }
 
 /// Runs `write` on a temporary sibling of `path`, then renames it over `path`.
@@ -136,13 +112,8 @@ pub fn atomic_write(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), ImageError>,
 ) -> Result<(), ImageError> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| ImageError::io(path, "not a file path"))?;
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().ok_or_else(|| ImageError::io(path, "not a file path"))?;
     // Keep the extension last: some writers pick the format from it.
     let tmp = dir.join(format!(
         ".{}.{}.tmp.{}",
@@ -150,8 +121,7 @@ pub fn atomic_write(
         std::process::id(),
         extension(path).unwrap_or_default()
     ));
-    let result =
-        write(&tmp).and_then(|_| std::fs::rename(&tmp, path).map_err(|e| ImageError::io(path, e)));
+    let result = write(&tmp).and_then(|_| std::fs::rename(&tmp, path).map_err(|e| ImageError::io(path, e)));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }

@@ -7,11 +7,7 @@ use super::{Image, ImageError};
 
 #[inline]
 pub fn linear_to_srgb(v: f32) -> f32 {
-    let v = if v.is_finite() {
-        v.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
     if v <= 0.003_130_8 {
         12.92 * v
     } else {
@@ -30,7 +26,5 @@ pub fn to_rgb8(image: &Image) -> image::RgbImage {
 }
 
 pub fn write(path: &Path, image: &Image) -> Result<(), ImageError> {
-    to_rgb8(image)
-        .save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| ImageError::io(path, e))
+    to_rgb8(image).save_with_format(path, image::ImageFormat::Png).map_err(|e| ImageError::io(path, e))
 }

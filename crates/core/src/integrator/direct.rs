@@ -6,7 +6,7 @@
 use glam::Vec3;
 
 use super::TraceCounters;
-use crate::bsdf::Material;
+use crate::bsdf::SurfaceBsdf;
 use crate::geometry::ray::shadow_segment;
 use crate::math::Frame;
 use crate::sampling::warp::power_heuristic;
@@ -21,7 +21,7 @@ pub struct ShadingPoint<'a> {
     pub ng: Vec3,
     pub frame: Frame,
     pub wo_local: Vec3,
-    pub material: &'a Material,
+    pub bsdf: &'a SurfaceBsdf,
 }
 
 impl ShadingPoint<'_> {
@@ -44,20 +44,17 @@ pub fn estimate_direct(
 ) -> Color {
     let u_select = sampler.next_1d();
     let u_light = sampler.next_2d();
-    if scene.lights.is_empty() || !sp.material.bsdf.has_smooth_component() {
+    if scene.lights.is_empty() || !sp.bsdf.bsdf.has_smooth_component() {
         return Color::ZERO;
     }
-    let Some(ls) = scene
-        .lights
-        .sample(&scene.geometry, sp.p, u_select, u_light)
-    else {
+    let Some(ls) = scene.lights.sample(&scene.geometry, sp.p, u_select, u_light) else {
         return Color::ZERO;
     };
     let wi_local = sp.frame.to_local(ls.wi);
     if !sp.sides_agree(ls.wi, wi_local) {
         return Color::ZERO;
     }
-    let f = sp.material.eval(sp.wo_local, wi_local) * wi_local.z.abs();
+    let f = sp.bsdf.eval(sp.wo_local, wi_local) * wi_local.z.abs();
     if f == Color::ZERO {
         return Color::ZERO;
     }
@@ -65,7 +62,7 @@ pub fn estimate_direct(
     if scene.occluded(&shadow_segment(sp.p, sp.ng, ls.p, ls.n)) {
         return Color::ZERO;
     }
-    let bsdf_pdf = sp.material.pdf(sp.wo_local, wi_local);
+    let bsdf_pdf = sp.bsdf.pdf(sp.wo_local, wi_local);
     let weight = power_heuristic(ls.pdf, bsdf_pdf);
     f * ls.le * (weight / ls.pdf)
 }

@@ -55,12 +55,7 @@ pub const INTEGRATORS: &[&str] = &["path"];
 pub fn create(name: &str, params: &mut Params) -> Result<Box<dyn Integrator>, ParamError> {
     let integrator: Box<dyn Integrator> = match name {
         "path" => Box::new(path::PathIntegrator::from_params(params)?),
-        other => {
-            return Err(ParamError::UnknownIntegrator(
-                other.to_string(),
-                INTEGRATORS.join(", "),
-            ))
-        }
+        other => return Err(ParamError::UnknownIntegrator(other.to_string(), INTEGRATORS.join(", "))),
     };
     params.finish()?;
     Ok(integrator)

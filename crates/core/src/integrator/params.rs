@@ -42,26 +42,11 @@ impl ParamValue {
 #[derive(Debug, thiserror::Error)]
 pub enum ParamError {
     #[error("{origin}: unknown parameter '{name}' for integrator '{integrator}' (known: {known})")]
-    Unknown {
-        origin: String,
-        name: String,
-        integrator: String,
-        known: String,
-    },
+    Unknown { origin: String, name: String, integrator: String, known: String },
     #[error("{origin}: parameter '{name}' expects {expected}, got {got}")]
-    WrongType {
-        origin: String,
-        name: String,
-        expected: &'static str,
-        got: String,
-    },
+    WrongType { origin: String, name: String, expected: &'static str, got: String },
     #[error("{origin}: parameter '{name}' = {got}: {why}")]
-    OutOfRange {
-        origin: String,
-        name: String,
-        got: String,
-        why: String,
-    },
+    OutOfRange { origin: String, name: String, got: String, why: String },
     #[error("unknown integrator '{0}' (available: {1})")]
     UnknownIntegrator(String, String),
 }
@@ -114,10 +99,7 @@ impl Params {
     pub fn integer(&mut self, name: &'static str, default: i64) -> Result<i64, ParamError> {
         match self.lookup(name) {
             None => Ok(default),
-            Some(Entry {
-                value: ParamValue::Integer(v),
-                ..
-            }) => Ok(*v),
+            Some(Entry { value: ParamValue::Integer(v), .. }) => Ok(*v),
             Some(e) => Err(ParamError::WrongType {
                 origin: e.origin.clone(),
                 name: name.into(),
@@ -130,14 +112,8 @@ impl Params {
     pub fn float(&mut self, name: &'static str, default: f64) -> Result<f64, ParamError> {
         match self.lookup(name) {
             None => Ok(default),
-            Some(Entry {
-                value: ParamValue::Float(v),
-                ..
-            }) if v.is_finite() => Ok(*v),
-            Some(Entry {
-                value: ParamValue::Integer(v),
-                ..
-            }) => Ok(*v as f64),
+            Some(Entry { value: ParamValue::Float(v), .. }) if v.is_finite() => Ok(*v),
+            Some(Entry { value: ParamValue::Integer(v), .. }) => Ok(*v as f64),
             Some(e) => Err(ParamError::WrongType {
                 origin: e.origin.clone(),
                 name: name.into(),
@@ -150,10 +126,7 @@ impl Params {
     pub fn boolean(&mut self, name: &'static str, default: bool) -> Result<bool, ParamError> {
         match self.lookup(name) {
             None => Ok(default),
-            Some(Entry {
-                value: ParamValue::Boolean(v),
-                ..
-            }) => Ok(*v),
+            Some(Entry { value: ParamValue::Boolean(v), .. }) => Ok(*v),
             Some(e) => Err(ParamError::WrongType {
                 origin: e.origin.clone(),
                 name: name.into(),

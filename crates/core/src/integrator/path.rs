@@ -31,11 +31,7 @@ pub struct PathIntegrator {
 
 impl Default for PathIntegrator {
     fn default() -> Self {
-        PathIntegrator {
-            max_depth: -1,
-            rr_depth: 5,
-            hide_emitters: false,
-        }
+        PathIntegrator { max_depth: -1, rr_depth: 5, hide_emitters: false }
     }
 }
 
@@ -45,21 +41,14 @@ impl PathIntegrator {
         let d = Self::default();
         let max_depth = params.integer("max_depth", d.max_depth as i64)?;
         if max_depth < -1 || max_depth > i32::MAX as i64 {
-            return Err(params.out_of_range(
-                "max_depth",
-                "must be -1 (unbounded) or a non-negative depth",
-            ));
+            return Err(params.out_of_range("max_depth", "must be -1 (unbounded) or a non-negative depth"));
         }
         let rr_depth = params.integer("rr_depth", d.rr_depth as i64)?;
         if !(1..=u32::MAX as i64).contains(&rr_depth) {
             return Err(params.out_of_range("rr_depth", "must be at least 1"));
         }
         let hide_emitters = params.boolean("hide_emitters", d.hide_emitters)?;
-        Ok(PathIntegrator {
-            max_depth: max_depth as i32,
-            rr_depth: rr_depth as u32,
-            hide_emitters,
-        })
+        Ok(PathIntegrator { max_depth: max_depth as i32, rr_depth: rr_depth as u32, hide_emitters })
     }
 }
 
@@ -113,16 +102,15 @@ impl PixelEstimator for PathIntegrator {
                     } else if prev_delta {
                         radiance += throughput * le;
                     } else {
-                        let w =
-                            emission_mis_weight(scene, light_index, prev_p, prev_pdf, si.p, si.ng);
+                        let w = emission_mis_weight(scene, light_index, prev_p, prev_pdf, si.p, si.ng);
                         radiance += throughput * le * w;
                     }
                 }
             }
 
-            let material = scene.material(si.prim);
+            let bsdf = scene.material(si.prim).at(si.uv);
             if depth == 0 {
-                out.albedo = material.bsdf.albedo();
+                out.albedo = bsdf.bsdf.albedo();
                 out.normal = si.ns;
             }
             depth += 1;
@@ -131,13 +119,7 @@ impl PixelEstimator for PathIntegrator {
             }
             let frame = Frame::from_normal(si.ns);
             let wo_local = frame.to_local(wo);
-            let sp = ShadingPoint {
-                p: si.p,
-                ng: si.ng,
-                frame,
-                wo_local,
-                material,
-            };
+            let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
             if !sp.sides_agree(wo, wo_local) {
                 break;
             }
@@ -145,7 +127,7 @@ impl PixelEstimator for PathIntegrator {
             radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
 
             let u = sampler.next_2d();
-            let Some(bs) = material.sample(wo_local, u) else {
+            let Some(bs) = bsdf.sample(wo_local, u) else {
                 break;
             };
             let wi = frame.to_world(bs.wi);

@@ -50,14 +50,8 @@ pub struct LightSet {
 
 impl LightSet {
     pub fn new(lights: Vec<Light>, geometry: &Geometry) -> Self {
-        let weights: Vec<f32> = lights
-            .iter()
-            .map(|l| luminance(l.power(geometry)).max(0.0))
-            .collect();
-        LightSet {
-            selection: Distribution1D::new(&weights),
-            lights,
-        }
+        let weights: Vec<f32> = lights.iter().map(|l| luminance(l.power(geometry)).max(0.0)).collect();
+        LightSet { selection: Distribution1D::new(&weights), lights }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -69,13 +63,7 @@ impl LightSet {
     }
 
     /// Picks a light by power and samples a point on it as seen from `p`.
-    pub fn sample(
-        &self,
-        geometry: &Geometry,
-        p: Vec3,
-        u_select: f32,
-        u: Vec2,
-    ) -> Option<LightSample> {
+    pub fn sample(&self, geometry: &Geometry, p: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
         let (index, pmf, _) = self.selection.sample(u_select)?;
         let mut s = match &self.lights[index] {
             Light::Area(l) => l.sample(geometry, p, u)?,
@@ -86,14 +74,7 @@ impl LightSet {
 
     /// Solid-angle density with which `sample` would produce the point `p_light` (normal
     /// `n_light`) on light `light` from `p`.
-    pub fn pdf(
-        &self,
-        geometry: &Geometry,
-        light: usize,
-        p: Vec3,
-        p_light: Vec3,
-        n_light: Vec3,
-    ) -> f32 {
+    pub fn pdf(&self, geometry: &Geometry, light: usize, p: Vec3, p_light: Vec3, n_light: Vec3) -> f32 {
         let pmf = self.selection.pmf(light);
         if pmf == 0.0 {
             return 0.0;

@@ -30,12 +30,7 @@ pub struct RenderSettings {
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        RenderSettings {
-            spp: 16,
-            seed: 0,
-            tile_size: 16,
-            time_limit: None,
-        }
+        RenderSettings { spp: 16, seed: 0, tile_size: 16, time_limit: None }
     }
 }
 
@@ -96,12 +91,7 @@ fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
     let mut out = Vec::new();
     for y0 in (0..height).step_by(size as usize) {
         for x0 in (0..width).step_by(size as usize) {
-            out.push(Tile {
-                x0,
-                y0,
-                x1: (x0 + size).min(width),
-                y1: (y0 + size).min(height),
-            });
+            out.push(Tile { x0, y0, x1: (x0 + size).min(width), y1: (y0 + size).min(height) });
         }
     }
     out
@@ -138,11 +128,7 @@ pub fn render_tiles<E: PixelEstimator>(
     let mut counters = TraceCounters::default();
     let mut spp_done = 0;
     let mut stopped_early = false;
-    let out_of_time = || {
-        settings
-            .time_limit
-            .is_some_and(|limit| start.elapsed() >= limit)
-    };
+    let out_of_time = || settings.time_limit.is_some_and(|limit| start.elapsed() >= limit);
 
     progress.begin("render", width as u64 * height as u64 * settings.spp as u64);
     for wave in wave_sizes(settings.spp) {
@@ -157,8 +143,7 @@ pub fn render_tiles<E: PixelEstimator>(
                 if cancel.is_cancelled() || out_of_time() {
                     return None;
                 }
-                let mut sums =
-                    Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
+                let mut sums = Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
                 let mut tile_counters = TraceCounters::default();
                 for y in tile.y0..tile.y1 {
                     for x in tile.x0..tile.x1 {
@@ -167,11 +152,8 @@ pub fn render_tiles<E: PixelEstimator>(
                         for s in first_sample..first_sample + wave {
                             let mut sampler = Sampler::new(pixel_index, s as u64, settings.seed);
                             let jitter = sampler.next_2d();
-                            let ray = scene
-                                .camera
-                                .generate_ray(Vec2::new(x as f32, y as f32) + jitter);
-                            let sample =
-                                estimator.estimate(scene, ray, &mut sampler, &mut tile_counters);
+                            let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + jitter);
+                            let sample = estimator.estimate(scene, ray, &mut sampler, &mut tile_counters);
                             acc.add(&sanitize(sample));
                         }
                         sums.push(acc);

@@ -16,11 +16,7 @@ impl Distribution1D {
         let mut total = 0.0f64;
         let mut cdf = Vec::with_capacity(weights.len());
         for &w in weights {
-            let w = if w.is_finite() && w > 0.0 {
-                w as f64
-            } else {
-                0.0
-            };
+            let w = if w.is_finite() && w > 0.0 { w as f64 } else { 0.0 };
             total += w;
             cdf.push(total);
         }
@@ -29,13 +25,7 @@ impl Distribution1D {
         }
         let pmf = weights
             .iter()
-            .map(|&w| {
-                if w.is_finite() && w > 0.0 {
-                    (w as f64 / total) as f32
-                } else {
-                    0.0
-                }
-            })
+            .map(|&w| if w.is_finite() && w > 0.0 { (w as f64 / total) as f32 } else { 0.0 })
             .collect();
         let cdf = cdf.into_iter().map(|c| (c / total) as f32).collect();
         Distribution1D { cdf, pmf, total }
@@ -66,21 +56,14 @@ impl Distribution1D {
         if self.cdf.is_empty() {
             return None;
         }
-        let mut index = self
-            .cdf
-            .partition_point(|&c| c <= u)
-            .min(self.cdf.len() - 1);
+        let mut index = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
         // Skip zero-weight bins that rounding could land on.
         while self.pmf[index] == 0.0 && index + 1 < self.cdf.len() {
             index += 1;
         }
         let lo = if index == 0 { 0.0 } else { self.cdf[index - 1] };
         let width = self.cdf[index] - lo;
-        let u_rescaled = if width > 0.0 {
-            ((u - lo) / width).clamp(0.0, 0.999_999_94)
-        } else {
-            0.0
-        };
+        let u_rescaled = if width > 0.0 { ((u - lo) / width).clamp(0.0, 0.999_999_94) } else { 0.0 };
         Some((index, self.pmf[index], u_rescaled))
     }
 }

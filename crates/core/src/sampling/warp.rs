@@ -97,10 +97,7 @@ mod tests {
         for i in 0..64 {
             for j in 0..64 {
                 let u = Vec2::new((i as f32 + 0.5) / 64.0, (j as f32 + 0.5) / 64.0);
-                for w in [
-                    square_to_cosine_hemisphere(u),
-                    square_to_uniform_hemisphere(u),
-                ] {
+                for w in [square_to_cosine_hemisphere(u), square_to_uniform_hemisphere(u)] {
                     assert!((w.length() - 1.0).abs() < 1e-4);
                     assert!(w.z >= 0.0);
                 }

@@ -19,11 +19,7 @@ fn cluttered_geometry() -> Geometry {
     let mut tris = Vec::new();
     for i in 0..=n {
         for j in 0..=n {
-            pos.push(Vec3::new(
-                i as f32 / n as f32 * 10.0 - 5.0,
-                0.0,
-                j as f32 / n as f32 * 10.0 - 5.0,
-            ));
+            pos.push(Vec3::new(i as f32 / n as f32 * 10.0 - 5.0, 0.0, j as f32 / n as f32 * 10.0 - 5.0));
         }
     }
     for i in 0..n {
@@ -37,23 +33,13 @@ fn cluttered_geometry() -> Geometry {
     let mut s = Sampler::for_domain(7, 0, 1);
     for _ in 0..30 {
         let c = Vec3::new(s.next_1d() * 8.0 - 4.0, 0.0, s.next_1d() * 8.0 - 4.0);
-        let h = Vec3::new(
-            0.2 + s.next_1d() * 0.5,
-            0.2 + s.next_1d(),
-            0.2 + s.next_1d() * 0.5,
-        );
+        let h = Vec3::new(0.2 + s.next_1d() * 0.5, 0.2 + s.next_1d(), 0.2 + s.next_1d() * 0.5);
         let (p, t) = box_triangles(c - Vec3::new(h.x, 0.0, h.z), c + h, false);
         g.append(&p, &[], &[], &t);
     }
     for _ in 0..300 {
-        let c = Vec3::new(
-            s.next_1d() * 10.0 - 5.0,
-            0.5 + s.next_1d() * 3.0,
-            s.next_1d() * 10.0 - 5.0,
-        );
-        let p: Vec<Vec3> = (0..3)
-            .map(|_| c + square_to_uniform_sphere(s.next_2d()) * 0.4)
-            .collect();
+        let c = Vec3::new(s.next_1d() * 10.0 - 5.0, 0.5 + s.next_1d() * 3.0, s.next_1d() * 10.0 - 5.0);
+        let p: Vec<Vec3> = (0..3).map(|_| c + square_to_uniform_sphere(s.next_2d()) * 0.4).collect();
         g.append(&p, &[], &[], &[[0, 1, 2]]);
     }
     g
@@ -85,22 +71,10 @@ fn agree(
             }
             let _ = geometry;
         }
-        (a, b) => {
-            return Err(format!(
-                "{}: {:?} vs oracle {:?} for {:?}",
-                other.name(),
-                b,
-                a,
-                ray
-            ))
-        }
+        (a, b) => return Err(format!("{}: {:?} vs oracle {:?} for {:?}", other.name(), b, a, ray)),
     }
     if oracle.occluded(ray) != other.occluded(ray) {
-        return Err(format!(
-            "{}: occlusion disagrees for {:?}",
-            other.name(),
-            ray
-        ));
+        return Err(format!("{}: occlusion disagrees for {:?}", other.name(), ray));
     }
     Ok(())
 }
@@ -121,33 +95,15 @@ fn random_rays_agree_with_the_oracle() {
         let mut failures = Vec::new();
         for i in 0..3000 {
             let mut s = Sampler::for_domain(1, i, 2);
-            let o = Vec3::new(
-                s.next_1d() * 12.0 - 6.0,
-                s.next_1d() * 4.0 + 0.01,
-                s.next_1d() * 12.0 - 6.0,
-            );
+            let o = Vec3::new(s.next_1d() * 12.0 - 6.0, s.next_1d() * 4.0 + 0.01, s.next_1d() * 12.0 - 6.0);
             let d = square_to_uniform_sphere(s.next_2d());
-            let t_max = if i % 3 == 0 {
-                s.next_1d() * 5.0
-            } else {
-                f32::INFINITY
-            };
-            let ray = Ray {
-                o,
-                d,
-                t_min: 0.0,
-                t_max,
-            };
+            let t_max = if i % 3 == 0 { s.next_1d() * 5.0 } else { f32::INFINITY };
+            let ray = Ray { o, d, t_min: 0.0, t_max };
             if let Err(e) = agree(oracle.as_ref(), backend.as_ref(), &g, &ray) {
                 failures.push(e);
             }
         }
-        assert!(
-            failures.is_empty(),
-            "{} disagreements, first: {}",
-            failures.len(),
-            failures[0]
-        );
+        assert!(failures.is_empty(), "{} disagreements, first: {}", failures.len(), failures[0]);
     }
 }
 
@@ -163,32 +119,17 @@ fn contact_rays_just_above_the_floor_find_near_hits() {
             let o = Vec3::new(s.next_1d() * 8.0 - 4.0, 1e-4, s.next_1d() * 8.0 - 4.0);
             let phi = s.next_1d() * std::f32::consts::TAU;
             let d = Vec3::new(phi.cos(), -0.001 + 0.05 * s.next_1d(), phi.sin()).normalize();
-            let ray = Ray {
-                o,
-                d,
-                t_min: 0.0,
-                t_max: f32::INFINITY,
-            };
+            let ray = Ray { o, d, t_min: 0.0, t_max: f32::INFINITY };
             if let Err(e) = agree(oracle.as_ref(), backend.as_ref(), &g, &ray) {
                 failures.push(e);
             }
             // And straight down onto the floor from a hair above.
-            let down = Ray {
-                o: Vec3::new(o.x, 8e-5, o.z),
-                d: -Vec3::Y,
-                t_min: 0.0,
-                t_max: f32::INFINITY,
-            };
+            let down = Ray { o: Vec3::new(o.x, 8e-5, o.z), d: -Vec3::Y, t_min: 0.0, t_max: f32::INFINITY };
             if let Err(e) = agree(oracle.as_ref(), backend.as_ref(), &g, &down) {
                 failures.push(e);
             }
         }
-        assert!(
-            failures.is_empty(),
-            "{} disagreements, first: {}",
-            failures.len(),
-            failures[0]
-        );
+        assert!(failures.is_empty(), "{} disagreements, first: {}", failures.len(), failures[0]);
     }
 }
 
@@ -199,11 +140,7 @@ fn radius_query_matches_the_oracle() {
     for backend in backends(&g) {
         for i in 0..200 {
             let mut s = Sampler::for_domain(3, i, 4);
-            let c = Vec3::new(
-                s.next_1d() * 10.0 - 5.0,
-                s.next_1d() * 2.0,
-                s.next_1d() * 10.0 - 5.0,
-            );
+            let c = Vec3::new(s.next_1d() * 10.0 - 5.0, s.next_1d() * 2.0, s.next_1d() * 10.0 - 5.0);
             let r = s.next_1d() * 1.5;
             let (mut a, mut b) = (Vec::new(), Vec::new());
             oracle.triangles_within(c, r, &mut a);

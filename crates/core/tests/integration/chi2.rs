@@ -106,16 +106,9 @@ fn uniform_sphere_and_hemisphere_warps() {
 
 #[test]
 fn diffuse_bsdf_sampling_matches_its_pdf() {
-    let bsdf = Bsdf::Diffuse(Diffuse {
-        reflectance: Color::splat(0.8),
-    });
+    let bsdf = Bsdf::Diffuse(Diffuse { reflectance: Color::splat(0.8) });
     let wo = Vec3::new(0.3, -0.2, 0.9).normalize();
-    run(
-        "diffuse",
-        8,
-        |s| bsdf.sample(wo, s.next_2d()).map(|b| b.wi),
-        |w| bsdf.pdf(wo, w) as f64,
-    );
+    run("diffuse", 8, |s| bsdf.sample(wo, s.next_2d()).map(|b| b.wi), |w| bsdf.pdf(wo, w) as f64);
 }
 
 #[test]
@@ -123,26 +116,12 @@ fn triangle_light_sampling_matches_its_solid_angle_pdf() {
     // A tilted triangle light seen from the origin; the pdf of a direction is that of the
     // point the direction hits (zero if it misses the light).
     let mut geometry = Geometry::default();
-    let verts = [
-        Vec3::new(-0.8, -0.3, 0.6),
-        Vec3::new(0.9, -0.5, 0.8),
-        Vec3::new(0.1, 0.9, 0.4),
-    ];
+    let verts = [Vec3::new(-0.8, -0.3, 0.6), Vec3::new(0.9, -0.5, 0.8), Vec3::new(0.1, 0.9, 0.4)];
     let (a, b, c) = (verts[0], verts[1], verts[2]);
     // Wind so the front faces the origin.
-    let tri = if (b - a).cross(c - a).dot(-a) > 0.0 {
-        [0, 1, 2]
-    } else {
-        [0, 2, 1]
-    };
+    let tri = if (b - a).cross(c - a).dot(-a) > 0.0 { [0, 1, 2] } else { [0, 2, 1] };
     geometry.append(&verts, &[], &[], &[tri]);
-    let lights = LightSet::new(
-        vec![Light::Area(AreaLight {
-            prim: 0,
-            radiance: Color::ONE,
-        })],
-        &geometry,
-    );
+    let lights = LightSet::new(vec![Light::Area(AreaLight { prim: 0, radiance: Color::ONE })], &geometry);
     let p = Vec3::ZERO;
     let n_light = geometry.face_normal(0);
     run(
@@ -150,9 +129,7 @@ fn triangle_light_sampling_matches_its_solid_angle_pdf() {
         48,
         |s| {
             let u_sel = s.next_1d();
-            lights
-                .sample(&geometry, p, u_sel, s.next_2d())
-                .map(|ls| ls.wi)
+            lights.sample(&geometry, p, u_sel, s.next_2d()).map(|ls| ls.wi)
         },
         |w| match intersect_triangle(&Ray::new(p, w), a, b, c) {
             Some((t, _, _)) => lights.pdf(&geometry, 0, p, p + w * t, n_light) as f64,

@@ -1,15 +1,14 @@
 //! Scenes built in code for the tests.
 
 use parallax_core::accel::AccelKind;
-use parallax_core::bsdf::{Bsdf, Diffuse, Material};
 use parallax_core::camera::{Camera, FovAxis};
+use parallax_core::material::Material;
 use parallax_core::scene::{MeshInput, Scene, SceneBuilder};
 use parallax_core::{Color, Mat4, Vec3};
 
 /// The 12 triangles of the box [lo, hi], wound so normals face inward (or outward).
 pub fn box_triangles(lo: Vec3, hi: Vec3, inward: bool) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let p =
-        |x: usize, y: usize, z: usize| Vec3::new([lo.x, hi.x][x], [lo.y, hi.y][y], [lo.z, hi.z][z]);
+    let p = |x: usize, y: usize, z: usize| Vec3::new([lo.x, hi.x][x], [lo.y, hi.y][y], [lo.z, hi.z][z]);
     let mut positions = Vec::new();
     let mut tris = Vec::new();
     // Each face as 4 corners counter-clockwise seen from outside.
@@ -39,21 +38,11 @@ pub fn look_at(origin: Vec3, target: Vec3, up: Vec3) -> Mat4 {
     let forward = (target - origin).normalize();
     let left = up.cross(forward).normalize();
     let up = forward.cross(left);
-    Mat4::from_cols(
-        left.extend(0.0),
-        up.extend(0.0),
-        forward.extend(0.0),
-        origin.extend(1.0),
-    )
+    Mat4::from_cols(left.extend(0.0), up.extend(0.0), forward.extend(0.0), origin.extend(1.0))
 }
 
 pub fn diffuse(rho: f32) -> Material {
-    Material {
-        bsdf: Bsdf::Diffuse(Diffuse {
-            reflectance: Color::splat(rho),
-        }),
-        two_sided: false,
-    }
+    Material::diffuse(Color::splat(rho))
 }
 
 /// A closed box whose inside walls all have albedo `rho` and emit `le`: the radiance is
@@ -89,18 +78,8 @@ pub fn furnace_box(rho: f32, le: f32, width: u32, height: u32, accel: AccelKind)
 pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
     let mut b = SceneBuilder::new();
     let white = b.add_material(diffuse(0.75));
-    let red = b.add_material(Material {
-        bsdf: Bsdf::Diffuse(Diffuse {
-            reflectance: Color::new(0.6, 0.05, 0.05),
-        }),
-        two_sided: false,
-    });
-    let green = b.add_material(Material {
-        bsdf: Bsdf::Diffuse(Diffuse {
-            reflectance: Color::new(0.1, 0.5, 0.1),
-        }),
-        two_sided: false,
-    });
+    let red = b.add_material(Material::diffuse(Color::new(0.6, 0.05, 0.05)));
+    let green = b.add_material(Material::diffuse(Color::new(0.1, 0.5, 0.1)));
     let (pos, tris) = box_triangles(Vec3::ZERO, Vec3::ONE, true);
     // Faces 0 (-x) red, 1 (+x) green, the rest white; the front (-z) is left open.
     for (k, mat) in [(0, red), (1, green), (2, white), (3, white), (5, white)] {

@@ -112,49 +112,27 @@ pub(crate) fn validate(mesh: &MeshDesc) -> Result<(), String> {
         return Err(format!("too many vertices ({n})"));
     }
     if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
-        return Err(format!(
-            "vertex {} has a non-finite position {:?}",
-            i + 1,
-            mesh.positions[i]
-        ));
+        return Err(format!("vertex {} has a non-finite position {:?}", i + 1, mesh.positions[i]));
     }
     if !mesh.normals.is_empty() {
         if mesh.normals.len() != n {
             return Err(format!("{} normals for {n} vertices", mesh.normals.len()));
         }
         if let Some(i) = mesh.normals.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "vertex {} has a non-finite normal {:?}",
-                i + 1,
-                mesh.normals[i]
-            ));
+            return Err(format!("vertex {} has a non-finite normal {:?}", i + 1, mesh.normals[i]));
         }
     }
     if !mesh.uvs.is_empty() {
         if mesh.uvs.len() != n {
-            return Err(format!(
-                "{} texture coordinates for {n} vertices",
-                mesh.uvs.len()
-            ));
+            return Err(format!("{} texture coordinates for {n} vertices", mesh.uvs.len()));
         }
         if let Some(i) = mesh.uvs.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "vertex {} has non-finite texture coordinates {:?}",
-                i + 1,
-                mesh.uvs[i]
-            ));
+            return Err(format!("vertex {} has non-finite texture coordinates {:?}", i + 1, mesh.uvs[i]));
         }
     }
-    if let Some((t, tri)) = mesh
-        .indices
-        .iter()
-        .enumerate()
-        .find(|(_, t)| t.iter().any(|&i| i as usize >= n))
+    if let Some((t, tri)) = mesh.indices.iter().enumerate().find(|(_, t)| t.iter().any(|&i| i as usize >= n))
     {
-        return Err(format!(
-            "triangle {} has a vertex index out of range {tri:?} ({n} vertices)",
-            t + 1
-        ));
+        return Err(format!("triangle {} has a vertex index out of range {tri:?} ({n} vertices)", t + 1));
     }
     Ok(())
 }
@@ -176,8 +154,8 @@ mod tests {
     #[test]
     fn transform_moves_points_and_normals() {
         let mut m = tri();
-        let t = DMat4::from_translation(DVec3::new(1.0, 2.0, 3.0))
-            * DMat4::from_scale(DVec3::new(2.0, 1.0, 1.0));
+        let t =
+            DMat4::from_translation(DVec3::new(1.0, 2.0, 3.0)) * DMat4::from_scale(DVec3::new(2.0, 1.0, 1.0));
         transform(&mut m, &t).unwrap();
         assert_eq!(m.positions[1], Vec3::new(3.0, 2.0, 3.0));
         assert!((m.normals[0] - Vec3::Z).length() < 1e-6);
@@ -236,10 +214,7 @@ mod tests {
             [0.63372, -0.44361, 0.63372],
         ];
         for (got, want) in m.normals.iter().zip(want) {
-            assert!(
-                (*got - Vec3::from_array(want)).length() < 3e-5,
-                "{got:?} vs {want:?}"
-            );
+            assert!((*got - Vec3::from_array(want)).length() < 3e-5, "{got:?} vs {want:?}");
         }
     }
 }

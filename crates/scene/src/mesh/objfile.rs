@@ -57,14 +57,9 @@ impl ObjFile {
     /// All models as one mesh (Mitsuba's `obj` shape ignores groups and materials).
     pub fn merged(&self) -> MeshDesc {
         let mut out = MeshDesc::default();
-        let all_normals = self
-            .models
-            .iter()
-            .all(|m| !m.mesh.normals.is_empty() || m.mesh.positions.is_empty());
-        let all_uvs = self
-            .models
-            .iter()
-            .all(|m| !m.mesh.uvs.is_empty() || m.mesh.positions.is_empty());
+        let all_normals =
+            self.models.iter().all(|m| !m.mesh.normals.is_empty() || m.mesh.positions.is_empty());
+        let all_uvs = self.models.iter().all(|m| !m.mesh.uvs.is_empty() || m.mesh.positions.is_empty());
         for m in &self.models {
             let base = out.positions.len() as u32;
             out.positions.extend_from_slice(&m.mesh.positions);
@@ -75,12 +70,7 @@ impl ObjFile {
                 out.uvs.extend_from_slice(&m.mesh.uvs);
             }
             // Saturating: an absurd vertex count turns into an index error in `validate`.
-            out.indices.extend(
-                m.mesh
-                    .indices
-                    .iter()
-                    .map(|t| t.map(|i| i.saturating_add(base))),
-            );
+            out.indices.extend(m.mesh.indices.iter().map(|t| t.map(|i| i.saturating_add(base))));
         }
         out
     }
@@ -122,18 +112,10 @@ fn check_faces(text: &str) -> Result<Vec<String>, String> {
                 let mut n = 0;
                 for word in words.take_while(|w| !w.starts_with('#')) {
                     let v: f32 = word.parse().map_err(|_| {
-                        format!(
-                            "line {}: '{word}' is not a number (in a {} line)",
-                            number + 1,
-                            WHAT[k]
-                        )
+                        format!("line {}: '{word}' is not a number (in a {} line)", number + 1, WHAT[k])
                     })?;
                     if !v.is_finite() {
-                        return Err(format!(
-                            "line {}: non-finite {} value '{word}'",
-                            number + 1,
-                            WHAT[k]
-                        ));
+                        return Err(format!("line {}: non-finite {} value '{word}'", number + 1, WHAT[k]));
                     }
                     n += 1;
                 }
@@ -203,23 +185,13 @@ fn sanitize_mtl(text: &str) -> Result<String, String> {
         let words: Vec<&str> = line.split_whitespace().collect();
         let is_colour = matches!(words.first(), Some(&("Ka" | "Kd" | "Ks" | "Ke")));
         if is_colour {
-            let values: Vec<&str> = words[1..]
-                .iter()
-                .take_while(|w| !w.starts_with('#'))
-                .copied()
-                .collect();
+            let values: Vec<&str> = words[1..].iter().take_while(|w| !w.starts_with('#')).copied().collect();
             match values.len() {
                 1 => {
                     out.push_str(&format!("{} {v} {v} {v}\n", words[0], v = values[0]));
                     continue;
                 }
-                0 | 2 => {
-                    return Err(format!(
-                        "line {}: '{}' needs 1 or 3 values",
-                        number + 1,
-                        words[0]
-                    ))
-                }
+                0 | 2 => return Err(format!("line {}: '{}' needs 1 or 3 values", number + 1, words[0])),
                 _ => {}
             }
         }
@@ -253,12 +225,8 @@ pub(crate) fn parse_obj(text: &str, load_mtl: &dyn Fn(&str) -> MtlText) -> Resul
             },
         }
     };
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
+    let options =
+        tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let (models, materials) = tobj::load_obj_buf(&mut Cursor::new(text), &options, loader)
         .map_err(|e| format!("malformed OBJ: {e}"))?;
     let materials = materials.unwrap_or_default();
@@ -278,21 +246,9 @@ pub(crate) fn parse_obj(text: &str, load_mtl: &dyn Fn(&str) -> MtlText) -> Resul
             return Err("malformed OBJ: inconsistent vertex data".into());
         }
         let n = m.positions.len() / 3;
-        let positions: Vec<Vec3> = m
-            .positions
-            .chunks_exact(3)
-            .map(|c| Vec3::new(c[0], c[1], c[2]))
-            .collect();
-        let mut normals: Vec<Vec3> = m
-            .normals
-            .chunks_exact(3)
-            .map(|c| Vec3::new(c[0], c[1], c[2]))
-            .collect();
-        let mut uvs: Vec<Vec2> = m
-            .texcoords
-            .chunks_exact(2)
-            .map(|c| Vec2::new(c[0], c[1]))
-            .collect();
+        let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+        let mut normals: Vec<Vec3> = m.normals.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+        let mut uvs: Vec<Vec2> = m.texcoords.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect();
         if !normals.is_empty() && normals.len() != n {
             normals.clear();
             out.dropped_partial_normals = true;
@@ -301,22 +257,13 @@ pub(crate) fn parse_obj(text: &str, load_mtl: &dyn Fn(&str) -> MtlText) -> Resul
             uvs.clear();
             out.dropped_partial_uvs = true;
         }
-        let indices: Vec<[u32; 3]> = m
-            .indices
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect();
+        let indices: Vec<[u32; 3]> = m.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         if indices.iter().flatten().any(|&i| i as usize >= n) {
             return Err("malformed OBJ: face index out of range".into());
         }
         out.models.push(ObjModel {
             name: model.name,
-            mesh: MeshDesc {
-                positions,
-                normals,
-                uvs,
-                indices,
-            },
+            mesh: MeshDesc { positions, normals, uvs, indices },
             material: m.material_id,
         });
     }

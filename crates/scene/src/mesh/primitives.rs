@@ -26,12 +26,7 @@ pub(crate) fn rectangle() -> MeshDesc {
             Vec3::new(-1.0, 1.0, 0.0),
         ],
         normals: Vec::new(),
-        uvs: vec![
-            Vec2::new(0.0, 0.0),
-            Vec2::new(1.0, 0.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(0.0, 1.0),
-        ],
+        uvs: vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)],
         indices: vec![[0, 1, 2], [0, 2, 3]],
     }
 }
@@ -50,15 +45,9 @@ pub(crate) fn cube() -> MeshDesc {
     const FACE_UVS: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
     let positions = CORNERS.iter().map(|c| Vec3::from_array(*c)).collect();
     let uvs = (0..24).map(|i| Vec2::from_array(FACE_UVS[i % 4])).collect();
-    let indices = (0..6u32)
-        .flat_map(|f| [[4 * f, 4 * f + 1, 4 * f + 2], [4 * f + 3, 4 * f, 4 * f + 2]])
-        .collect();
-    MeshDesc {
-        positions,
-        normals: Vec::new(),
-        uvs,
-        indices,
-    }
+    let indices =
+        (0..6u32).flat_map(|f| [[4 * f, 4 * f + 1, 4 * f + 2], [4 * f + 3, 4 * f, 4 * f + 2]]).collect();
+    MeshDesc { positions, normals: Vec::new(), uvs, indices }
 }
 
 #[cfg(test)]
@@ -99,10 +88,7 @@ mod tests {
             let v = tri_positions(&m, &m.indices[t]).unwrap();
             let centre = ((v[0] + v[1] + v[2]) / 3.0).as_vec3();
             // Outward: the normal is the axis the face lies on, pointing away from the centre.
-            assert!(
-                n.dot(centre) > 0.3,
-                "triangle {t}: normal {n:?} at {centre:?}"
-            );
+            assert!(n.dot(centre) > 0.3, "triangle {t}: normal {n:?} at {centre:?}");
             assert!((n.abs().max_element() - 1.0).abs() < 1e-6);
             seen.push(n);
         }

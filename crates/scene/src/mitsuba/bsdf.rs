@@ -30,12 +30,7 @@ use crate::spectrum::ColorRole;
 const MAX_NESTING: usize = 16;
 
 /// The material index for `obj`, building it the first time.
-pub(crate) fn material_for(
-    obj: &Object,
-    ids: &Ids,
-    cx: &mut Ctx,
-    depth: usize,
-) -> Result<usize, SceneError> {
+pub(crate) fn material_for(obj: &Object, ids: &Ids, cx: &mut Ctx, depth: usize) -> Result<usize, SceneError> {
     if let Some(&m) = cx.material_of.get(&obj.index) {
         return Ok(m);
     }
@@ -49,25 +44,15 @@ pub(crate) fn material_for(
 fn grey(obj: &Object, two_sided: bool) -> MaterialDesc {
     MaterialDesc {
         name: obj.id.clone(),
-        kind: MaterialKind::Diffuse {
-            reflectance: DVec3::splat(0.5).as_vec3(),
-        },
+        kind: MaterialKind::Diffuse { reflectance: DVec3::splat(0.5).as_vec3() },
         two_sided,
         loc: obj.loc.clone(),
     }
 }
 
-fn build_material(
-    obj: &Object,
-    ids: &Ids,
-    cx: &mut Ctx,
-    depth: usize,
-) -> Result<MaterialDesc, SceneError> {
+fn build_material(obj: &Object, ids: &Ids, cx: &mut Ctx, depth: usize) -> Result<MaterialDesc, SceneError> {
     if depth > MAX_NESTING {
-        return Err(SceneError::at(
-            &obj.loc,
-            "BSDFs nested too deep (a <ref> cycle?)",
-        ));
+        return Err(SceneError::at(&obj.loc, "BSDFs nested too deep (a <ref> cycle?)"));
     }
     match obj.plugin.as_str() {
         "diffuse" => {
@@ -92,9 +77,7 @@ fn build_material(
             p.finish(cx)?;
             Ok(MaterialDesc {
                 name: obj.id.clone(),
-                kind: MaterialKind::Diffuse {
-                    reflectance: reflectance.as_vec3(),
-                },
+                kind: MaterialKind::Diffuse { reflectance: reflectance.as_vec3() },
                 two_sided: false,
                 loc: obj.loc.clone(),
             })
@@ -103,19 +86,13 @@ fn build_material(
             let mut p = Params::new(obj, ids);
             let inner = p.objects(Category::Bsdf)?;
             let Some(first) = inner.first() else {
-                return Err(SceneError::at(
-                    &obj.loc,
-                    "twosided needs a nested <bsdf> (or a <ref> to one)",
-                ));
+                return Err(SceneError::at(&obj.loc, "twosided needs a nested <bsdf> (or a <ref> to one)"));
             };
             if let Some(second) = inner.get(1) {
                 cx.unsupported(
                     second.loc,
                     "twosided-two-bsdfs",
-                    || {
-                        "a twosided BSDF with different front and back BSDFs is not supported"
-                            .into()
-                    },
+                    || "a twosided BSDF with different front and back BSDFs is not supported".into(),
                     "the front BSDF is used on both sides",
                 )?;
             }
@@ -133,12 +110,7 @@ fn build_material(
             cx.unsupported(
                 &obj.loc,
                 &format!("bsdf:{other}"),
-                || {
-                    format!(
-                        "unsupported BSDF {} (Parallax supports diffuse and twosided)",
-                        obj.describe()
-                    )
-                },
+                || format!("unsupported BSDF {} (Parallax supports diffuse and twosided)", obj.describe()),
                 "it is rendered as diffuse 0.5 grey",
             )?;
             Ok(grey(obj, false))

@@ -57,30 +57,21 @@ impl Ctx<'_> {
         fallback: &str,
     ) -> Result<(), SceneError> {
         if !self.options.allow_unsupported {
-            return Err(SceneError::at(
-                loc,
-                format!("{}; with --allow-unsupported {fallback}", message()),
-            ));
+            return Err(SceneError::at(loc, format!("{}; with --allow-unsupported {fallback}", message())));
         }
-        self.warnings
-            .once(kind, || format!("{loc}: {}; {fallback}", message()));
+        self.warnings.once(kind, || format!("{loc}: {}; {fallback}", message()));
         Ok(())
     }
 }
 
 /// The object a scene-level child stands for.
-fn resolve<'a>(
-    child: &'a Child,
-    ids: &'a Ids<'a>,
-) -> Result<(&'a Object, &'a SourceLoc), SceneError> {
+fn resolve<'a>(child: &'a Child, ids: &'a Ids<'a>) -> Result<(&'a Object, &'a SourceLoc), SceneError> {
     match child {
         Child::Object(o) => Ok((o, &o.loc)),
-        Child::Ref(r) => ids.get(&r.id).map(|o| (*o, &r.loc)).ok_or_else(|| {
-            SceneError::at(
-                &r.loc,
-                format!("<ref id=\"{}\">: no object has this id", r.id),
-            )
-        }),
+        Child::Ref(r) => ids
+            .get(&r.id)
+            .map(|o| (*o, &r.loc))
+            .ok_or_else(|| SceneError::at(&r.loc, format!("<ref id=\"{}\">: no object has this id", r.id))),
     }
 }
 
@@ -109,10 +100,7 @@ pub(crate) fn build(
                 if let Some(first) = &integrator {
                     return Err(SceneError::at(
                         loc,
-                        format!(
-                            "a scene has one <integrator> (the first is at {})",
-                            first.loc
-                        ),
+                        format!("a scene has one <integrator> (the first is at {})", first.loc),
                     ));
                 }
                 integrator = Some(build_integrator(obj, ids, cx)?);
@@ -147,7 +135,12 @@ pub(crate) fn build(
                 cx.unsupported(
                     loc,
                     &format!("emitter:{}", obj.plugin),
-                    || format!("unsupported emitter {} (Parallax supports area emitters inside shapes)", obj.describe()),
+                    || {
+                        format!(
+                            "unsupported emitter {} (Parallax supports area emitters inside shapes)",
+                            obj.describe()
+                        )
+                    },
                     "the emitter is skipped",
                 )?;
             }
@@ -161,12 +154,7 @@ pub(crate) fn build(
                 cx.unsupported(
                     loc,
                     &format!("{}:{}", obj.category.tag(), obj.plugin),
-                    || {
-                        format!(
-                            "unsupported {} (participating media are not supported)",
-                            obj.describe()
-                        )
-                    },
+                    || format!("unsupported {} (participating media are not supported)", obj.describe()),
                     "it is skipped",
                 )?;
             }
@@ -181,9 +169,7 @@ pub(crate) fn build(
     if !cx.missing.is_empty() {
         let n = cx.missing.len();
         let list = cx.missing.join(", ");
-        cx.warnings.push(format!(
-            "skipped {n} shape(s) whose mesh file is missing: {list}"
-        ));
+        cx.warnings.push(format!("skipped {n} shape(s) whose mesh file is missing: {list}"));
     }
     let warnings = std::mem::take(&mut cx.warnings).finish();
     Ok(SceneDescription {
@@ -227,9 +213,5 @@ fn build_integrator(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<IntegratorD
         params.push((prop.name.clone(), value, prop.loc.clone()));
     }
     p.finish(cx)?;
-    Ok(IntegratorDesc {
-        kind: obj.plugin.clone(),
-        params,
-        loc: obj.loc.clone(),
-    })
+    Ok(IntegratorDesc { kind: obj.plugin.clone(), params, loc: obj.loc.clone() })
 }

@@ -66,10 +66,7 @@ pub(crate) fn load(
         missing: Vec::new(),
     };
     for d in &resolved.unused_defines {
-        cx.warnings.push(format!(
-            "{}: the define {d} is not used by the scene",
-            path.display()
-        ));
+        cx.warnings.push(format!("{}: the define {d} is not used by the scene", path.display()));
     }
     let desc = build::build(&root, &ids, &mut cx, path.to_path_buf())?;
     tracing::debug!(
@@ -105,9 +102,6 @@ pub(crate) fn load_str(
             path == self.path || crate::source::OsFiles.is_file(path)
         }
     }
-    let overlay = Overlay {
-        path: virtual_path.to_path_buf(),
-        text: xml,
-    };
+    let overlay = Overlay { path: virtual_path.to_path_buf(), text: xml };
     load(&overlay, virtual_path, options)
 }

@@ -158,18 +158,12 @@ impl<'a> Params<'a> {
 
     fn resolve(&self, child: &'a Child) -> Result<ChildObj<'a>, SceneError> {
         match child {
-            Child::Object(o) => Ok(ChildObj {
-                obj: o,
-                loc: &o.loc,
-            }),
+            Child::Object(o) => Ok(ChildObj { obj: o, loc: &o.loc }),
             Child::Ref(r) => {
                 let obj = self.ids.get(&r.id).copied().ok_or_else(|| {
                     SceneError::at(
                         &r.loc,
-                        format!(
-                            "<ref id=\"{}\">: no object has this id (ids are case-sensitive)",
-                            r.id
-                        ),
+                        format!("<ref id=\"{}\">: no object has this id (ids are case-sensitive)", r.id),
                     )
                 })?;
                 Ok(ChildObj { obj, loc: &r.loc })
@@ -233,11 +227,7 @@ impl<'a> Params<'a> {
                 ColorRole::Emission => rgb.min_element() < 0.0,
             };
             if bad {
-                let range = if role == ColorRole::Reflectance {
-                    "within [0, 1]"
-                } else {
-                    "non-negative"
-                };
+                let range = if role == ColorRole::Reflectance { "within [0, 1]" } else { "non-negative" };
                 return Err(SceneError::at(
                     loc,
                     format!("parameter '{name}' of {what}: {rgb:?} must be {range}"),
@@ -249,9 +239,7 @@ impl<'a> Params<'a> {
             PropValue::Rgb(c) => check(*c).map(Some),
             PropValue::Float(v) => check(DVec3::splat(*v)).map(Some),
             PropValue::Integer(v) => check(DVec3::splat(*v as f64)).map(Some),
-            PropValue::Spectrum(Spectrum::Uniform(v)) => {
-                check(spectrum::uniform_to_srgb(*v, role)).map(Some)
-            }
+            PropValue::Spectrum(Spectrum::Uniform(v)) => check(spectrum::uniform_to_srgb(*v, role)).map(Some),
             PropValue::Spectrum(Spectrum::Pairs(pairs)) => {
                 let c = spectrum::pairs_to_srgb(pairs, role);
                 if let Some(raw) = c.clamped_from {
@@ -263,7 +251,10 @@ impl<'a> Params<'a> {
             }
             PropValue::Blackbody { temperature, scale } => {
                 if role != ColorRole::Emission {
-                    return Err(SceneError::at(&p.loc, format!("parameter '{name}' of {what}: <blackbody> is only meaningful for emission")));
+                    return Err(SceneError::at(
+                        &p.loc,
+                        format!("parameter '{name}' of {what}: <blackbody> is only meaningful for emission"),
+                    ));
                 }
                 check(spectrum::blackbody_to_srgb(*temperature, *scale)).map(Some)
             }
@@ -275,20 +266,11 @@ impl<'a> Params<'a> {
         }
     }
 
-    fn color_object(
-        &self,
-        c: ChildObj<'a>,
-        role: ColorRole,
-        cx: &mut Ctx,
-    ) -> Result<ColorValue, SceneError> {
+    fn color_object(&self, c: ChildObj<'a>, role: ColorRole, cx: &mut Ctx) -> Result<ColorValue, SceneError> {
         if c.obj.category != Category::Texture {
             return Err(SceneError::at(
                 c.loc,
-                format!(
-                    "{} cannot be used as a colour of {}",
-                    c.obj.describe(),
-                    self.obj.describe()
-                ),
+                format!("{} cannot be used as a colour of {}", c.obj.describe(), self.obj.describe()),
             ));
         }
         if c.obj.plugin == "blackbody" && role == ColorRole::Emission {
@@ -306,10 +288,7 @@ impl<'a> Params<'a> {
             p.finish(cx)?;
             return Ok(ColorValue::Rgb(spectrum::blackbody_to_srgb(t, 1.0)));
         }
-        Ok(ColorValue::Unsupported {
-            what: format!("textures ({})", c.obj.describe()),
-            loc: c.loc.clone(),
-        })
+        Ok(ColorValue::Unsupported { what: format!("textures ({})", c.obj.describe()), loc: c.loc.clone() })
     }
 
     /// Reports what nobody asked for.
@@ -320,20 +299,11 @@ impl<'a> Params<'a> {
             if self.used_props[i] {
                 continue;
             }
-            let supported = if self.known.is_empty() {
-                "none".to_string()
-            } else {
-                self.known.join(", ")
-            };
+            let supported = if self.known.is_empty() { "none".to_string() } else { self.known.join(", ") };
             cx.unsupported(
                 &p.loc,
                 &format!("param:{plugin}:{}", p.name),
-                || {
-                    format!(
-                        "parameter '{}' is not supported by {what} (supported: {supported})",
-                        p.name
-                    )
-                },
+                || format!("parameter '{}' is not supported by {what} (supported: {supported})", p.name),
                 "the parameter is ignored",
             )?;
         }
@@ -346,10 +316,7 @@ impl<'a> Params<'a> {
                 c.loc,
                 &format!("child:{plugin}:{}:{}", c.obj.category.tag(), c.obj.plugin),
                 || match Self::child_name(child) {
-                    Some(n) => format!(
-                        "parameter '{n}' ({}) is not supported by {what}",
-                        c.obj.describe()
-                    ),
+                    Some(n) => format!("parameter '{n}' ({}) is not supported by {what}", c.obj.describe()),
                     None => format!("{} is not expected inside {what}", c.obj.describe()),
                 },
                 "it is ignored",

@@ -120,20 +120,10 @@ pub(crate) fn resolve(
     let mut params: Vec<Param> = Vec::new();
     for (name, value) in defines {
         params.retain(|p| p.name != *name);
-        params.push(Param {
-            name: name.clone(),
-            value: value.clone(),
-            from_define: true,
-            used: false,
-        });
+        params.push(Param { name: name.clone(), value: value.clone(), from_define: true, used: false });
     }
     let main_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut r = Resolver {
-        files,
-        main_dir,
-        params,
-        stack: vec![normalize(path)],
-    };
+    let mut r = Resolver { files, main_dir, params, stack: vec![normalize(path)] };
     let text = files
         .read_text(path)
         .map_err(|e| SceneError::file(path, format!("cannot read the scene file: {e}")))?;
@@ -147,19 +137,14 @@ pub(crate) fn resolve(
     }
     let legacy = r.file_version(&root)?;
     let mut resolved = r.process(root, legacy, path)?;
-    let root = resolved
-        .pop()
-        .ok_or_else(|| SceneError::file(path, "empty scene"))?;
+    let root = resolved.pop().ok_or_else(|| SceneError::file(path, "empty scene"))?;
     let unused_defines = r
         .params
         .iter()
         .filter(|p| p.from_define && !p.used)
         .map(|p| format!("{}={}", p.name, p.value))
         .collect();
-    Ok(Resolved {
-        root,
-        unused_defines,
-    })
+    Ok(Resolved { root, unused_defines })
 }
 
 impl Resolver<'_> {
@@ -168,10 +153,7 @@ impl Resolver<'_> {
         let attr = root.attr("version").ok_or_else(|| {
             SceneError::at(
                 &root.loc,
-                format!(
-                    "<{}> needs a version attribute, e.g. version=\"3.0.0\"",
-                    root.tag
-                ),
+                format!("<{}> needs a version attribute, e.g. version=\"3.0.0\"", root.tag),
             )
         })?;
         let value = self.substitute(&attr.value, &attr.loc)?;
@@ -223,10 +205,8 @@ impl Resolver<'_> {
                     rest = &after[p.name.len()..];
                 }
                 None => {
-                    let ident: String = after
-                        .chars()
-                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                        .collect();
+                    let ident: String =
+                        after.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
                     let known: Vec<&str> = self.params.iter().map(|p| p.name.as_str()).collect();
                     return Err(SceneError::at(
                         loc,
@@ -275,12 +255,7 @@ impl Resolver<'_> {
                 }
                 if !self.params.iter().any(|p| p.name == name) {
                     let value = el.required("value")?.value.clone();
-                    self.params.push(Param {
-                        name,
-                        value,
-                        from_define: false,
-                        used: true,
-                    });
+                    self.params.push(Param { name, value, from_define: false, used: true });
                 }
                 Ok(Vec::new())
             }
@@ -300,30 +275,18 @@ impl Resolver<'_> {
         el.check_attrs(&["filename"], &["name"])?;
         let attr = el.required("filename")?;
         let here = file_path.parent().unwrap_or(Path::new(""));
-        let path =
-            source::resolve(self.files, &attr.value, &[here, &self.main_dir]).map_err(|tried| {
-                let tried: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
-                SceneError::at(
-                    &attr.loc,
-                    format!(
-                        "included file '{}' not found (looked for {})",
-                        attr.value,
-                        tried.join(", ")
-                    ),
-                )
-            })?;
+        let path = source::resolve(self.files, &attr.value, &[here, &self.main_dir]).map_err(|tried| {
+            let tried: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
+            SceneError::at(
+                &attr.loc,
+                format!("included file '{}' not found (looked for {})", attr.value, tried.join(", ")),
+            )
+        })?;
         let key = normalize(&path);
         if self.stack.contains(&key) {
-            let chain: Vec<String> = self
-                .stack
-                .iter()
-                .chain([&key])
-                .map(|p| p.display().to_string())
-                .collect();
-            return Err(SceneError::at(
-                &el.loc,
-                format!("include cycle: {}", chain.join(" -> ")),
-            ));
+            let chain: Vec<String> =
+                self.stack.iter().chain([&key]).map(|p| p.display().to_string()).collect();
+            return Err(SceneError::at(&el.loc, format!("include cycle: {}", chain.join(" -> "))));
         }
         if self.stack.len() > MAX_INCLUDE_DEPTH {
             return Err(SceneError::at(
@@ -332,10 +295,7 @@ impl Resolver<'_> {
             ));
         }
         let text = self.files.read_text(&path).map_err(|e| {
-            SceneError::at(
-                &attr.loc,
-                format!("cannot read included file '{}': {e}", path.display()),
-            )
+            SceneError::at(&attr.loc, format!("cannot read included file '{}': {e}", path.display()))
         })?;
         let file = Arc::new(path.clone());
         let root = xml::parse(&text, &file)?;
@@ -349,8 +309,7 @@ impl Resolver<'_> {
         } else {
             // A single object: the include's `name` (if any) becomes the object's name.
             if let (Some(name), Some(obj)) = (el.attr("name"), out.first_mut()) {
-                obj.attrs
-                    .retain(|a| a.name != "name" && a.name != "version");
+                obj.attrs.retain(|a| a.name != "name" && a.name != "version");
                 obj.attrs.push(name.clone());
             } else if let Some(obj) = out.first_mut() {
                 obj.attrs.retain(|a| a.name != "version");
@@ -366,10 +325,8 @@ mod tests {
     use crate::source::MemFiles;
 
     fn run(files: &MemFiles, defines: &[(&str, &str)]) -> Result<Resolved, SceneError> {
-        let defines: Vec<(String, String)> = defines
-            .iter()
-            .map(|(a, b)| (a.to_string(), b.to_string()))
-            .collect();
+        let defines: Vec<(String, String)> =
+            defines.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect();
         resolve(files, Path::new("/s/main.xml"), &defines)
     }
 
@@ -426,10 +383,7 @@ mod tests {
             "<scene version=\"3.0.0\">\n    <integer name=\"a\" value=\"$nope\"/>\n</scene>",
         );
         let err = run(&files, &[]).unwrap_err().to_string();
-        assert!(
-            err.starts_with("/s/main.xml:2:30: undefined parameter $nope"),
-            "{err}"
-        );
+        assert!(err.starts_with("/s/main.xml:2:30: undefined parameter $nope"), "{err}");
         // A default declared after its use does not count (document order, as Mitsuba).
         let files = MemFiles::default().with(
             "/s/main.xml",
@@ -450,49 +404,27 @@ mod tests {
         // camelCase upgraded in the 0.6 file only
         assert_eq!(r.root.children[0].value("name"), Some("near_clip"));
         assert!(r.root.children[0].legacy && !r.root.children[2].legacy);
-        assert_eq!(
-            r.root.children[1].loc.file.as_path(),
-            Path::new("/s/frag/b.xml")
-        );
+        assert_eq!(r.root.children[1].loc.file.as_path(), Path::new("/s/frag/b.xml"));
 
         let files = MemFiles::default()
-            .with(
-                "/s/main.xml",
-                r#"<scene version="3.0.0"><include filename="a.xml"/></scene>"#,
-            )
-            .with(
-                "/s/a.xml",
-                r#"<scene version="3.0.0"><include filename="./main.xml"/></scene>"#,
-            );
+            .with("/s/main.xml", r#"<scene version="3.0.0"><include filename="a.xml"/></scene>"#)
+            .with("/s/a.xml", r#"<scene version="3.0.0"><include filename="./main.xml"/></scene>"#);
         let err = run(&files, &[]).unwrap_err().to_string();
         assert!(err.contains("include cycle"), "{err}");
 
-        let files = MemFiles::default().with(
-            "/s/main.xml",
-            r#"<scene version="3.0.0"><include filename="gone.xml"/></scene>"#,
-        );
+        let files = MemFiles::default()
+            .with("/s/main.xml", r#"<scene version="3.0.0"><include filename="gone.xml"/></scene>"#);
         let err = run(&files, &[]).unwrap_err().to_string();
-        assert!(
-            err.starts_with("/s/main.xml:1:43") && err.contains("'gone.xml' not found"),
-            "{err}"
-        );
+        assert!(err.starts_with("/s/main.xml:1:43") && err.contains("'gone.xml' not found"), "{err}");
     }
 
     #[test]
     fn version_is_required() {
-        let files =
-            MemFiles::default().with("/s/main.xml", "<scene><shape type=\"cube\"/></scene>");
-        assert!(run(&files, &[])
-            .unwrap_err()
-            .to_string()
-            .contains("version"));
+        let files = MemFiles::default().with("/s/main.xml", "<scene><shape type=\"cube\"/></scene>");
+        assert!(run(&files, &[]).unwrap_err().to_string().contains("version"));
         let files = MemFiles::default().with("/s/main.xml", "<scene version=\"three\"/>");
-        assert!(run(&files, &[])
-            .unwrap_err()
-            .to_string()
-            .contains("invalid version"));
-        let files =
-            MemFiles::default().with("/s/main.xml", "<scene version=\"0.5.0\"><lookAt/></scene>");
+        assert!(run(&files, &[]).unwrap_err().to_string().contains("invalid version"));
+        let files = MemFiles::default().with("/s/main.xml", "<scene version=\"0.5.0\"><lookAt/></scene>");
         assert_eq!(run(&files, &[]).unwrap().root.children[0].tag, "lookat");
     }
 }

@@ -50,14 +50,7 @@ const SAMPLERS: [&str; 8] = [
     "hammersley",
     "low_discrepancy",
 ];
-const FILTERS: [&str; 6] = [
-    "gaussian",
-    "tent",
-    "mitchell",
-    "catmullrom",
-    "lanczos",
-    "lanczos_sinc",
-];
+const FILTERS: [&str; 6] = ["gaussian", "tent", "mitchell", "catmullrom", "lanczos", "lanczos_sinc"];
 
 fn only_one<'a>(
     list: Vec<ChildObj<'a>>,
@@ -65,20 +58,13 @@ fn only_one<'a>(
     parent: &Object,
 ) -> Result<Option<ChildObj<'a>>, SceneError> {
     if list.len() > 1 {
-        return Err(SceneError::at(
-            list[1].loc,
-            format!("{} can have only one {what}", parent.describe()),
-        ));
+        return Err(SceneError::at(list[1].loc, format!("{} can have only one {what}", parent.describe())));
     }
     Ok(list.into_iter().next())
 }
 
 /// The camera, or `None` when an unsupported sensor was skipped.
-pub(crate) fn build_sensor(
-    obj: &Object,
-    ids: &Ids,
-    cx: &mut Ctx,
-) -> Result<Option<CameraDesc>, SceneError> {
+pub(crate) fn build_sensor(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Option<CameraDesc>, SceneError> {
     match obj.plugin.as_str() {
         "perspective" => {}
         "thinlens" => cx.unsupported(
@@ -91,12 +77,7 @@ pub(crate) fn build_sensor(
             cx.unsupported(
                 &obj.loc,
                 &format!("sensor:{other}"),
-                || {
-                    format!(
-                        "unsupported sensor {} (Parallax supports perspective)",
-                        obj.describe()
-                    )
-                },
+                || format!("unsupported sensor {} (Parallax supports perspective)", obj.describe()),
                 "the sensor is skipped and the builder frames the scene",
             )?;
             return Ok(None);
@@ -115,10 +96,7 @@ pub(crate) fn build_sensor(
         (Some(f), None) => (f, parse_fov_axis(&mut p)?),
         (None, f) => {
             let f = f.unwrap_or(50.0);
-            (
-                2.0 * (36.0f64.hypot(24.0) / (2.0 * f)).atan().to_degrees(),
-                FovAxis::Diagonal,
-            )
+            (2.0 * (36.0f64.hypot(24.0) / (2.0 * f)).atan().to_degrees(), FovAxis::Diagonal)
         }
     };
     if !(fov_degrees > 0.0 && fov_degrees < 180.0) {
@@ -130,36 +108,20 @@ pub(crate) fn build_sensor(
     let near_clip = p.float("near_clip")?.unwrap_or(1e-2);
     let far_clip = p.float("far_clip")?.unwrap_or(1e4);
     if near_clip <= 0.0 {
-        return Err(SceneError::at(
-            &p.loc_of("near_clip"),
-            "near_clip must be greater than zero",
-        ));
+        return Err(SceneError::at(&p.loc_of("near_clip"), "near_clip must be greater than zero"));
     }
     if far_clip <= near_clip {
-        return Err(SceneError::at(
-            &p.loc_of("far_clip"),
-            "far_clip must be greater than near_clip",
-        ));
+        return Err(SceneError::at(&p.loc_of("far_clip"), "far_clip must be greater than near_clip"));
     }
     let to_world = p.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
     check_rigid(&to_world).map_err(|m| SceneError::at(&p.loc_of("to_world"), m))?;
-    p.ignore(&[
-        "focus_distance",
-        "shutter_open",
-        "shutter_close",
-        "shutter_open_time",
-    ]);
+    p.ignore(&["focus_distance", "shutter_open", "shutter_close", "shutter_open_time"]);
     if obj.plugin == "thinlens" {
         p.ignore(&["aperture_radius"]);
     }
     let film = match only_one(p.objects(Category::Film)?, "<film>", obj)? {
         Some(f) => build_film(f.obj, ids, cx)?,
-        None => FilmDesc {
-            width: 768,
-            height: 576,
-            filter: FilterDesc::Box,
-            loc: obj.loc.clone(),
-        },
+        None => FilmDesc { width: 768, height: 576, filter: FilterDesc::Box, loc: obj.loc.clone() },
     };
     let sampler = match only_one(p.objects(Category::Sampler)?, "<sampler>", obj)? {
         Some(s) => build_sampler(s.obj, ids, cx)?,
@@ -238,12 +200,7 @@ fn build_film(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<FilmDesc, SceneEr
         other => cx.unsupported(
             &obj.loc,
             &format!("film:{other}"),
-            || {
-                format!(
-                    "unsupported film {} (Parallax supports hdrfilm)",
-                    obj.describe()
-                )
-            },
+            || format!("unsupported film {} (Parallax supports hdrfilm)", obj.describe()),
             "it is treated as an hdrfilm",
         )?,
     }
@@ -251,10 +208,7 @@ fn build_film(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<FilmDesc, SceneEr
     let width = size(&mut p, "width", 768)?;
     let height = size(&mut p, "height", 576)?;
     if width * height > MAX_PIXELS {
-        return Err(SceneError::at(
-            &obj.loc,
-            format!("{width}x{height} is more than 2^28 pixels"),
-        ));
+        return Err(SceneError::at(&obj.loc, format!("{width}x{height} is more than 2^28 pixels")));
     }
     p.ignore(&[
         "pixel_format",
@@ -267,14 +221,7 @@ fn build_film(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<FilmDesc, SceneEr
     ]);
     if obj.plugin != "hdrfilm" {
         // The fallback ignores whatever else the unsupported film takes.
-        p.ignore(&[
-            "gamma",
-            "exposure",
-            "tonemap_method",
-            "key",
-            "burn",
-            "dithering",
-        ]);
+        p.ignore(&["gamma", "exposure", "tonemap_method", "key", "burn", "dithering"]);
     }
     let filter = match only_one(p.objects(Category::Rfilter)?, "<rfilter>", obj)? {
         Some(f) => build_filter(f.obj, ids, cx)?,
@@ -286,12 +233,7 @@ fn build_film(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<FilmDesc, SceneEr
         p.ignore(&all);
     }
     p.finish(cx)?;
-    Ok(FilmDesc {
-        width: width as u32,
-        height: height as u32,
-        filter,
-        loc: obj.loc.clone(),
-    })
+    Ok(FilmDesc { width: width as u32, height: height as u32, filter, loc: obj.loc.clone() })
 }
 
 fn size(p: &mut Params, name: &str, default: i64) -> Result<i64, SceneError> {
@@ -368,10 +310,7 @@ fn build_sampler(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<SamplerDesc, S
         None => None,
         Some(s) if s >= 0 => Some(s as u64),
         Some(s) => {
-            return Err(SceneError::at(
-                &p.loc_of("seed"),
-                format!("seed must not be negative, got {s}"),
-            ))
+            return Err(SceneError::at(&p.loc_of("seed"), format!("seed must not be negative, got {s}")))
         }
     };
     if !SAMPLERS.contains(&obj.plugin.as_str()) && obj.plugin != "independent" {

@@ -43,21 +43,12 @@ use crate::mitsuba::tree::{Category, Ids, Object};
 use crate::source;
 use crate::spectrum::ColorRole;
 
-pub(crate) fn build_shape(
-    obj: &Object,
-    ids: &Ids,
-    cx: &mut Ctx,
-) -> Result<Option<ShapeDesc>, SceneError> {
+pub(crate) fn build_shape(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Option<ShapeDesc>, SceneError> {
     if !matches!(obj.plugin.as_str(), "obj" | "rectangle" | "cube") {
         cx.unsupported(
             &obj.loc,
             &format!("shape:{}", obj.plugin),
-            || {
-                format!(
-                    "unsupported shape {} (Parallax supports obj, rectangle and cube)",
-                    obj.describe()
-                )
-            },
+            || format!("unsupported shape {} (Parallax supports obj, rectangle and cube)", obj.describe()),
             "the shape is skipped",
         )?;
         return Ok(None);
@@ -68,26 +59,17 @@ pub(crate) fn build_shape(
     let flip_normals = p.boolean("flip_normals")?.unwrap_or(false);
     let bsdfs = p.objects(Category::Bsdf)?;
     if bsdfs.len() > 1 {
-        return Err(SceneError::at(
-            bsdfs[1].loc,
-            format!("{} can have only one BSDF", obj.describe()),
-        ));
+        return Err(SceneError::at(bsdfs[1].loc, format!("{} can have only one BSDF", obj.describe())));
     }
     let emitters = p.objects(Category::Emitter)?;
     if emitters.len() > 1 {
-        return Err(SceneError::at(
-            emitters[1].loc,
-            format!("{} can have only one emitter", obj.describe()),
-        ));
+        return Err(SceneError::at(emitters[1].loc, format!("{} can have only one emitter", obj.describe())));
     }
 
     let (mut mesh, name, mesh_loc, face_normals) = match obj.plugin.as_str() {
         "obj" => {
             let filename = p.string("filename")?.ok_or_else(|| {
-                SceneError::at(
-                    &obj.loc,
-                    "an obj shape needs <string name=\"filename\" value=\"...\"/>",
-                )
+                SceneError::at(&obj.loc, "an obj shape needs <string name=\"filename\" value=\"...\"/>")
             })?;
             let file_loc = p.loc_of("filename");
             let face_normals = p.boolean("face_normals")?.unwrap_or(false);
@@ -118,18 +100,12 @@ pub(crate) fn build_shape(
             obj.loc.clone(),
             true,
         ),
-        _ => (
-            primitives::cube(),
-            obj.id.clone().unwrap_or_else(|| "cube".into()),
-            obj.loc.clone(),
-            true,
-        ),
+        _ => (primitives::cube(), obj.id.clone().unwrap_or_else(|| "cube".into()), obj.loc.clone(), true),
     };
 
     if mesh.indices.is_empty() {
-        cx.warnings.once("empty-mesh", || {
-            format!("{mesh_loc}: '{name}' has no triangles; the shape is skipped")
-        });
+        cx.warnings
+            .once("empty-mesh", || format!("{mesh_loc}: '{name}' has no triangles; the shape is skipped"));
         p.finish(cx)?;
         return Ok(None);
     }
@@ -152,13 +128,7 @@ pub(crate) fn build_shape(
         None => None,
     };
     p.finish(cx)?;
-    Ok(Some(ShapeDesc {
-        name,
-        mesh,
-        material,
-        emission,
-        loc: obj.loc.clone(),
-    }))
+    Ok(Some(ShapeDesc { name, mesh, material, emission, loc: obj.loc.clone() }))
 }
 
 /// Reads and parses an OBJ for a shape; `None` when it is missing and `skip_missing` is set.
@@ -168,12 +138,7 @@ fn load_obj(
     obj: &Object,
     cx: &mut Ctx,
 ) -> Result<Option<MeshDesc>, SceneError> {
-    let xml_dir = obj
-        .loc
-        .file
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
+    let xml_dir = obj.loc.file.parent().map(Path::to_path_buf).unwrap_or_default();
     let main_dir = cx.main_dir.clone();
     let path = match source::resolve(cx.files, filename, &[&xml_dir, &main_dir]) {
         Ok(p) => p,
@@ -189,17 +154,18 @@ fn load_obj(
             ));
         }
     };
-    let text = cx.files.read_text(&path).map_err(|e| {
-        SceneError::at(
-            loc,
-            format!("cannot read mesh file '{}': {e}", path.display()),
-        )
-    })?;
+    let text = cx
+        .files
+        .read_text(&path)
+        .map_err(|e| SceneError::at(loc, format!("cannot read mesh file '{}': {e}", path.display())))?;
     let file = objfile::parse_obj(&text, &objfile::no_materials)
         .map_err(|m| SceneError::at(loc, format!("mesh file '{}': {m}", path.display())))?;
     if file.dropped_partial_uvs || file.dropped_partial_normals {
         cx.warnings.once("partial-attributes", || {
-            format!("{loc}: '{}' gives normals or texture coordinates for some vertices only; they are dropped", path.display())
+            format!(
+                "{loc}: '{}' gives normals or texture coordinates for some vertices only; they are dropped",
+                path.display()
+            )
         });
     }
     let mut mesh = file.merged();
@@ -232,9 +198,7 @@ fn black_material(cx: &mut Ctx, loc: &SourceLoc) -> usize {
     }
     cx.materials.push(MaterialDesc {
         name: Some("(emitter without bsdf: black, as in Mitsuba)".into()),
-        kind: MaterialKind::Diffuse {
-            reflectance: Vec3::ZERO,
-        },
+        kind: MaterialKind::Diffuse { reflectance: Vec3::ZERO },
         two_sided: false,
         loc: loc.clone(),
     });
@@ -249,12 +213,7 @@ fn build_area_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Option<Ve
         cx.unsupported(
             &obj.loc,
             &format!("shape-emitter:{}", obj.plugin),
-            || {
-                format!(
-                    "{} inside a shape is not supported (expected an area emitter)",
-                    obj.describe()
-                )
-            },
+            || format!("{} inside a shape is not supported (expected an area emitter)", obj.describe()),
             "the emitter is skipped",
         )?;
         return Ok(None);

@@ -4,9 +4,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use crate::description::{
-    FilterDesc, FovAxis, LoadOptions, MaterialKind, ParamValue, SceneDescription,
-};
+use crate::description::{FilterDesc, FovAxis, LoadOptions, MaterialKind, ParamValue, SceneDescription};
 use crate::source::MemFiles;
 
 const QUAD: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
@@ -17,10 +15,7 @@ fn load(files: &MemFiles, options: &LoadOptions) -> Result<SceneDescription, Str
 
 fn scene(body: &str) -> MemFiles {
     MemFiles::default()
-        .with(
-            "/s/scene.xml",
-            &format!("<scene version=\"3.0.0\">\n{body}\n</scene>"),
-        )
+        .with("/s/scene.xml", &format!("<scene version=\"3.0.0\">\n{body}\n</scene>"))
         .with("/s/quad.obj", QUAD)
 }
 
@@ -29,10 +24,7 @@ fn strict() -> LoadOptions {
 }
 
 fn lenient() -> LoadOptions {
-    LoadOptions {
-        allow_unsupported: true,
-        ..Default::default()
-    }
+    LoadOptions { allow_unsupported: true, ..Default::default() }
 }
 
 fn reflectance(d: &SceneDescription, shape: usize) -> Vec3 {
@@ -60,51 +52,24 @@ fn camera_film_sampler_and_integrator() {
         (c.fov_degrees, c.fov_axis, c.near_clip, c.far_clip),
         (39.3077, FovAxis::Smaller, 10.0, 2800.0)
     );
-    assert_eq!(
-        c.to_world.w_axis.truncate(),
-        Vec3::new(278.0, 273.0, -800.0)
-    );
-    assert_eq!(
-        (c.film.width, c.film.height, c.film.filter),
-        (320, 240, FilterDesc::FallbackToBox)
-    );
-    assert_eq!(
-        (c.sampler.sample_count, c.sampler.seed),
-        (Some(16), Some(7))
-    );
-    assert!(
-        d.warnings.iter().any(|w| w.contains("gaussian")),
-        "{:?}",
-        d.warnings
-    );
+    assert_eq!(c.to_world.w_axis.truncate(), Vec3::new(278.0, 273.0, -800.0));
+    assert_eq!((c.film.width, c.film.height, c.film.filter), (320, 240, FilterDesc::FallbackToBox));
+    assert_eq!((c.sampler.sample_count, c.sampler.seed), (Some(16), Some(7)));
+    assert!(d.warnings.iter().any(|w| w.contains("gaussian")), "{:?}", d.warnings);
     let i = d.integrator.as_ref().unwrap();
     assert_eq!(i.kind, "path");
     assert_eq!(i.params[0].0, "max_depth");
     assert_eq!(i.params[0].1, ParamValue::Integer(6));
     // -D overrides the default
-    let options = LoadOptions {
-        defines: vec![("spp".into(), "256".into())],
-        ..Default::default()
-    };
-    assert_eq!(
-        load(&files, &options)
-            .unwrap()
-            .camera
-            .unwrap()
-            .sampler
-            .sample_count,
-        Some(256)
-    );
+    let options = LoadOptions { defines: vec![("spp".into(), "256".into())], ..Default::default() };
+    assert_eq!(load(&files, &options).unwrap().camera.unwrap().sampler.sample_count, Some(256));
 }
 
 #[test]
 fn defaults_without_film_and_fov() {
     let d = load(&scene(r#"<sensor type="perspective"/>"#), &strict()).unwrap();
     let c = d.camera.unwrap();
-    assert_eq!(
-        (c.film.width, c.film.height, c.film.filter),
-        (768, 576, FilterDesc::Box)
-    );
+    assert_eq!((c.film.width, c.film.height, c.film.filter), (768, 576, FilterDesc::Box));
     // focal_length 50mm over a 36x24 mm diagonal (Mitsuba gives x_fov 42.3117 at 2:1)
     assert_eq!(c.fov_axis, FovAxis::Diagonal);
     assert!((c.fov_degrees - 46.7930).abs() < 1e-3, "{}", c.fov_degrees);
@@ -130,20 +95,10 @@ fn legacy_camel_case_scene() {
         )
         .with("/s/quad.obj", QUAD);
     let d = load(&files, &strict()).unwrap();
-    let names: Vec<&str> = d
-        .integrator
-        .as_ref()
-        .unwrap()
-        .params
-        .iter()
-        .map(|p| p.0.as_str())
-        .collect();
+    let names: Vec<&str> = d.integrator.as_ref().unwrap().params.iter().map(|p| p.0.as_str()).collect();
     assert_eq!(names, ["max_depth", "strict_normals"]);
     let c = d.camera.as_ref().unwrap();
-    assert_eq!(
-        (c.fov_axis, c.near_clip, c.sampler.sample_count),
-        (FovAxis::Y, 0.5, Some(16))
-    );
+    assert_eq!((c.fov_axis, c.near_clip, c.sampler.sample_count), (FovAxis::Y, 0.5, Some(16)));
     assert!(d.warnings.iter().any(|w| w.contains("ldsampler")));
     let s = &d.shapes[0];
     assert!(s.mesh.normals.is_empty());
@@ -177,10 +132,7 @@ fn refs_share_materials_and_emitters() {
     let e = d.shapes[3].emission.unwrap();
     assert!((e - 2.0 * Vec3::new(1.204794, 0.948291, 0.908916)).length() < 1e-5);
     assert_eq!(reflectance(&d, 3), Vec3::ZERO);
-    assert_eq!(
-        (d.shapes[4].material, d.shapes[4].name.as_str()),
-        (None, "plain")
-    );
+    assert_eq!((d.shapes[4].material, d.shapes[4].name.as_str()), (None, "plain"));
     assert_eq!(d.shapes[0].name, "quad.obj");
     // An OBJ without normals gets smooth ones; the cube keeps face normals.
     assert_eq!(d.shapes[0].mesh.normals.len(), 4);
@@ -207,9 +159,7 @@ fn unknown_parameter_is_located() {
     let files = scene("<shape type=\"cube\">\n    <float name=\"radius\" value=\"1\"/>\n</shape>");
     let err = load(&files, &strict()).unwrap_err();
     assert!(
-        err.starts_with(
-            "/s/scene.xml:3:5: parameter 'radius' is not supported by <shape type=\"cube\">"
-        ),
+        err.starts_with("/s/scene.xml:3:5: parameter 'radius' is not supported by <shape type=\"cube\">"),
         "{err}"
     );
     let d = load(&files, &lenient()).unwrap();
@@ -221,35 +171,21 @@ fn unknown_parameter_is_located() {
 fn unknown_plugin_is_located() {
     let files = scene("<shape type=\"obj\"><string name=\"filename\" value=\"quad.obj\"/>\n  <bsdf type=\"difuse\"/></shape>");
     let err = load(&files, &strict()).unwrap_err();
-    assert!(
-        err.starts_with("/s/scene.xml:3:3: unsupported BSDF <bsdf type=\"difuse\">"),
-        "{err}"
-    );
+    assert!(err.starts_with("/s/scene.xml:3:3: unsupported BSDF <bsdf type=\"difuse\">"), "{err}");
     let files = scene("\n\n<shape type=\"teapot\"/>");
     let err = load(&files, &strict()).unwrap_err();
-    assert!(
-        err.starts_with("/s/scene.xml:4:1: unsupported shape <shape type=\"teapot\">"),
-        "{err}"
-    );
+    assert!(err.starts_with("/s/scene.xml:4:1: unsupported shape <shape type=\"teapot\">"), "{err}");
 }
 
 #[test]
 fn malformed_xml_and_bad_numbers_are_located() {
     let files = scene("<shape type=\"cube\">\n<float name=\"x\" value=\"1\">\n</shape>");
     let err = load(&files, &strict()).unwrap_err();
-    assert!(
-        err.starts_with("/s/scene.xml:4:1: malformed XML: expected 'float' tag, not 'shape'"),
-        "{err}"
-    );
-    let files =
-        scene("<sensor type=\"perspective\">\n  <float name=\"fov\" value=\"4o\"/>\n</sensor>");
+    assert!(err.starts_with("/s/scene.xml:4:1: malformed XML: expected 'float' tag, not 'shape'"), "{err}");
+    let files = scene("<sensor type=\"perspective\">\n  <float name=\"fov\" value=\"4o\"/>\n</sensor>");
     let err = load(&files, &strict()).unwrap_err();
-    assert!(
-        err.starts_with("/s/scene.xml:3:28: could not parse '4o' as a number"),
-        "{err}"
-    );
-    let files =
-        scene("<sensor type=\"perspective\">\n  <string name=\"fov\" value=\"40\"/>\n</sensor>");
+    assert!(err.starts_with("/s/scene.xml:3:28: could not parse '4o' as a number"), "{err}");
+    let files = scene("<sensor type=\"perspective\">\n  <string name=\"fov\" value=\"40\"/>\n</sensor>");
     let err = load(&files, &strict()).unwrap_err();
     assert!(err.starts_with("/s/scene.xml:3:3: parameter 'fov' of <sensor type=\"perspective\">: expected <float>, found <string>"), "{err}");
 }
@@ -257,46 +193,24 @@ fn malformed_xml_and_bad_numbers_are_located() {
 #[test]
 fn film_sizes_and_camera_checks() {
     for (body, needle) in [
-        (
-            r#"<integer name="width" value="0"/>"#,
-            "between 1 and 32768",
-        ),
-        (
-            r#"<integer name="width" value="40000"/>"#,
-            "between 1 and 32768",
-        ),
-        (
-            r#"<integer name="width" value="32768"/><integer name="height" value="32768"/>"#,
-            "2^28",
-        ),
-        (
-            r#"<integer name="height" value="-3"/>"#,
-            "between 1 and 32768",
-        ),
+        (r#"<integer name="width" value="0"/>"#, "between 1 and 32768"),
+        (r#"<integer name="width" value="40000"/>"#, "between 1 and 32768"),
+        (r#"<integer name="width" value="32768"/><integer name="height" value="32768"/>"#, "2^28"),
+        (r#"<integer name="height" value="-3"/>"#, "between 1 and 32768"),
         (r#"<float name="width" value="100"/>"#, "expected <integer>"),
     ] {
-        let files = scene(&format!(
-            "<sensor type=\"perspective\"><film type=\"hdrfilm\">{body}</film></sensor>"
-        ));
+        let files =
+            scene(&format!("<sensor type=\"perspective\"><film type=\"hdrfilm\">{body}</film></sensor>"));
         let err = load(&files, &strict()).unwrap_err();
-        assert!(
-            err.contains(needle) && err.starts_with("/s/scene.xml:2:"),
-            "{body}: {err}"
-        );
+        assert!(err.contains(needle) && err.starts_with("/s/scene.xml:2:"), "{body}: {err}");
     }
     for (body, needle) in [
         (r#"<float name="fov" value="180"/>"#, "between 0 and 180"),
         (r#"<float name="near_clip" value="0"/>"#, "near_clip"),
         (r#"<float name="far_clip" value="0.001"/>"#, "far_clip"),
         (r#"<string name="fov_axis" value="z"/>"#, "fov_axis"),
-        (
-            r#"<transform name="to_world"><scale value="2"/></transform>"#,
-            "scale factors",
-        ),
-        (
-            r#"<float name="fov" value="30"/><string name="focal_length" value="35mm"/>"#,
-            "not both",
-        ),
+        (r#"<transform name="to_world"><scale value="2"/></transform>"#, "scale factors"),
+        (r#"<float name="fov" value="30"/><string name="focal_length" value="35mm"/>"#, "not both"),
     ] {
         let files = scene(&format!("<sensor type=\"perspective\">{body}</sensor>"));
         let err = load(&files, &strict()).unwrap_err();
@@ -312,20 +226,13 @@ fn missing_mesh_error_versus_skip_missing() {
          <shape type=\"obj\"><string name=\"filename\" value=\"quad.obj\"/></shape>",
     );
     let err = load(&files, &strict()).unwrap_err();
-    assert!(
-        err.starts_with("/s/scene.xml:3:34: mesh file 'gone.obj' not found"),
-        "{err}"
-    );
-    let options = LoadOptions {
-        skip_missing: true,
-        ..Default::default()
-    };
+    assert!(err.starts_with("/s/scene.xml:3:34: mesh file 'gone.obj' not found"), "{err}");
+    let options = LoadOptions { skip_missing: true, ..Default::default() };
     let d = load(&files, &options).unwrap();
     assert_eq!(d.shapes.len(), 1);
     assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
     assert!(
-        d.warnings[0].contains("gone.obj (at /s/scene.xml:3:34)")
-            && d.warnings[0].contains("also-gone.obj")
+        d.warnings[0].contains("gone.obj (at /s/scene.xml:3:34)") && d.warnings[0].contains("also-gone.obj")
     );
 }
 
@@ -341,10 +248,7 @@ fn broken_meshes_are_errors() {
     let files = scene(r#"<shape type="obj"><string name="filename" value="bad.obj"/></shape>"#)
         .with("/s/bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\n");
     let err = load(&files, &strict()).unwrap_err();
-    assert!(
-        err.contains("line 3") && err.contains("out of range"),
-        "{err}"
-    );
+    assert!(err.contains("line 3") && err.contains("out of range"), "{err}");
     let files = scene(r#"<shape type="obj"><string name="filename" value="inf.obj"/><transform name="to_world"><scale value="1e38"/></transform></shape>"#)
         .with("/s/inf.obj", "v 0 0 0\nv 100 0 0\nv 0 1 0\nf 1 2 3\n");
     assert!(load(&files, &strict()).unwrap_err().contains("non-finite"));
@@ -361,9 +265,7 @@ fn unsupported_features_warn_once_per_kind() {
         <shape type="rectangle"><ref id="a"/></shape><shape type="rectangle"><ref id="b"/></shape><shape type="rectangle"><ref id="c"/></shape>
         <shape type="rectangle"><bsdf type="roughplastic"/></shape>"#,
     );
-    assert!(load(&files, &strict())
-        .unwrap_err()
-        .contains("roughplastic"));
+    assert!(load(&files, &strict()).unwrap_err().contains("roughplastic"));
     let d = load(&files, &lenient()).unwrap();
     assert_eq!(d.shapes.len(), 4);
     for s in 0..4 {
@@ -373,10 +275,7 @@ fn unsupported_features_warn_once_per_kind() {
     let w = d.warnings.join("\n");
     assert_eq!(w.matches("roughplastic").count(), 1, "{w}");
     assert!(
-        w.contains("(1 more like this)")
-            && w.contains("sphere")
-            && w.contains("ply")
-            && w.contains("envmap"),
+        w.contains("(1 more like this)") && w.contains("sphere") && w.contains("ply") && w.contains("envmap"),
         "{w}"
     );
     assert!(w.contains("textures"), "{w}");
@@ -385,42 +284,18 @@ fn unsupported_features_warn_once_per_kind() {
 #[test]
 fn structural_errors() {
     for (body, needle) in [
-        (
-            r#"<shape type="cube"><ref id="nothing"/></shape>"#,
-            "no object has this id",
-        ),
-        (
-            r#"<shape type="cube"><bsdf type="diffuse"/><bsdf type="diffuse"/></shape>"#,
-            "only one BSDF",
-        ),
+        (r#"<shape type="cube"><ref id="nothing"/></shape>"#, "no object has this id"),
+        (r#"<shape type="cube"><bsdf type="diffuse"/><bsdf type="diffuse"/></shape>"#, "only one BSDF"),
         (r#"<emitter type="area"/>"#, "must be inside a <shape>"),
-        (
-            r#"<bsdf type="diffuse"><rgb name="reflectance" value="1.5, 0, 0"/></bsdf>"#,
-            "within [0, 1]",
-        ),
-        (
-            r#"<bsdf type="twosided" id="loop"><ref id="loop"/></bsdf>"#,
-            "nested too deep",
-        ),
-        (
-            r#"<integrator type="path"/><integrator type="direct"/>"#,
-            "one <integrator>",
-        ),
-        (
-            r#"<shape type="cube"><transform name="to_world"><scale x="0"/></transform></shape>"#,
-            "singular",
-        ),
-        (
-            r#"<film type="hdrfilm"/>"#,
-            "not allowed directly inside <scene>",
-        ),
+        (r#"<bsdf type="diffuse"><rgb name="reflectance" value="1.5, 0, 0"/></bsdf>"#, "within [0, 1]"),
+        (r#"<bsdf type="twosided" id="loop"><ref id="loop"/></bsdf>"#, "nested too deep"),
+        (r#"<integrator type="path"/><integrator type="direct"/>"#, "one <integrator>"),
+        (r#"<shape type="cube"><transform name="to_world"><scale x="0"/></transform></shape>"#, "singular"),
+        (r#"<film type="hdrfilm"/>"#, "not allowed directly inside <scene>"),
         (r#"<shape type="obj"/>"#, "filename"),
     ] {
         let err = load(&scene(body), &strict()).unwrap_err();
-        assert!(
-            err.contains(needle) && err.starts_with("/s/scene.xml:2:"),
-            "{body}: {err}"
-        );
+        assert!(err.contains(needle) && err.starts_with("/s/scene.xml:2:"), "{body}: {err}");
     }
 }
 
@@ -456,9 +331,7 @@ fn mutated_inputs_never_panic() {
                     0 => {
                         bytes.remove(at);
                     }
-                    1 => bytes
-                        .splice(at..at, INSERTS[next(INSERTS.len())].bytes())
-                        .for_each(drop),
+                    1 => bytes.splice(at..at, INSERTS[next(INSERTS.len())].bytes()).for_each(drop),
                     _ => bytes.truncate(at),
                 }
             }
@@ -469,9 +342,7 @@ fn mutated_inputs_never_panic() {
         } else {
             (xml.to_string(), mutate(obj, &mut next))
         };
-        let files = MemFiles::default()
-            .with("/s/scene.xml", &x)
-            .with("/s/quad.obj", &o);
+        let files = MemFiles::default().with("/s/scene.xml", &x).with("/s/quad.obj", &o);
         let result = std::panic::catch_unwind(|| {
             let _ = load(&files, &lenient());
             let _ = load(&files, &strict());

@@ -38,10 +38,7 @@ pub(crate) fn parse_transform(el: &Element) -> Result<DMat4, SceneError> {
         let t = parse_op(op)?;
         m = t * m;
         if !m.is_finite() {
-            return Err(SceneError::at(
-                &op.loc,
-                "the transform is not finite after this operation",
-            ));
+            return Err(SceneError::at(&op.loc, "the transform is not finite after this operation"));
         }
     }
     Ok(m)
@@ -83,10 +80,7 @@ fn vec3_attr(el: &Element, name: &str) -> Result<Option<DVec3>, SceneError> {
     let n = parse_list(&a.value, &a.loc)?;
     match n.as_slice() {
         [x, y, z] => Ok(Some(DVec3::new(*x, *y, *z))),
-        _ => Err(SceneError::at(
-            &a.loc,
-            format!("'{name}' needs 3 numbers \"x, y, z\", found {}", n.len()),
-        )),
+        _ => Err(SceneError::at(&a.loc, format!("'{name}' needs 3 numbers \"x, y, z\", found {}", n.len()))),
     }
 }
 
@@ -103,20 +97,12 @@ pub(crate) fn look_at(origin: DVec3, target: DVec3, up: DVec3) -> DMat4 {
     let dir = (target - origin).normalize();
     let left = up.cross(dir).normalize();
     let new_up = dir.cross(left);
-    DMat4::from_cols(
-        left.extend(0.0),
-        new_up.extend(0.0),
-        dir.extend(0.0),
-        origin.extend(1.0),
-    )
+    DMat4::from_cols(left.extend(0.0), new_up.extend(0.0), dir.extend(0.0), origin.extend(1.0))
 }
 
 fn parse_op(el: &Element) -> Result<DMat4, SceneError> {
     if !el.children.is_empty() {
-        return Err(SceneError::at(
-            &el.children[0].loc,
-            format!("<{}> cannot have child elements", el.tag),
-        ));
+        return Err(SceneError::at(&el.children[0].loc, format!("<{}> cannot have child elements", el.tag)));
     }
     match el.tag.as_str() {
         "translate" => {
@@ -199,18 +185,11 @@ mod tests {
     #[test]
     fn lookat_matches_mitsuba() {
         // Mitsuba 3.9.1: mi.ScalarTransform4f().look_at(origin=[278, 273, -800], target=[278, 273, -799], up=[0, 1, 0])
-        let m = transform(
-            r#"<lookat origin="278, 273, -800" target="278, 273, -799" up="  0,   1,    0"/>"#,
-        )
-        .unwrap();
+        let m = transform(r#"<lookat origin="278, 273, -800" target="278, 273, -799" up="  0,   1,    0"/>"#)
+            .unwrap();
         assert_mat(
             m,
-            [
-                [1.0, 0.0, 0.0, 278.0],
-                [0.0, 1.0, 0.0, 273.0],
-                [0.0, 0.0, 1.0, -800.0],
-                [0.0, 0.0, 0.0, 1.0],
-            ],
+            [[1.0, 0.0, 0.0, 278.0], [0.0, 1.0, 0.0, 273.0], [0.0, 0.0, 1.0, -800.0], [0.0, 0.0, 0.0, 1.0]],
             1e-12,
         );
         // Mitsuba 3.9.1: look_at(origin=[1, 2, 3], target=[4, 6, 3.5], up=[0, 0, 1])
@@ -243,24 +222,9 @@ mod tests {
         assert_mat(
             m,
             [
-                [
-                    1.751189947128296,
-                    -1.1452579498291016,
-                    1.18388032913208,
-                    1.0,
-                ],
-                [
-                    0.8400622010231018,
-                    2.712911605834961,
-                    -0.3048517107963562,
-                    2.0,
-                ],
-                [
-                    -0.4771047830581665,
-                    0.5731449127197266,
-                    3.808607816696167,
-                    3.0,
-                ],
+                [1.751189947128296, -1.1452579498291016, 1.18388032913208, 1.0],
+                [0.8400622010231018, 2.712911605834961, -0.3048517107963562, 2.0],
+                [-0.4771047830581665, 0.5731449127197266, 3.808607816696167, 3.0],
                 [0.0, 0.0, 0.0, 1.0],
             ],
             1e-6,
@@ -271,37 +235,23 @@ mod tests {
 
     #[test]
     fn scale_forms_and_matrix() {
-        assert_eq!(
-            transform(r#"<scale value="2"/>"#).unwrap(),
-            DMat4::from_scale(DVec3::splat(2.0))
-        );
+        assert_eq!(transform(r#"<scale value="2"/>"#).unwrap(), DMat4::from_scale(DVec3::splat(2.0)));
         assert_eq!(
             transform(r#"<scale value="1, 2, 3"/>"#).unwrap(),
             DMat4::from_scale(DVec3::new(1.0, 2.0, 3.0))
         );
-        assert_eq!(
-            transform(r#"<scale y="5"/>"#).unwrap(),
-            DMat4::from_scale(DVec3::new(1.0, 5.0, 1.0))
-        );
+        assert_eq!(transform(r#"<scale y="5"/>"#).unwrap(), DMat4::from_scale(DVec3::new(1.0, 5.0, 1.0)));
         assert!(transform(r#"<scale value="2" x="1"/>"#).is_err());
         // Row-major: the last column of the first three rows is the translation.
         let m = transform(r#"<matrix value="1 0 0 4  0 1 0 5  0 0 1 6  0 0 0 1"/>"#).unwrap();
         assert_eq!(m, DMat4::from_translation(DVec3::new(4.0, 5.0, 6.0)));
         let m = transform(r#"<matrix value="0 -1 0  1 0 0  0 0 1"/><translate x="1"/>"#).unwrap();
-        assert!(m
-            .transform_point3(DVec3::X)
-            .abs_diff_eq(DVec3::new(1.0, 1.0, 0.0), 1e-12));
-        let err = transform(r#"<matrix value="1 2 3"/>"#)
-            .unwrap_err()
-            .to_string();
+        assert!(m.transform_point3(DVec3::X).abs_diff_eq(DVec3::new(1.0, 1.0, 0.0), 1e-12));
+        let err = transform(r#"<matrix value="1 2 3"/>"#).unwrap_err().to_string();
         assert!(err.contains("16"), "{err}");
-        let err = transform(r#"<rotate angle="10"/>"#)
-            .unwrap_err()
-            .to_string();
+        let err = transform(r#"<rotate angle="10"/>"#).unwrap_err().to_string();
         assert!(err.contains("axis"), "{err}");
-        let err = transform(r#"<rotate x="1" angle="ten"/>"#)
-            .unwrap_err()
-            .to_string();
+        let err = transform(r#"<rotate x="1" angle="ten"/>"#).unwrap_err().to_string();
         assert!(err.starts_with("t.xml:1:"), "{err}");
         assert!(transform(r#"<shear x="1"/>"#).is_err());
     }

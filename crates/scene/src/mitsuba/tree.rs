@@ -183,11 +183,7 @@ impl Object {
     /// `<bsdf type="diffuse" id="white">`, for messages.
     pub fn describe(&self) -> String {
         match &self.id {
-            Some(id) => format!(
-                "<{} type=\"{}\" id=\"{id}\">",
-                self.category.tag(),
-                self.plugin
-            ),
+            Some(id) => format!("<{} type=\"{}\" id=\"{id}\">", self.category.tag(), self.plugin),
             None => format!("<{} type=\"{}\">", self.category.tag(), self.plugin),
         }
     }
@@ -200,10 +196,7 @@ pub(crate) type Ids<'a> = HashMap<String, &'a Object>;
 pub(crate) fn parse_f64(text: &str, loc: &SourceLoc) -> Result<f64, SceneError> {
     let t = text.trim();
     let v: f64 = t.parse().map_err(|_| {
-        SceneError::at(
-            loc,
-            format!("could not parse '{t}' as a number (expected e.g. 0.5 or 1e-3)"),
-        )
+        SceneError::at(loc, format!("could not parse '{t}' as a number (expected e.g. 0.5 or 1e-3)"))
     })?;
     if !v.is_finite() {
         return Err(SceneError::at(loc, format!("'{t}' is not a finite number")));
@@ -221,19 +214,13 @@ pub(crate) fn parse_list(text: &str, loc: &SourceLoc) -> Result<Vec<f64>, SceneE
 
 fn parse_i64(text: &str, loc: &SourceLoc) -> Result<i64, SceneError> {
     let t = text.trim();
-    t.parse().map_err(|_| {
-        SceneError::at(
-            loc,
-            format!("could not parse '{t}' as an integer (expected e.g. 64)"),
-        )
-    })
+    t.parse()
+        .map_err(|_| SceneError::at(loc, format!("could not parse '{t}' as an integer (expected e.g. 64)")))
 }
 
 fn parse_spectrum(text: &str, loc: &SourceLoc) -> Result<Spectrum, SceneError> {
-    let tokens: Vec<&str> = text
-        .split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .collect();
+    let tokens: Vec<&str> =
+        text.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()).collect();
     if tokens.len() == 1 && !tokens[0].contains(':') {
         return Ok(Spectrum::Uniform(parse_f64(tokens[0], loc)?));
     }
@@ -242,9 +229,7 @@ fn parse_spectrum(text: &str, loc: &SourceLoc) -> Result<Spectrum, SceneError> {
         let (w, v) = t.split_once(':').ok_or_else(|| {
             SceneError::at(
                 loc,
-                format!(
-                    "'{t}' is not a wavelength:value pair (expected e.g. \"400:0.5, 500:0.8\")"
-                ),
+                format!("'{t}' is not a wavelength:value pair (expected e.g. \"400:0.5, 500:0.8\")"),
             )
         })?;
         pairs.push((parse_f64(w, loc)?, parse_f64(v, loc)?));
@@ -259,10 +244,7 @@ fn xyz(el: &Element) -> Result<DVec3, SceneError> {
         return match n.as_slice() {
             [s] => Ok(DVec3::splat(*s)),
             [x, y, z] => Ok(DVec3::new(*x, *y, *z)),
-            _ => Err(SceneError::at(
-                &v.loc,
-                format!("<{}> needs 1 or 3 numbers, found {}", el.tag, n.len()),
-            )),
+            _ => Err(SceneError::at(&v.loc, format!("<{}> needs 1 or 3 numbers, found {}", el.tag, n.len()))),
         };
     }
     let mut out = DVec3::ZERO;
@@ -277,10 +259,7 @@ fn xyz(el: &Element) -> Result<DVec3, SceneError> {
 fn parse_prop(el: &Element) -> Result<Prop, SceneError> {
     if el.tag != "transform" {
         if let Some(c) = el.children.first() {
-            return Err(SceneError::at(
-                &c.loc,
-                format!("<{}> cannot contain <{}>", el.tag, c.tag),
-            ));
+            return Err(SceneError::at(&c.loc, format!("<{}> cannot contain <{}>", el.tag, c.tag)));
         }
     }
     let value_attr = |el: &Element| -> Result<(String, SourceLoc), SceneError> {
@@ -297,7 +276,12 @@ fn parse_prop(el: &Element) -> Result<Prop, SceneError> {
                 "boolean" => match text.trim().to_ascii_lowercase().as_str() {
                     "true" => PropValue::Boolean(true),
                     "false" => PropValue::Boolean(false),
-                    _ => return Err(SceneError::at(&loc, format!("'{text}' is not a boolean (expected true or false)"))),
+                    _ => {
+                        return Err(SceneError::at(
+                            &loc,
+                            format!("'{text}' is not a boolean (expected true or false)"),
+                        ))
+                    }
                 },
                 "string" => PropValue::String(text),
                 _ => {
@@ -321,7 +305,12 @@ fn parse_prop(el: &Element) -> Result<Prop, SceneError> {
             match (el.attr("value"), el.attr("filename")) {
                 (Some(v), None) => (PropValue::Spectrum(parse_spectrum(&v.value, &v.loc)?), v.loc.clone()),
                 (None, Some(f)) => (PropValue::SpectrumFile(f.value.clone()), f.loc.clone()),
-                _ => return Err(SceneError::at(&el.loc, "<spectrum> needs either 'value' or 'filename' (not both)")),
+                _ => {
+                    return Err(SceneError::at(
+                        &el.loc,
+                        "<spectrum> needs either 'value' or 'filename' (not both)",
+                    ))
+                }
             }
         }
         "blackbody" => {
@@ -358,12 +347,7 @@ fn parse_prop(el: &Element) -> Result<Prop, SceneError> {
         }
     };
     let name = el.required("name")?.value.clone();
-    Ok(Prop {
-        name,
-        value,
-        loc: el.loc.clone(),
-        value_loc,
-    })
+    Ok(Prop { name, value, loc: el.loc.clone(), value_loc })
 }
 
 /// Builds the object tree from the resolved `<scene>` element.
@@ -403,11 +387,9 @@ fn build_object(el: &Element, next_index: &mut usize) -> Result<Object, SceneErr
             // <spectrum type="blackbody" name="radiance"> is a spectrum plugin (a texture).
             let mut as_texture = child.clone();
             as_texture.tag = "texture".into();
-            obj.children
-                .push(Child::Object(build_object(&as_texture, next_index)?));
+            obj.children.push(Child::Object(build_object(&as_texture, next_index)?));
         } else if is_object {
-            obj.children
-                .push(Child::Object(build_object(child, next_index)?));
+            obj.children.push(Child::Object(build_object(child, next_index)?));
         } else if child.tag == "ref" {
             child.check_attrs(&["id"], &["name"])?;
             obj.children.push(Child::Ref(RefChild {
@@ -451,11 +433,7 @@ pub(crate) fn collect_ids(root: &Object) -> Result<Ids<'_>, SceneError> {
     while let Some(obj) = stack.pop() {
         if let Some(id) = &obj.id {
             if let Some(prev) = ids.insert(id.clone(), obj) {
-                let (first, second) = if prev.loc.line <= obj.loc.line {
-                    (prev, obj)
-                } else {
-                    (obj, prev)
-                };
+                let (first, second) = if prev.loc.line <= obj.loc.line { (prev, obj) } else { (obj, prev) };
                 return Err(SceneError::at(
                     &second.loc,
                     format!("duplicate id \"{id}\" (first used at {})", first.loc),
@@ -470,14 +448,11 @@ pub(crate) fn collect_ids(root: &Object) -> Result<Ids<'_>, SceneError> {
         }
     }
     for a in aliases {
-        let target = *ids.get(&a.id).ok_or_else(|| {
-            SceneError::at(&a.loc, format!("<alias>: no object with id \"{}\"", a.id))
-        })?;
+        let target = *ids
+            .get(&a.id)
+            .ok_or_else(|| SceneError::at(&a.loc, format!("<alias>: no object with id \"{}\"", a.id)))?;
         if ids.insert(a.alias.clone(), target).is_some() {
-            return Err(SceneError::at(
-                &a.loc,
-                format!("<alias>: the id \"{}\" is already taken", a.alias),
-            ));
+            return Err(SceneError::at(&a.loc, format!("<alias>: the id \"{}\" is already taken", a.alias)));
         }
     }
     Ok(ids)
@@ -506,9 +481,7 @@ mod tests {
             </bsdf></scene>"#,
         )
         .unwrap();
-        let Child::Object(b) = &t.children[0] else {
-            panic!()
-        };
+        let Child::Object(b) = &t.children[0] else { panic!() };
         let v: Vec<&PropValue> = b.props.iter().map(|p| &p.value).collect();
         assert_eq!(*v[0], PropValue::Integer(42));
         assert_eq!(*v[1], PropValue::Float(1e-3));
@@ -517,19 +490,10 @@ mod tests {
         assert_eq!(*v[4], PropValue::Rgb(DVec3::new(0.1, 0.2, 0.3)));
         assert_eq!(*v[5], PropValue::Rgb(DVec3::splat(0.5)));
         assert_eq!(*v[6], PropValue::Spectrum(Spectrum::Uniform(0.25)));
-        assert_eq!(
-            *v[7],
-            PropValue::Spectrum(Spectrum::Pairs(vec![(400.0, 0.1), (700.0, 0.9)]))
-        );
+        assert_eq!(*v[7], PropValue::Spectrum(Spectrum::Pairs(vec![(400.0, 0.1), (700.0, 0.9)])));
         assert_eq!(*v[8], PropValue::Point(DVec3::new(1.0, 2.0, 3.0)));
         assert_eq!(*v[9], PropValue::Vector(DVec3::new(4.0, 5.0, 6.0)));
-        assert_eq!(
-            *v[10],
-            PropValue::Blackbody {
-                temperature: 3500.0,
-                scale: 1.0
-            }
-        );
+        assert_eq!(*v[10], PropValue::Blackbody { temperature: 3500.0, scale: 1.0 });
     }
 
     #[test]
@@ -537,10 +501,7 @@ mod tests {
         let err = tree("<scene version=\"3.0.0\">\n<sensor type=\"perspective\">\n  <float name=\"fov\" value=\"4o\"/>\n</sensor></scene>")
             .unwrap_err()
             .to_string();
-        assert!(
-            err.starts_with("t.xml:3:28: could not parse '4o' as a number"),
-            "{err}"
-        );
+        assert!(err.starts_with("t.xml:3:28: could not parse '4o' as a number"), "{err}");
         for bad in [
             r#"<integer name="i" value="1.5"/>"#,
             r#"<float name="f" value="nan"/>"#,
@@ -556,8 +517,7 @@ mod tests {
             r#"<colour name="c" value="1"/>"#,
             r#"<float name="a" value="1"/><float name="a" value="2"/>"#,
         ] {
-            let xml =
-                format!("<scene version=\"3.0.0\"><bsdf type=\"diffuse\">{bad}</bsdf></scene>");
+            let xml = format!("<scene version=\"3.0.0\"><bsdf type=\"diffuse\">{bad}</bsdf></scene>");
             let err = tree(&xml).unwrap_err().to_string();
             assert!(err.starts_with("t.xml:1:"), "{bad}: {err}");
         }
@@ -572,7 +532,10 @@ mod tests {
         let ids = collect_ids(&t).unwrap();
         assert_eq!(ids["a"].index, ids["c"].index);
         assert!(ids.contains_key("b"));
-        let t = tree(r#"<scene version="3.0.0"><bsdf type="diffuse" id="a"/><bsdf type="diffuse" id="a"/></scene>"#).unwrap();
+        let t = tree(
+            r#"<scene version="3.0.0"><bsdf type="diffuse" id="a"/><bsdf type="diffuse" id="a"/></scene>"#,
+        )
+        .unwrap();
         let err = collect_ids(&t).unwrap_err().to_string();
         assert!(err.contains("duplicate id \"a\""), "{err}");
     }

@@ -74,48 +74,33 @@ impl Element {
     /// The value of a required attribute (call `check_attrs` first for the message).
     pub fn required(&self, name: &str) -> Result<&Attr, SceneError> {
         self.attr(name).ok_or_else(|| {
-            SceneError::at(
-                &self.loc,
-                format!("<{}> is missing the required attribute '{name}'", self.tag),
-            )
+            SceneError::at(&self.loc, format!("<{}> is missing the required attribute '{name}'", self.tag))
         })
     }
 }
 
 /// Parses `text` (the contents of `file`) into its root element.
 pub(crate) fn parse(text: &str, file: &Arc<PathBuf>) -> Result<Element, SceneError> {
-    let options = roxmltree::ParsingOptions {
-        allow_dtd: true,
-        ..Default::default()
-    };
+    let options = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
     let doc = roxmltree::Document::parse_with_options(text, options).map_err(|e| {
         let pos = e.pos();
         let text = e.to_string();
         let suffix = format!(" at {}:{}", pos.row, pos.col);
         let text = text.strip_suffix(&suffix).unwrap_or(&text);
         SceneError::At {
-            loc: SourceLoc {
-                file: file.clone(),
-                line: pos.row,
-                column: pos.col,
-            },
+            loc: SourceLoc { file: file.clone(), line: pos.row, column: pos.col },
             message: format!("malformed XML: {text}"),
         }
     })?;
     // roxmltree's `text_pos_at` scans from the start of the text on every call; a table of
     // line starts makes locating thousands of elements cheap. Columns count characters.
-    let line_starts: Vec<usize> = std::iter::once(0)
-        .chain(text.match_indices('\n').map(|(i, _)| i + 1))
-        .collect();
+    let line_starts: Vec<usize> =
+        std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
     let loc_at = |pos: usize| {
         let line = line_starts.partition_point(|&s| s <= pos).max(1);
         let start = line_starts[line - 1];
         let column = text.get(start..pos).map_or(1, |t| t.chars().count() + 1);
-        SourceLoc {
-            file: file.clone(),
-            line: line as u32,
-            column: column as u32,
-        }
+        SourceLoc { file: file.clone(), line: line as u32, column: column as u32 }
     };
     convert(doc.root_element(), &loc_at, 0)
 }
@@ -127,10 +112,7 @@ fn convert(
 ) -> Result<Element, SceneError> {
     let loc = loc_at(node.range().start);
     if depth > MAX_DEPTH {
-        return Err(SceneError::at(
-            &loc,
-            format!("elements nested more than {MAX_DEPTH} deep"),
-        ));
+        return Err(SceneError::at(&loc, format!("elements nested more than {MAX_DEPTH} deep")));
     }
     let attrs = node
         .attributes()
@@ -144,13 +126,7 @@ fn convert(
     for child in node.children().filter(|c| c.is_element()) {
         children.push(convert(child, loc_at, depth + 1)?);
     }
-    Ok(Element {
-        tag: node.tag_name().name().to_string(),
-        attrs,
-        children,
-        loc,
-        legacy: false,
-    })
+    Ok(Element { tag: node.tag_name().name().to_string(), attrs, children, loc, legacy: false })
 }
 
 #[cfg(test)]
@@ -163,11 +139,8 @@ mod tests {
 
     #[test]
     fn keeps_locations() {
-        let e = parse(
-            "<scene version=\"3.0.0\">\n  <float name=\"fov\" value=\"45\"/>\n</scene>",
-            &file(),
-        )
-        .unwrap();
+        let e = parse("<scene version=\"3.0.0\">\n  <float name=\"fov\" value=\"45\"/>\n</scene>", &file())
+            .unwrap();
         assert_eq!(e.tag, "scene");
         let f = &e.children[0];
         assert_eq!((f.loc.line, f.loc.column), (2, 3));
@@ -177,11 +150,8 @@ mod tests {
 
     #[test]
     fn malformed_xml_is_located() {
-        let err = parse(
-            "<scene version=\"3.0.0\">\n  <float name=\"fov\" value=\"45\">\n</scene>",
-            &file(),
-        )
-        .unwrap_err();
+        let err = parse("<scene version=\"3.0.0\">\n  <float name=\"fov\" value=\"45\">\n</scene>", &file())
+            .unwrap_err();
         let msg = err.to_string();
         assert!(msg.starts_with("t.xml:3:"), "{msg}");
         assert!(msg.contains("malformed XML"), "{msg}");
@@ -190,19 +160,10 @@ mod tests {
     #[test]
     fn attribute_checks() {
         let e = parse("<float name=\"a\" valeu=\"1\"/>", &file()).unwrap();
-        let err = e
-            .check_attrs(&["name", "value"], &[])
-            .unwrap_err()
-            .to_string();
+        let err = e.check_attrs(&["name", "value"], &[]).unwrap_err().to_string();
         assert!(err.contains("unexpected attribute 'valeu'"), "{err}");
         let e = parse("<float name=\"a\"/>", &file()).unwrap();
-        let err = e
-            .check_attrs(&["name", "value"], &[])
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.starts_with("t.xml:1:1") && err.contains("'value'"),
-            "{err}"
-        );
+        let err = e.check_attrs(&["name", "value"], &[]).unwrap_err().to_string();
+        assert!(err.starts_with("t.xml:1:1") && err.contains("'value'"), "{err}");
     }
 }

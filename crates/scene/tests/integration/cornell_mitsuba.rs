@@ -16,12 +16,7 @@ fn check_common(d: &SceneDescription) {
     assert_eq!(d.shapes.len(), 8);
     assert_eq!(triangles(d), 38);
     assert_eq!(d.materials.len(), 5);
-    let by_name = |n: &str| {
-        d.materials
-            .iter()
-            .position(|m| m.name.as_deref() == Some(n))
-            .unwrap()
-    };
+    let by_name = |n: &str| d.materials.iter().position(|m| m.name.as_deref() == Some(n)).unwrap();
     assert_close(reflectance(d, by_name("white")), MI_WHITE, 1e-4);
     assert_close(reflectance(d, by_name("box")), MI_WHITE, 1e-4);
     assert_close(reflectance(d, by_name("red")), MI_RED, 1e-4);
@@ -36,11 +31,7 @@ fn check_common(d: &SceneDescription) {
     assert_close(light.emission.unwrap(), MI_RADIANCE, 1e-4);
     assert_eq!(light.material, Some(by_name("light")));
     // translated down by 0.5, facing down (-y) into the box
-    assert!(light
-        .mesh
-        .positions
-        .iter()
-        .all(|p| (p.y - 548.3).abs() < 1e-3));
+    assert!(light.mesh.positions.iter().all(|p| (p.y - 548.3).abs() < 1e-3));
     let [a, b, c] = light.mesh.indices[0].map(|i| light.mesh.positions[i as usize]);
     assert!((b - a).cross(c - a).y < 0.0);
     // the two boxes share one material
@@ -51,10 +42,7 @@ fn check_common(d: &SceneDescription) {
     assert_eq!((cam.film.width, cam.film.height), (256, 256));
     assert_eq!((cam.near_clip, cam.far_clip), (10.0, 2800.0));
     assert_eq!(cam.sampler.sample_count, Some(128));
-    assert_eq!(
-        cam.to_world.w_axis.truncate(),
-        glam::Vec3::new(278.0, 273.0, -800.0)
-    );
+    assert_eq!(cam.to_world.w_axis.truncate(), glam::Vec3::new(278.0, 273.0, -800.0));
     assert_eq!(d.integrator.as_ref().unwrap().kind, "path");
 }
 
@@ -68,10 +56,7 @@ fn cbox_xml() {
     let cam = d.camera.as_ref().unwrap();
     assert_eq!(cam.film.filter, FilterDesc::FallbackToBox); // gaussian
     assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
-    assert_eq!(
-        d.integrator.as_ref().unwrap().params[0].1,
-        ParamValue::Integer(6)
-    );
+    assert_eq!(d.integrator.as_ref().unwrap().params[0].1, ParamValue::Integer(6));
 }
 
 #[test]
@@ -83,10 +68,7 @@ fn reference_copy() {
     check_common(&d);
     assert_eq!(d.camera.as_ref().unwrap().film.filter, FilterDesc::Box);
     assert!(d.warnings.is_empty(), "{:?}", d.warnings);
-    assert_eq!(
-        d.integrator.as_ref().unwrap().params[0].1,
-        ParamValue::Integer(-1)
-    );
+    assert_eq!(d.integrator.as_ref().unwrap().params[0].1, ParamValue::Integer(-1));
 }
 
 #[test]
@@ -100,10 +82,7 @@ fn defines_override_defaults() {
     };
     let d = load(&path, &options).unwrap();
     let cam = d.camera.unwrap();
-    assert_eq!(
-        (cam.film.width, cam.film.height, cam.sampler.sample_count),
-        (64, 64, Some(4))
-    );
+    assert_eq!((cam.film.width, cam.film.height, cam.sampler.sample_count), (64, 64, Some(4)));
 }
 
 #[test]
@@ -116,10 +95,7 @@ fn rgb_variant_with_includes() {
     let light = d.shapes.iter().find(|s| s.emission.is_some()).unwrap();
     assert_close(light.emission.unwrap(), [18.387, 10.9873, 2.75357], 1e-6);
     assert_eq!(
-        (
-            d.camera.as_ref().unwrap().film.width,
-            d.camera.as_ref().unwrap().sampler.sample_count
-        ),
+        (d.camera.as_ref().unwrap().film.width, d.camera.as_ref().unwrap().sampler.sample_count),
         (256, Some(256))
     );
 }

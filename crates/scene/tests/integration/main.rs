@@ -19,10 +19,7 @@ pub fn shared(rel: &str) -> Option<PathBuf> {
     if path.exists() {
         Some(path)
     } else {
-        eprintln!(
-            "skipped: {} is not available (no shared/ folder beside the repository)",
-            path.display()
-        );
+        eprintln!("skipped: {} is not available (no shared/ folder beside the repository)", path.display());
         None
     }
 }

@@ -8,11 +8,7 @@ use parallax_scene::{load, FovAxis, LoadOptions};
 use crate::{shared, triangles};
 
 fn lenient() -> LoadOptions {
-    LoadOptions {
-        allow_unsupported: true,
-        skip_missing: true,
-        ..Default::default()
-    }
+    LoadOptions { allow_unsupported: true, skip_missing: true, ..Default::default() }
 }
 
 #[test]
@@ -20,34 +16,17 @@ fn veach_mis_mitsuba_04() {
     let Some(path) = shared("scenes/veach-mis-mitsuba/mi.xml") else {
         return;
     };
-    let err = load(&path, &LoadOptions::default())
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("mi.xml:12:") && err.contains("sphere"),
-        "{err}"
-    );
+    let err = load(&path, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(err.contains("mi.xml:12:") && err.contains("sphere"), "{err}");
     let d = load(&path, &lenient()).unwrap();
     let cam = d.camera.as_ref().unwrap();
     assert_eq!(
-        (
-            cam.fov_degrees,
-            cam.fov_axis,
-            cam.film.width,
-            cam.film.height
-        ),
+        (cam.fov_degrees, cam.fov_axis, cam.film.width, cam.film.height),
         (28.0, FovAxis::Smaller, 768, 512)
     );
     assert_eq!(cam.sampler.sample_count, Some(16));
     assert_eq!(d.integrator.as_ref().unwrap().kind, "direct");
-    let names: Vec<&str> = d
-        .integrator
-        .as_ref()
-        .unwrap()
-        .params
-        .iter()
-        .map(|p| p.0.as_str())
-        .collect();
+    let names: Vec<&str> = d.integrator.as_ref().unwrap().params.iter().map(|p| p.0.as_str()).collect();
     assert_eq!(names, ["emitter_samples", "bsdf_samples"]);
     assert_eq!(d.shapes.len(), 5); // the 4 plates and the floor; the 5 sphere lights are skipped
     assert_eq!(triangles(&d), 12);
@@ -61,26 +40,15 @@ fn veach_ajar_mitsuba_05() {
     assert!(load(&path, &LoadOptions::default()).is_err());
     let start = Instant::now();
     let d = load(&path, &lenient()).unwrap();
-    eprintln!(
-        "veach-ajar: {} shapes, {} triangles in {:?}",
-        d.shapes.len(),
-        triangles(&d),
-        start.elapsed()
-    );
+    eprintln!("veach-ajar: {} shapes, {} triangles in {:?}", d.shapes.len(), triangles(&d), start.elapsed());
     assert_eq!(triangles(&d), 4544 + 2);
     let cam = d.camera.as_ref().unwrap();
-    assert_eq!(
-        (cam.fov_degrees, cam.film.width, cam.film.height),
-        (60.0, 1280, 720)
-    );
+    assert_eq!((cam.fov_degrees, cam.film.width, cam.film.height), (60.0, 1280, 720));
     let lights: Vec<_> = d.shapes.iter().filter(|s| s.emission.is_some()).collect();
     assert_eq!(lights.len(), 1);
     assert_eq!(lights[0].emission, Some(glam::Vec3::splat(1000.0)));
     let w = d.warnings.join("\n");
-    assert!(
-        w.contains("Mesh000.obj") && w.contains("Mesh009.obj"),
-        "{w}"
-    );
+    assert!(w.contains("Mesh000.obj") && w.contains("Mesh009.obj"), "{w}");
 }
 
 #[test]
@@ -90,21 +58,12 @@ fn contemporary_bathroom_mitsuba_06() {
     };
     let start = Instant::now();
     let d = load(&path, &lenient()).unwrap();
-    eprintln!(
-        "bathroom: {} shapes, {} triangles in {:?}",
-        d.shapes.len(),
-        triangles(&d),
-        start.elapsed()
-    );
+    eprintln!("bathroom: {} shapes, {} triangles in {:?}", d.shapes.len(), triangles(&d), start.elapsed());
     assert_eq!(triangles(&d), 380_280);
     let lights: Vec<_> = d.shapes.iter().filter(|s| s.emission.is_some()).collect();
     assert_eq!(lights.len(), 4);
     // blackbody 3500 K, as the shared Mitsuba references convert it
-    crate::assert_close(
-        lights[0].emission.unwrap(),
-        [2172.67, 1239.45, 563.58],
-        1e-5,
-    );
+    crate::assert_close(lights[0].emission.unwrap(), [2172.67, 1239.45, 563.58], 1e-5);
     let cam = d.camera.as_ref().unwrap();
     assert_eq!((cam.film.width, cam.sampler.sample_count), (1024, Some(64)));
 }
