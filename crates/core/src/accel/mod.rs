@@ -4,13 +4,20 @@
 //! |---|---|---|
 //! | `brute` | tests every triangle | the oracle in tests |
 //! | `obvhs` | pure-Rust compressed wide BVH (obvhs' CWBVH, PLOC build) | default without Embree |
-//! | `embree` | Intel Embree 3 through `embree.rs` | when `build.rs` finds libembree3 |
+//! | `embree` | Intel Embree 3.13 through `embree.rs` (hand-written FFI, BVH quality MEDIUM, `RTC_SCENE_FLAG_ROBUST`) | default when `build.rs` finds libembree3 (`PARALLAX_NO_EMBREE=1` turns it off) |
+//!
+//! `bench` measures ray throughput of the real backends (`parallax bench rays`).
 //!
 //! Besides closest hit and occlusion, an accelerator answers "which triangles have their
 //! centre within r of p", the query the near field of irradiance decomposition sums over.
 
+pub mod bench;
 pub mod brute;
 pub mod bvh;
+// The only module allowed `unsafe`: it binds the Embree C library.
+#[cfg(parallax_embree)]
+#[allow(unsafe_code)]
+mod embree;
 
 use glam::Vec3;
 
@@ -47,7 +54,7 @@ impl AccelKind {
 
 /// Whether this binary was built with the Embree backend.
 pub fn embree_available() -> bool {
-    false
+    cfg!(parallax_embree)
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -62,6 +69,9 @@ pub fn build(kind: AccelKind, geometry: &Geometry) -> Result<Box<dyn Accelerator
     match kind {
         AccelKind::Brute => Ok(Box::new(brute::BruteForce::new(geometry))),
         AccelKind::Obvhs => Ok(Box::new(bvh::ObvhsBvh::new(geometry))),
+        #[cfg(parallax_embree)]
+        AccelKind::Embree => Ok(Box::new(embree::EmbreeAccel::new(geometry)?)),
+        #[cfg(not(parallax_embree))]
         AccelKind::Embree => Err(AccelError::EmbreeUnavailable),
     }
 }
