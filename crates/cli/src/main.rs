@@ -1,5 +1,6 @@
 //! `parallax`: render scenes, compare images, inspect scenes.
 
+mod bench;
 mod compare;
 mod info;
 mod progress;
@@ -25,6 +26,8 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Describe a scene: shapes, triangles, lights, materials, bounds, warnings.
     Info(info::InfoArgs),
+    /// Benchmarks (`bench rays`: ray throughput per backend).
+    Bench(bench::BenchArgs),
 }
 
 /// Options shared by every command that loads a scene.
@@ -69,13 +72,16 @@ impl SceneArgs {
     }
 
     pub fn accel_kind(&self) -> parallax_core::accel::AccelKind {
-        use parallax_core::accel::AccelKind;
-        match self.accel {
-            Some(AccelArg::Embree) => AccelKind::Embree,
-            Some(AccelArg::Obvhs) => AccelKind::Obvhs,
-            Some(AccelArg::Brute) => AccelKind::Brute,
-            None => AccelKind::best_available(),
-        }
+        self.accel.map_or_else(parallax_core::accel::AccelKind::best_available, accel_kind)
+    }
+}
+
+pub fn accel_kind(arg: AccelArg) -> parallax_core::accel::AccelKind {
+    use parallax_core::accel::AccelKind;
+    match arg {
+        AccelArg::Embree => AccelKind::Embree,
+        AccelArg::Obvhs => AccelKind::Obvhs,
+        AccelArg::Brute => AccelKind::Brute,
     }
 }
 
@@ -86,6 +92,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Info(args) => info::run(args),
+        Command::Bench(args) => bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
