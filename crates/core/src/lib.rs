@@ -26,7 +26,7 @@ pub mod sampling;
 pub mod scene;
 pub mod texture;
 
-pub use glam::{Mat4, Vec2, Vec3};
+pub use glam::{Mat3, Mat4, Vec2, Vec3};
 
 /// Linear sRGB radiometric triple (radiance, irradiance or reflectance, by context).
 pub type Color = glam::Vec3;

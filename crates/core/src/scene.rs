@@ -40,6 +40,7 @@ pub struct SceneBuilder {
     materials: Vec<Material>,
     triangle_material: Vec<u32>,
     triangle_emission: Vec<Option<Color>>,
+    other_lights: Vec<Light>,
 }
 
 /// One mesh as handed to the builder (world space).
@@ -113,6 +114,11 @@ impl SceneBuilder {
         Ok(())
     }
 
+    /// Adds a light that is not an emitting surface (point, spot, directional, environment).
+    pub fn add_light(&mut self, light: Light) {
+        self.other_lights.push(light);
+    }
+
     pub fn triangle_count(&self) -> usize {
         self.geometry.triangle_count()
     }
@@ -130,6 +136,7 @@ impl SceneBuilder {
                 lights.push(Light::Area(AreaLight { prim: prim as u32, radiance: *radiance }));
             }
         }
+        lights.extend(self.other_lights);
         let lights = LightSet::new(lights, &self.geometry);
         let accel = accel::build(accel, &self.geometry)?;
         Ok(Scene {
@@ -168,6 +175,7 @@ impl Scene {
         }
         match &self.lights.lights[index as usize] {
             Light::Area(l) => Some((index as usize, l)),
+            _ => None,
         }
     }
 

@@ -32,13 +32,14 @@ impl Bitmap {
         self.pixels[y * self.width as usize + x]
     }
 
-    /// Bilinear lookup with repeat wrapping; v = 0 is the bottom row, as in Mitsuba.
+    /// Bilinear lookup with repeat wrapping; v = 0 is the image's top row, as in Mitsuba 3
+    /// (whose OBJ loader flips v at load time, `flip_tex_coords`).
     pub fn lookup(&self, uv: Vec2) -> Vec3 {
         if self.pixels.is_empty() {
             return Vec3::ZERO;
         }
         let x = uv.x * self.width as f32 - 0.5;
-        let y = (1.0 - uv.y) * self.height as f32 - 0.5;
+        let y = uv.y * self.height as f32 - 0.5;
         if !(x.is_finite() && y.is_finite()) {
             return Vec3::ZERO;
         }

@@ -7,7 +7,8 @@ use glam::Vec3;
 
 use super::TraceCounters;
 use crate::bsdf::SurfaceBsdf;
-use crate::geometry::ray::shadow_segment;
+use crate::geometry::ray::{offset_origin, shadow_segment};
+use crate::geometry::Ray;
 use crate::math::Frame;
 use crate::sampling::warp::power_heuristic;
 use crate::sampling::Sampler;
@@ -59,8 +60,22 @@ pub fn estimate_direct(
         return Color::ZERO;
     }
     counters.shadow_rays += 1;
-    if scene.occluded(&shadow_segment(sp.p, sp.ng, ls.p, ls.n)) {
+    let shadow = if ls.distance.is_infinite() {
+        Ray::new(offset_origin(sp.p, sp.ng, ls.wi), ls.wi)
+    } else if ls.n == Vec3::ZERO {
+        // A point light: no surface of its own to step off.
+        let o = offset_origin(sp.p, sp.ng, ls.wi);
+        let d = ls.p - o;
+        let dist = d.length();
+        Ray::segment(o, d / dist, dist * (1.0 - 1e-5))
+    } else {
+        shadow_segment(sp.p, sp.ng, ls.p, ls.n)
+    };
+    if scene.occluded(&shadow) {
         return Color::ZERO;
+    }
+    if ls.is_delta {
+        return f * ls.le / ls.pdf;
     }
     let bsdf_pdf = sp.bsdf.pdf(sp.wo_local, wi_local);
     let weight = power_heuristic(ls.pdf, bsdf_pdf);
@@ -77,6 +92,21 @@ pub fn emission_mis_weight(
     q: Vec3,
     n: Vec3,
 ) -> f32 {
-    let light_pdf = scene.lights.pdf(&scene.geometry, light, p_prev, q, n);
+    let light_pdf = scene.lights.pdf_area(&scene.geometry, light, p_prev, q, n);
     power_heuristic(bsdf_pdf, light_pdf)
+}
+
+/// Radiance of the environment lights seen by a ray that escaped in direction `w`, MIS-
+/// weighted against light sampling unless the ray came from a delta lobe (or the camera).
+pub fn escaped_radiance(scene: &Scene, w: Vec3, bsdf_pdf: f32, from_delta: bool) -> Color {
+    let mut total = Color::ZERO;
+    for &i in &scene.lights.environment {
+        let le = scene.lights.lights[i].le_escaped(w);
+        if le == Color::ZERO {
+            continue;
+        }
+        let weight = if from_delta { 1.0 } else { power_heuristic(bsdf_pdf, scene.lights.pdf_environment(i, w)) };
+        total += le * weight;
+    }
+    total
 }

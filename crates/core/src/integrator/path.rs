@@ -11,7 +11,7 @@
 //!
 //! Scene snippet: `<integrator type="path"><integer name="max_depth" value="-1"/></integrator>`
 
-use super::direct::{emission_mis_weight, estimate_direct, ShadingPoint};
+use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
 use crate::film::PixelSample;
 use crate::geometry::ray::offset_origin;
@@ -87,6 +87,9 @@ impl PixelEstimator for PathIntegrator {
         loop {
             counters.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
+                if depth > 0 || !self.hide_emitters {
+                    radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
+                }
                 break;
             };
             let si = scene.geometry.surface(&hit);

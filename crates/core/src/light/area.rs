@@ -56,7 +56,7 @@ impl AreaLight {
             return None;
         }
         let pdf = dist2 / (cos_light * area);
-        Some(LightSample { p: q, n, le: self.radiance, pdf, wi, distance })
+        Some(LightSample { p: q, n, le: self.radiance, pdf, wi, distance, is_delta: false })
     }
 
     /// Solid-angle pdf of `sample` producing `q` (with normal `n`) as seen from `p`.

@@ -4,9 +4,11 @@
 //! sets in proportion to weights.
 
 pub mod distribution;
+pub mod distribution2d;
 pub mod warp;
 
 pub use distribution::Distribution1D;
+pub use distribution2d::Distribution2D;
 
 /// A stream of uniform numbers in [0, 1) for one pixel sample (or one photon, one cache
 /// ray, ...). The stream is keyed; `next_1d` advances the dimension.

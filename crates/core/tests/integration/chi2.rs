@@ -132,7 +132,7 @@ fn triangle_light_sampling_matches_its_solid_angle_pdf() {
             lights.sample(&geometry, p, u_sel, s.next_2d()).map(|ls| ls.wi)
         },
         |w| match intersect_triangle(&Ray::new(p, w), a, b, c) {
-            Some((t, _, _)) => lights.pdf(&geometry, 0, p, p + w * t, n_light) as f64,
+            Some((t, _, _)) => lights.pdf_area(&geometry, 0, p, p + w * t, n_light) as f64,
             None => 0.0,
         },
     );

@@ -5,3 +5,4 @@ mod chi2;
 mod common;
 mod determinism;
 mod furnace;
+mod lights;
