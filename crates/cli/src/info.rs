@@ -29,9 +29,29 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         );
     }
     let emissive: Vec<_> = desc.shapes.iter().filter(|s| s.emission.is_some()).collect();
-    println!("lights     {} area-light triangles on {} shapes", scene.lights.lights.len(), emissive.len());
+    let mut kinds: std::collections::BTreeMap<&str, usize> = Default::default();
+    for l in &scene.lights.lights {
+        use parallax_core::light::Light;
+        let k = match l {
+            Light::Area(_) => "area triangle",
+            Light::Point(_) => "point",
+            Light::Spot(_) => "spot",
+            Light::Directional(_) => "directional",
+            Light::Constant(_) => "constant",
+            Light::Envmap(_) => "envmap",
+            Light::SunSky(_) => "sunsky",
+            #[allow(unreachable_patterns)]
+            _ => "other",
+        };
+        *kinds.entry(k).or_default() += 1;
+    }
+    let list: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    println!("lights     {} ({}); {} emitting shapes", scene.lights.lights.len(), list.join(", "), emissive.len());
     for s in emissive {
         println!("  {:<16} radiance {}", s.name, s.emission.unwrap_or_default());
+    }
+    for e in &desc.emitters {
+        println!("  {:?} ({})", e.kind, e.loc);
     }
     println!("bounds     {lo} .. {hi}  (diagonal {:.4})", (hi - lo).length());
     match &desc.camera {

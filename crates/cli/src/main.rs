@@ -52,6 +52,9 @@ pub struct SceneArgs {
 #[derive(Clone, Copy, ValueEnum)]
 pub enum AccelArg {
     Embree,
+    /// The pure-Rust 4-wide BVH (the default without Embree).
+    Bvh,
+    /// obvhs' compressed wide BVH (pure Rust; for comparison).
     Obvhs,
     /// The brute-force oracle (tests every triangle; tiny scenes only).
     Brute,
@@ -80,6 +83,7 @@ pub fn accel_kind(arg: AccelArg) -> parallax_core::accel::AccelKind {
     use parallax_core::accel::AccelKind;
     match arg {
         AccelArg::Embree => AccelKind::Embree,
+        AccelArg::Bvh => AccelKind::Bvh,
         AccelArg::Obvhs => AccelKind::Obvhs,
         AccelArg::Brute => AccelKind::Brute,
     }

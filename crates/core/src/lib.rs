@@ -15,6 +15,7 @@ pub mod accel;
 pub mod bsdf;
 pub mod camera;
 pub mod film;
+pub mod filter;
 pub mod geometry;
 pub mod image;
 pub mod integrator;

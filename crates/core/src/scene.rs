@@ -6,6 +6,7 @@ use glam::{Vec2, Vec3};
 
 use crate::accel::{self, AccelError, AccelKind, Accelerator};
 use crate::camera::Camera;
+use crate::filter::{CropWindow, PixelFilter};
 use crate::geometry::{Geometry, Hit, Ray};
 use crate::light::{AreaLight, Light, LightSet};
 use crate::material::Material;
@@ -22,6 +23,21 @@ pub struct Scene {
     pub lights: LightSet,
     pub camera: Camera,
     pub accel: Box<dyn Accelerator>,
+    pub film: FilmSettings,
+}
+
+/// How camera samples become pixels.
+#[derive(Clone, Debug)]
+pub struct FilmSettings {
+    pub filter: PixelFilter,
+    /// Render only this part of the image (the output has the window's size).
+    pub crop: Option<CropWindow>,
+}
+
+impl Default for FilmSettings {
+    fn default() -> Self {
+        FilmSettings { filter: PixelFilter::Box, crop: None }
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -41,6 +57,7 @@ pub struct SceneBuilder {
     triangle_material: Vec<u32>,
     triangle_emission: Vec<Option<Color>>,
     other_lights: Vec<Light>,
+    film: FilmSettings,
 }
 
 /// One mesh as handed to the builder (world space).
@@ -114,6 +131,10 @@ impl SceneBuilder {
         Ok(())
     }
 
+    pub fn set_film(&mut self, film: FilmSettings) {
+        self.film = film;
+    }
+
     /// Adds a light that is not an emitting surface (point, spot, directional, environment).
     pub fn add_light(&mut self, light: Light) {
         self.other_lights.push(light);
@@ -147,6 +168,7 @@ impl SceneBuilder {
             lights,
             camera,
             accel,
+            film: self.film,
         })
     }
 }

@@ -4,7 +4,7 @@
 //! | kind | Mitsuba plugin | parameters |
 //! |---|---|---|
 //! | `Constant` | (a plain `rgb`/`spectrum`/`float`) | the value |
-//! | `Bitmap` | `bitmap` | an image in linear RGB, bilinear filtering, repeat wrap, `to_uv` |
+//! | `Bitmap` | `bitmap` | an image in linear RGB, bilinear (or nearest) filtering, repeat wrap, `to_uv` |
 //! | `Checkerboard` | `checkerboard` | `color0`, `color1`, `to_uv` |
 //! | `Scale` | `scale` | `scale` times a nested texture |
 
@@ -32,6 +32,16 @@ impl Bitmap {
         self.pixels[y * self.width as usize + x]
     }
 
+    /// Nearest-texel lookup with repeat wrapping (v = 0 the top row, as `lookup`).
+    pub fn lookup_nearest(&self, uv: Vec2) -> Vec3 {
+        if self.pixels.is_empty() || !(uv.x.is_finite() && uv.y.is_finite()) {
+            return Vec3::ZERO;
+        }
+        let x = (uv.x * self.width as f32).floor() as i64;
+        let y = (uv.y * self.height as f32).floor() as i64;
+        self.texel(x, y)
+    }
+
     /// Bilinear lookup with repeat wrapping; v = 0 is the image's top row, as in Mitsuba 3
     /// (whose OBJ loader flips v at load time, `flip_tex_coords`).
     pub fn lookup(&self, uv: Vec2) -> Vec3 {
@@ -55,7 +65,7 @@ impl Bitmap {
 #[derive(Clone, Debug)]
 pub enum Texture {
     Constant(Color),
-    Bitmap { bitmap: Arc<Bitmap>, to_uv: Affine2 },
+    Bitmap { bitmap: Arc<Bitmap>, to_uv: Affine2, nearest: bool },
     Checkerboard { color0: Color, color1: Color, to_uv: Affine2 },
     Scale { scale: f32, inner: Box<Texture> },
 }
@@ -65,7 +75,8 @@ impl Texture {
     pub fn eval(&self, uv: Vec2) -> Color {
         match self {
             Texture::Constant(c) => *c,
-            Texture::Bitmap { bitmap, to_uv } => bitmap.lookup(to_uv.transform_point2(uv)),
+            Texture::Bitmap { bitmap, to_uv, nearest: false } => bitmap.lookup(to_uv.transform_point2(uv)),
+            Texture::Bitmap { bitmap, to_uv, nearest: true } => bitmap.lookup_nearest(to_uv.transform_point2(uv)),
             Texture::Checkerboard { color0, color1, to_uv } => {
                 // Mitsuba: cells of half a unit; color0 where both or neither of the
                 // half-coordinates are in the lower half.
@@ -80,6 +91,13 @@ impl Texture {
             }
             Texture::Scale { scale, inner } => inner.eval(uv) * *scale,
         }
+    }
+
+    /// A scalar value (roughness, opacity): the luminance, as Mitsuba's `eval_1` of an RGB
+    /// texture; a grey texture gives its value.
+    #[inline]
+    pub fn eval_1(&self, uv: Vec2) -> f32 {
+        crate::math::luminance(self.eval(uv))
     }
 
     /// Mean value, for light power and albedo estimates.

@@ -13,7 +13,7 @@ use std::fmt;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Affine2, Mat4, Vec2, Vec3};
 
 /// A place in a scene file: 1-based line and column, as editors show them.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -63,6 +63,8 @@ pub struct SceneDescription {
     /// Indexed by `ShapeDesc::material`.
     pub materials: Vec<MaterialDesc>,
     pub shapes: Vec<ShapeDesc>,
+    /// Lights that are not emitting shapes (point, spot, directional, environment).
+    pub emitters: Vec<EmitterDesc>,
     /// Human-readable warnings gathered while parsing (fallbacks taken, skipped files).
     pub warnings: Vec<String>,
 }
@@ -94,6 +96,8 @@ pub struct FilmDesc {
     pub width: u32,
     pub height: u32,
     pub filter: FilterDesc,
+    /// Mitsuba's crop window (x, y, width, height) in pixels of the full image.
+    pub crop: Option<[u32; 4]>,
     pub loc: SourceLoc,
 }
 
@@ -101,7 +105,11 @@ pub struct FilmDesc {
 pub enum FilterDesc {
     /// One-pixel box: each pixel is the mean of the samples that land in it.
     Box,
-    /// Requested but not yet supported: rendered as `Box` (a warning was emitted).
+    /// Mitsuba `tent`: 1 − |x|/radius per axis (radius in pixels, default 1).
+    Tent { radius: f32 },
+    /// Mitsuba `gaussian`: standard deviation in pixels (default 0.5), truncated at 4σ.
+    Gaussian { stddev: f32 },
+    /// Requested but not supported: rendered as `Box` (a warning was emitted).
     FallbackToBox,
 }
 
@@ -129,10 +137,92 @@ pub struct IntegratorDesc {
     pub loc: SourceLoc,
 }
 
+/// How a bitmap's texels are filtered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BitmapFilter {
+    Bilinear,
+    Nearest,
+}
+
+/// A colour (or scalar, as a grey colour) that may vary over a surface. Colours are linear
+/// sRGB; `to_uv` maps the mesh's (u, v) to the texture's (Mitsuba 3 `to_uv`, or 0.x
+/// `uscale`/`vscale`/`uoffset`/`voffset`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum TextureDesc {
+    Constant(Vec3),
+    /// An image file: 8-bit PNG/JPEG are sRGB-decoded unless `raw`; EXR is linear.
+    Bitmap { path: PathBuf, to_uv: Affine2, raw: bool, filter: BitmapFilter, loc: SourceLoc },
+    Checkerboard { color0: Vec3, color1: Vec3, to_uv: Affine2 },
+    Scale { scale: f32, inner: Box<TextureDesc> },
+}
+
+impl TextureDesc {
+    /// The value if it does not vary.
+    pub fn constant(&self) -> Option<Vec3> {
+        match self {
+            TextureDesc::Constant(c) => Some(*c),
+            TextureDesc::Scale { scale, inner } => inner.constant().map(|c| c * *scale),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DistributionDesc {
+    Beckmann,
+    Ggx,
+}
+
+/// Microfacet roughness (`alpha`, or `alpha_u`/`alpha_v`; scalar textures as grey colours).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoughnessDesc {
+    pub distribution: DistributionDesc,
+    pub alpha_u: TextureDesc,
+    pub alpha_v: TextureDesc,
+    pub sample_visible: bool,
+}
+
+/// What a surface is made of; the Mitsuba plugin of each variant has the same name
+/// (see `crate::mitsuba::bsdf` for parameters and defaults). IORs are absolute; conductor
+/// `eta`/`k` are relative to the outside.
 #[derive(Clone, Debug)]
 pub enum MaterialKind {
     /// Lambertian; `reflectance` is the albedo in linear sRGB.
-    Diffuse { reflectance: Vec3 },
+    Diffuse { reflectance: TextureDesc },
+    Conductor { specular_reflectance: TextureDesc, eta: Vec3, k: Vec3 },
+    RoughConductor { specular_reflectance: TextureDesc, eta: Vec3, k: Vec3, roughness: RoughnessDesc },
+    Dielectric { int_ior: f32, ext_ior: f32, specular_reflectance: TextureDesc, specular_transmittance: TextureDesc },
+    ThinDielectric {
+        int_ior: f32,
+        ext_ior: f32,
+        specular_reflectance: TextureDesc,
+        specular_transmittance: TextureDesc,
+    },
+    RoughDielectric {
+        int_ior: f32,
+        ext_ior: f32,
+        specular_reflectance: TextureDesc,
+        specular_transmittance: TextureDesc,
+        roughness: RoughnessDesc,
+    },
+    Plastic {
+        int_ior: f32,
+        ext_ior: f32,
+        diffuse_reflectance: TextureDesc,
+        specular_reflectance: TextureDesc,
+        nonlinear: bool,
+    },
+    /// Isotropic only (as Mitsuba); `alpha` is a number.
+    RoughPlastic {
+        int_ior: f32,
+        ext_ior: f32,
+        diffuse_reflectance: TextureDesc,
+        specular_reflectance: TextureDesc,
+        nonlinear: bool,
+        distribution: DistributionDesc,
+        alpha: f32,
+        sample_visible: bool,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -143,6 +233,8 @@ pub struct MaterialDesc {
     /// Scatters on both sides (Mitsuba `twosided`, and every OBJ/MTL material).
     /// One-sided materials are black seen from the back, as in Mitsuba.
     pub two_sided: bool,
+    /// Mitsuba `mask`: the probability that the surface is there (a grey texture).
+    pub opacity: Option<TextureDesc>,
     pub loc: SourceLoc,
 }
 
@@ -167,6 +259,38 @@ pub struct ShapeDesc {
     /// Area emitter radiance (W m⁻² sr⁻¹, linear sRGB), emitted on the front side only
     /// (the side the geometric normal, from the winding order, points to).
     pub emission: Option<Vec3>,
+    pub loc: SourceLoc,
+}
+
+/// A light that is not an emitting shape. Colours are linear sRGB; directions world space.
+#[derive(Clone, Debug)]
+pub enum EmitterKind {
+    /// Intensity in W sr⁻¹.
+    Point { position: Vec3, intensity: Vec3 },
+    /// Shines along the local +z of `to_world`; angles are half-angles in degrees.
+    Spot { to_world: Mat4, intensity: Vec3, cutoff_degrees: f32, beam_width_degrees: f32 },
+    /// `direction` is where the light travels; irradiance in W m⁻².
+    Directional { direction: Vec3, irradiance: Vec3 },
+    /// Radiance in W m⁻² sr⁻¹ from every direction.
+    Constant { radiance: Vec3 },
+    /// A latitude–longitude map (Mitsuba's convention, +y up), `to_world` a rotation.
+    Envmap { path: PathBuf, scale: f32, to_world: Mat4 },
+    /// Mitsuba 3's analytic sun and sky (`mitsuba::sunsky`): `sun_local` points at the sun
+    /// in the emitter's frame (+z up), `to_world` is a rotation, the aperture its full angle.
+    SunSky {
+        turbidity: f32,
+        albedo: Vec3,
+        sun_local: Vec3,
+        sun_scale: f32,
+        sky_scale: f32,
+        sun_aperture_degrees: f32,
+        to_world: glam::Mat3,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct EmitterDesc {
+    pub kind: EmitterKind,
     pub loc: SourceLoc,
 }
 

@@ -7,11 +7,11 @@ use std::time::Instant;
 use glam::Vec3;
 use parallax_core::accel::AccelKind;
 use parallax_core::camera::{Camera, FovAxis as CoreFovAxis};
-use parallax_core::material::{Material, MaterialModel};
-use parallax_core::scene::{MeshInput, Scene, SceneBuilder};
-use parallax_core::texture::Texture;
+use parallax_core::material::Material;
+use parallax_core::filter::{CropWindow, PixelFilter};
+use parallax_core::scene::{FilmSettings, MeshInput, Scene, SceneBuilder};
 
-use crate::description::{FovAxis, MaterialKind, SceneDescription, SceneError};
+use crate::description::{FilterDesc, FovAxis, SceneDescription, SceneError};
 
 /// Image size of the framing camera used for files without one.
 pub const DEFAULT_FRAMING_SIZE: (u32, u32) = (512, 512);
@@ -30,13 +30,8 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
     let mut notes = Vec::new();
     let mut builder = SceneBuilder::new();
     let mut material_ids = Vec::with_capacity(desc.materials.len());
-    for m in &desc.materials {
-        let model = match &m.kind {
-            MaterialKind::Diffuse { reflectance } => {
-                MaterialModel::Diffuse { reflectance: Texture::Constant(*reflectance) }
-            }
-        };
-        material_ids.push(builder.add_material(Material { model, two_sided: m.two_sided }));
+    for material in crate::materials::build_materials(&desc.materials)? {
+        material_ids.push(builder.add_material(material));
     }
     let mut default_material = None;
     let mut input_triangles = 0usize;
@@ -101,6 +96,19 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
             (camera, None)
         }
     };
+
+    if let Some(c) = &desc.camera {
+        let filter = match c.film.filter {
+            FilterDesc::Box | FilterDesc::FallbackToBox => PixelFilter::Box,
+            FilterDesc::Tent { radius } => PixelFilter::tent(radius),
+            FilterDesc::Gaussian { stddev } => PixelFilter::gaussian(stddev),
+        };
+        let crop = c.film.crop.map(|[x, y, width, height]| CropWindow { x, y, width, height });
+        builder.set_film(FilmSettings { filter, crop });
+    }
+    for e in &desc.emitters {
+        builder.add_light(crate::lights::build_light(e)?);
+    }
 
     let start = Instant::now();
     let scene = builder.build(camera, accel).map_err(|e| SceneError::file(&desc.source, e.to_string()))?;

@@ -29,6 +29,8 @@
 mod cie_tables;
 pub mod description;
 mod instantiate;
+mod lights;
+mod materials;
 mod mesh;
 mod mitsuba;
 mod obj;

@@ -30,7 +30,9 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::description::{MaterialDesc, MaterialKind, SceneDescription, SceneError, ShapeDesc, SourceLoc};
+use crate::description::{
+    MaterialDesc, MaterialKind, SceneDescription, SceneError, ShapeDesc, SourceLoc, TextureDesc,
+};
 use crate::mesh::{self, objfile};
 use crate::source::{self, FileSource};
 use crate::warnings::Warnings;
@@ -123,8 +125,9 @@ pub(crate) fn load(
                 let i = *default_material.get_or_insert_with(|| {
                     materials.push(MaterialDesc {
                         name: Some("(default: diffuse 0.5)".into()),
-                        kind: MaterialKind::Diffuse { reflectance: Vec3::splat(0.5) },
+                        kind: MaterialKind::Diffuse { reflectance: TextureDesc::Constant(Vec3::splat(0.5)) },
                         two_sided: true,
+                        opacity: None,
                         loc: file_loc.clone(),
                     });
                     materials.len() - 1
@@ -147,6 +150,7 @@ pub(crate) fn load(
         integrator: None,
         materials,
         shapes,
+        emitters: Vec::new(),
         warnings: warnings.finish(),
     })
 }
@@ -206,8 +210,9 @@ fn convert_material(
     }
     let desc = MaterialDesc {
         name: Some(name.clone()),
-        kind: MaterialKind::Diffuse { reflectance: clamped },
+        kind: MaterialKind::Diffuse { reflectance: TextureDesc::Constant(clamped) },
         two_sided: true,
+        opacity: None,
         loc: loc.clone(),
     };
     (desc, ke)
@@ -231,8 +236,8 @@ mod tests {
         assert_eq!(names, ["floor", "lamp", "other"]);
         assert_eq!(d.shapes[0].mesh.indices.len(), 2);
         let white = &d.materials[d.shapes[0].material.unwrap()];
-        let MaterialKind::Diffuse { reflectance } = white.kind;
-        assert_eq!(reflectance, Vec3::new(0.8, 0.7, 0.6));
+        let MaterialKind::Diffuse { reflectance } = &white.kind else { panic!("not diffuse") };
+        assert_eq!(reflectance.constant(), Some(Vec3::new(0.8, 0.7, 0.6)));
         assert!(white.two_sided);
         assert_eq!(d.shapes[1].emission, Some(Vec3::new(10.0, 5.0, 1.0)));
         assert_eq!(d.shapes[0].emission, None);

@@ -11,11 +11,13 @@
 use std::io;
 use std::path::{Path, PathBuf};
 
-/// Read-only access to the files a scene refers to.
-pub(crate) trait FileSource {
+/// Read-only access to the files a scene refers to (`Sync`: mesh files are read in parallel).
+pub(crate) trait FileSource: Sync {
     /// The whole file as text (invalid UTF-8 is replaced, so binary garbage fails later
     /// in the parser with a located error instead of here).
     fn read_text(&self, path: &Path) -> io::Result<String>;
+    /// The whole file as bytes (binary meshes: PLY, `.serialized`).
+    fn read_bytes(&self, path: &Path) -> io::Result<Vec<u8>>;
     /// Whether a regular file exists at `path`.
     fn is_file(&self, path: &Path) -> bool;
 }
@@ -30,6 +32,10 @@ impl FileSource for OsFiles {
             Ok(s) => s,
             Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),
         })
+    }
+
+    fn read_bytes(&self, path: &Path) -> io::Result<Vec<u8>> {
+        std::fs::read(path)
     }
 
     fn is_file(&self, path: &Path) -> bool {
@@ -63,12 +69,18 @@ pub(crate) fn resolve(files: &dyn FileSource, name: &str, dirs: &[&Path]) -> Res
 #[derive(Default)]
 pub(crate) struct MemFiles {
     pub files: std::collections::HashMap<PathBuf, String>,
+    pub binary: std::collections::HashMap<PathBuf, Vec<u8>>,
 }
 
 #[cfg(test)]
 impl MemFiles {
     pub fn with(mut self, path: &str, text: &str) -> Self {
         self.files.insert(PathBuf::from(path), text.to_string());
+        self
+    }
+
+    pub fn with_bytes(mut self, path: &str, bytes: &[u8]) -> Self {
+        self.binary.insert(PathBuf::from(path), bytes.to_vec());
         self
     }
 }
@@ -79,7 +91,14 @@ impl FileSource for MemFiles {
         self.files.get(path).cloned().ok_or_else(|| io::Error::new(io::ErrorKind::NotFound, "no such file"))
     }
 
+    fn read_bytes(&self, path: &Path) -> io::Result<Vec<u8>> {
+        match self.binary.get(path) {
+            Some(b) => Ok(b.clone()),
+            None => self.read_text(path).map(String::into_bytes),
+        }
+    }
+
     fn is_file(&self, path: &Path) -> bool {
-        self.files.contains_key(path)
+        self.files.contains_key(path) || self.binary.contains_key(path)
     }
 }

@@ -72,9 +72,9 @@ impl Default for RayBenchConfig {
     }
 }
 
-/// Every real backend available in this build: obvhs, and Embree when linked.
+/// Every real backend available in this build: bvh, obvhs, and Embree when linked.
 pub fn default_backends() -> Vec<AccelKind> {
-    let mut b = vec![AccelKind::Obvhs];
+    let mut b = vec![AccelKind::Bvh, AccelKind::Obvhs];
     if super::embree_available() {
         b.push(AccelKind::Embree);
     }
@@ -189,7 +189,7 @@ pub fn ray_benchmark(config: &RayBenchConfig) -> RayBenchReport {
                     variants.push(Variant::EmbreeOtherRobustness);
                 }
             }
-            AccelKind::Obvhs => variants.push(Variant::Default(kind)),
+            AccelKind::Bvh | AccelKind::Obvhs => variants.push(Variant::Default(kind)),
         }
     }
     variants.dedup();

@@ -3,7 +3,8 @@
 //! | backend | what | when |
 //! |---|---|---|
 //! | `brute` | tests every triangle | the oracle in tests |
-//! | `obvhs` | pure-Rust compressed wide BVH (obvhs' CWBVH, PLOC build) | default without Embree |
+//! | `bvh` | pure-Rust 4-wide BVH, binned SAH, SIMD (`wide`) box and watertight triangle tests (`wide_bvh.rs`) | default without Embree |
+//! | `obvhs` | pure-Rust compressed wide BVH (obvhs' CWBVH, PLOC build) | comparison, second pure-Rust oracle |
 //! | `embree` | Intel Embree 3.13 through `embree.rs` (hand-written FFI, BVH quality MEDIUM, `RTC_SCENE_FLAG_ROBUST`) | default when `build.rs` finds libembree3 (`PARALLAX_NO_EMBREE=1` turns it off) |
 //!
 //! `bench` measures ray throughput of the real backends (`parallax bench rays`).
@@ -14,6 +15,7 @@
 pub mod bench;
 pub mod brute;
 pub mod bvh;
+pub mod wide_bvh;
 // The only module allowed `unsafe`: it binds the Embree C library.
 #[cfg(parallax_embree)]
 #[allow(unsafe_code)]
@@ -37,6 +39,8 @@ pub trait Accelerator: Send + Sync {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AccelKind {
     Brute,
+    /// The pure-Rust BVH4 of `wide_bvh.rs`.
+    Bvh,
     Obvhs,
     Embree,
 }
@@ -47,7 +51,7 @@ impl AccelKind {
         if embree_available() {
             AccelKind::Embree
         } else {
-            AccelKind::Obvhs
+            AccelKind::Bvh
         }
     }
 }
@@ -59,7 +63,7 @@ pub fn embree_available() -> bool {
 
 #[derive(Debug, thiserror::Error)]
 pub enum AccelError {
-    #[error("the Embree backend is not available in this build (libembree3 was not found when it was compiled); use --accel obvhs")]
+    #[error("the Embree backend is not available in this build (libembree3 was not found when it was compiled); use --accel bvh")]
     EmbreeUnavailable,
     #[error("Embree failed: {0}")]
     Embree(String),
@@ -68,6 +72,7 @@ pub enum AccelError {
 pub fn build(kind: AccelKind, geometry: &Geometry) -> Result<Box<dyn Accelerator>, AccelError> {
     match kind {
         AccelKind::Brute => Ok(Box::new(brute::BruteForce::new(geometry))),
+        AccelKind::Bvh => Ok(Box::new(wide_bvh::WideBvh::new(geometry))),
         AccelKind::Obvhs => Ok(Box::new(bvh::ObvhsBvh::new(geometry))),
         #[cfg(parallax_embree)]
         AccelKind::Embree => Ok(Box::new(embree::EmbreeAccel::new(geometry)?)),

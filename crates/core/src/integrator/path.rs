@@ -2,6 +2,9 @@
 //! At each vertex, next-event estimation (one light sample) and BSDF sampling are combined
 //! with the power heuristic; Russian roulette from `rr_depth` on with survival probability
 //! min(max throughput, 0.95), as in Mitsuba 3, so images agree with its references.
+//! A material with an opacity (Mitsuba `mask`) is passed through stochastically with
+//! probability 1 − α without counting a bounce (Mitsuba counts its null lobe as one);
+//! shadow rays treat masked surfaces as opaque, and light found behind one is not MIS-weighted.
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
@@ -21,6 +24,9 @@ use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
+
+/// Most opacity pass-throughs along one path (then masked surfaces count as opaque).
+const MAX_PASS_THROUGHS: u32 = 256;
 
 #[derive(Clone, Debug)]
 pub struct PathIntegrator {
@@ -84,6 +90,8 @@ impl PixelEstimator for PathIntegrator {
         let mut prev_p = ray.o;
         let mut prev_pdf = 0.0f32;
         let mut prev_delta = true;
+        // Surfaces a ray passed through by their opacity (`mask`), bounded for safety.
+        let mut pass_throughs = 0u32;
         loop {
             counters.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
@@ -111,7 +119,20 @@ impl PixelEstimator for PathIntegrator {
                 }
             }
 
-            let bsdf = scene.material(si.prim).at(si.uv);
+            let material = scene.material(si.prim);
+            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
+                let u_mask = sampler.next_1d();
+                if u_mask >= material.opacity_at(si.uv) {
+                    // The surface is absent here: continue without a bounce. Shadow rays see
+                    // masked surfaces as opaque, so what lies behind is reached only by this
+                    // path and counted without MIS (as after a delta lobe, like Mitsuba's null).
+                    pass_throughs += 1;
+                    prev_delta = true;
+                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
+                    continue;
+                }
+            }
+            let bsdf = material.at(si.uv);
             if depth == 0 {
                 out.albedo = bsdf.bsdf.albedo();
                 out.normal = si.ns;
@@ -129,8 +150,9 @@ impl PixelEstimator for PathIntegrator {
 
             radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
 
+            let u_lobe = sampler.next_1d();
             let u = sampler.next_2d();
-            let Some(bs) = bsdf.sample(wo_local, u) else {
+            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
                 break;
             };
             let wi = frame.to_world(bs.wi);

@@ -7,6 +7,7 @@
 //! | point, spot | delta position | `point.rs`, `spot.rs` |
 //! | directional | delta direction, infinitely far | `directional.rs` |
 //! | constant, envmap | infinitely far, seen by escaping rays | `constant.rs`, `envmap.rs` |
+//! | sunsky | analytic sun and sky, infinitely far | `sunsky.rs`, `sunsky_model.rs` |
 
 pub mod area;
 pub mod constant;
@@ -14,6 +15,8 @@ pub mod directional;
 pub mod envmap;
 pub mod point;
 pub mod spot;
+pub mod sunsky;
+pub mod sunsky_model;
 
 use glam::{Vec2, Vec3};
 
@@ -23,6 +26,7 @@ pub use directional::DirectionalLight;
 pub use envmap::EnvmapLight;
 pub use point::PointLight;
 pub use spot::SpotLight;
+pub use sunsky::{SunSkyLight, SunSkyParams};
 
 use crate::geometry::Geometry;
 use crate::math::luminance;
@@ -37,6 +41,7 @@ pub enum Light {
     Directional(DirectionalLight),
     Constant(ConstantLight),
     Envmap(EnvmapLight),
+    SunSky(SunSkyLight),
 }
 
 /// A point sampled on a light, as seen from a reference point.
@@ -62,7 +67,7 @@ pub struct LightSample {
 impl Light {
     /// Light at infinity, seen by rays that escape the scene.
     pub fn is_infinite(&self) -> bool {
-        matches!(self, Light::Directional(_) | Light::Constant(_) | Light::Envmap(_))
+        matches!(self, Light::Directional(_) | Light::Constant(_) | Light::Envmap(_) | Light::SunSky(_))
     }
 
     /// Total emitted power (W, per channel), the weight for light selection. Lights at
@@ -75,6 +80,7 @@ impl Light {
             Light::Directional(l) => l.power(scene_radius),
             Light::Constant(l) => l.power(scene_radius),
             Light::Envmap(l) => l.power(scene_radius),
+            Light::SunSky(l) => l.power(scene_radius),
         }
     }
 
@@ -84,6 +90,7 @@ impl Light {
         match self {
             Light::Constant(l) => l.radiance,
             Light::Envmap(l) => l.le(w),
+            Light::SunSky(l) => l.le(w),
             _ => Color::ZERO,
         }
     }
@@ -108,7 +115,7 @@ impl LightSet {
         let environment = lights
             .iter()
             .enumerate()
-            .filter(|(_, l)| matches!(l, Light::Constant(_) | Light::Envmap(_)))
+            .filter(|(_, l)| matches!(l, Light::Constant(_) | Light::Envmap(_) | Light::SunSky(_)))
             .map(|(i, _)| i)
             .collect();
         LightSet { selection: Distribution1D::new(&weights), lights, environment, scene_radius }
@@ -136,6 +143,7 @@ impl LightSet {
             Light::Directional(l) => l.sample()?,
             Light::Constant(l) => l.sample(u)?,
             Light::Envmap(l) => l.sample(u)?,
+            Light::SunSky(l) => l.sample(u)?,
         };
         s.pdf *= pmf;
         (s.pdf > 0.0).then_some(s)
@@ -158,6 +166,7 @@ impl LightSet {
         match &self.lights[light] {
             Light::Constant(l) if pmf > 0.0 => pmf * l.pdf(),
             Light::Envmap(l) if pmf > 0.0 => pmf * l.pdf(w),
+            Light::SunSky(l) if pmf > 0.0 => pmf * l.pdf(w),
             _ => 0.0,
         }
     }

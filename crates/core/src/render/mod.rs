@@ -122,15 +122,23 @@ pub fn render_tiles<E: PixelEstimator>(
     cancel: &Cancel,
 ) -> RenderOutcome {
     let start = Instant::now();
-    let (width, height) = (scene.camera.width, scene.camera.height);
-    let mut film = Film::new(width, height);
-    let tile_list = tiles(width, height, settings.tile_size);
+    let width = scene.camera.width;
+    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
+        x: 0,
+        y: 0,
+        width: scene.camera.width,
+        height: scene.camera.height,
+    });
+    let mut film = Film::new(crop.width, crop.height);
+    // Tiles in film coordinates; samplers are keyed by full-image pixels, so a crop
+    // renders exactly the pixels the full image would have.
+    let tile_list = tiles(crop.width, crop.height, settings.tile_size);
     let mut counters = TraceCounters::default();
     let mut spp_done = 0;
     let mut stopped_early = false;
     let out_of_time = || settings.time_limit.is_some_and(|limit| start.elapsed() >= limit);
 
-    progress.begin("render", width as u64 * height as u64 * settings.spp as u64);
+    progress.begin("render", crop.width as u64 * crop.height as u64 * settings.spp as u64);
     for wave in wave_sizes(settings.spp) {
         if cancel.is_cancelled() || out_of_time() {
             stopped_early = true;
@@ -147,12 +155,14 @@ pub fn render_tiles<E: PixelEstimator>(
                 let mut tile_counters = TraceCounters::default();
                 for y in tile.y0..tile.y1 {
                     for x in tile.x0..tile.x1 {
-                        let pixel_index = y as u64 * width as u64 + x as u64;
+                        let (fx, fy) = (x + crop.x, y + crop.y);
+                        let pixel_index = fy as u64 * width as u64 + fx as u64;
                         let mut acc = PixelSums::default();
                         for s in first_sample..first_sample + wave {
                             let mut sampler = Sampler::new(pixel_index, s as u64, settings.seed);
-                            let jitter = sampler.next_2d();
-                            let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + jitter);
+                            let offset = scene.film.filter.sample_offset(sampler.next_2d());
+                            let centre = Vec2::new(fx as f32 + 0.5, fy as f32 + 0.5);
+                            let ray = scene.camera.generate_ray(centre + offset);
                             let sample = estimator.estimate(scene, ray, &mut sampler, &mut tile_counters);
                             acc.add(&sanitize(sample));
                         }

@@ -13,13 +13,13 @@ use parallax_core::sampling::Sampler;
 use parallax_core::{Color, Vec2, Vec3};
 use parallax_testkit::{chi_square, sidak_alpha};
 
-const COS_BINS: usize = 20;
-const PHI_BINS: usize = 40;
+pub(crate) const COS_BINS: usize = 20;
+pub(crate) const PHI_BINS: usize = 40;
 const SAMPLES: usize = 400_000;
 /// Tests in this file, for the Šidák correction.
 const TESTS: usize = 5;
 
-fn cell_of(w: Vec3) -> usize {
+pub(crate) fn cell_of(w: Vec3) -> usize {
     let c = ((w.z as f64 + 1.0) * 0.5 * COS_BINS as f64).clamp(0.0, COS_BINS as f64 - 1.0) as usize;
     let mut phi = (w.y as f64).atan2(w.x as f64);
     if phi < 0.0 {
@@ -31,7 +31,7 @@ fn cell_of(w: Vec3) -> usize {
 
 /// Expected counts: ∫ pdf over each cell by a midpoint rule on a finer grid.
 /// `sub` subdivisions per cell side; pdfs with sharp edges (a light's outline) need more.
-fn expected_counts(pdf: impl Fn(Vec3) -> f64, n: usize, sub: usize) -> Vec<f64> {
+pub(crate) fn expected_counts(pdf: impl Fn(Vec3) -> f64, n: usize, sub: usize) -> Vec<f64> {
     let mut out = vec![0.0; COS_BINS * PHI_BINS];
     let d_cos = 2.0 / (COS_BINS * sub) as f64;
     let d_phi = 2.0 * PI / (PHI_BINS * sub) as f64;
@@ -108,7 +108,7 @@ fn uniform_sphere_and_hemisphere_warps() {
 fn diffuse_bsdf_sampling_matches_its_pdf() {
     let bsdf = Bsdf::Diffuse(Diffuse { reflectance: Color::splat(0.8) });
     let wo = Vec3::new(0.3, -0.2, 0.9).normalize();
-    run("diffuse", 8, |s| bsdf.sample(wo, s.next_2d()).map(|b| b.wi), |w| bsdf.pdf(wo, w) as f64);
+    run("diffuse", 8, |s| bsdf.sample(wo, 0.5, s.next_2d()).map(|b| b.wi), |w| bsdf.pdf(wo, w) as f64);
 }
 
 #[test]

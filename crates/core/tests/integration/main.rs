@@ -1,8 +1,10 @@
 //! Integration tests of the renderer core: one binary, one module per concern.
 
 mod accel;
+mod bsdfs;
 mod chi2;
 mod common;
 mod determinism;
 mod furnace;
 mod lights;
+mod sunsky;

@@ -1,7 +1,8 @@
-//! Triangle-mesh helpers shared by the parsers: reading OBJ files ([`objfile`]), Mitsuba's
-//! built-in shapes ([`primitives`]), and the operations every loaded mesh goes through:
-//! placing it in the world ([`transform`]), flipping it ([`flip`]), Mitsuba's smooth vertex
-//! normals ([`compute_vertex_normals`]) and a final sanity check ([`validate`]).
+//! Triangle-mesh helpers shared by the parsers: reading OBJ files ([`objfile`]), PLY files
+//! ([`ply`]) and Mitsuba's `.serialized` files ([`serialized`]), Mitsuba's built-in shapes
+//! ([`primitives`], and the tessellated [`quadrics`]), and the operations every loaded mesh
+//! goes through: placing it in the world ([`transform`]), flipping it ([`flip`]), Mitsuba's
+//! smooth vertex normals ([`compute_vertex_normals`]) and a final sanity check ([`validate`]).
 //!
 //! ```ignore
 //! let mut mesh = objfile::parse_obj(&text, &no_materials)?.merged();
@@ -11,7 +12,10 @@
 //! ```
 
 pub(crate) mod objfile;
+pub(crate) mod ply;
 pub(crate) mod primitives;
+pub(crate) mod quadrics;
+pub(crate) mod serialized;
 
 use glam::{DMat3, DMat4, DVec3, Vec3};
 

@@ -26,7 +26,7 @@ use crate::description::{
 };
 use crate::mitsuba::params::Params;
 use crate::mitsuba::tree::{Category, Child, Ids, Object, PropValue, Spectrum};
-use crate::mitsuba::{bsdf, sensor, shape};
+use crate::mitsuba::{bsdf, emitter, meshfile, sensor, shape};
 use crate::source::FileSource;
 use crate::warnings::Warnings;
 
@@ -44,6 +44,8 @@ pub(crate) struct Ctx<'a> {
     pub black_material: Option<usize>,
     /// Shapes skipped because their mesh file is missing ("file (at loc)").
     pub missing: Vec<String>,
+    /// Mesh files (OBJ, PLY, serialized) parsed ahead in parallel, taken by the shapes.
+    pub meshes: crate::mitsuba::meshfile::MeshCache,
 }
 
 impl Ctx<'_> {
@@ -84,6 +86,7 @@ pub(crate) fn build(
     let mut camera = None;
     let mut integrator: Option<IntegratorDesc> = None;
     let mut shapes = Vec::new();
+    let mut emitters = Vec::new();
     for p in &root.props {
         cx.unsupported(
             &p.loc,
@@ -93,6 +96,7 @@ pub(crate) fn build(
         )?;
     }
     let mut sensors_seen = 0;
+    meshfile::preload(root, ids, cx);
     for child in &root.children {
         let (obj, loc) = resolve(child, ids)?;
         match obj.category {
@@ -119,9 +123,7 @@ pub(crate) fn build(
                 bsdf::material_for(obj, ids, cx, 0)?;
             }
             Category::Shape => {
-                if let Some(s) = shape::build_shape(obj, ids, cx)? {
-                    shapes.push(s);
-                }
+                shapes.extend(shape::build_shapes(obj, ids, cx)?);
             }
             Category::Emitter if obj.plugin == "area" => {
                 if obj.id.is_none() {
@@ -132,17 +134,9 @@ pub(crate) fn build(
                 }
             }
             Category::Emitter => {
-                cx.unsupported(
-                    loc,
-                    &format!("emitter:{}", obj.plugin),
-                    || {
-                        format!(
-                            "unsupported emitter {} (Parallax supports area emitters inside shapes)",
-                            obj.describe()
-                        )
-                    },
-                    "the emitter is skipped",
-                )?;
+                if let Some(e) = emitter::build_emitter(obj, ids, cx)? {
+                    emitters.push(e);
+                }
             }
             Category::Texture | Category::Film | Category::Sampler | Category::Rfilter
                 if obj.id.is_some() =>
@@ -178,6 +172,7 @@ pub(crate) fn build(
         integrator,
         materials: std::mem::take(&mut cx.materials),
         shapes,
+        emitters,
         warnings,
     })
 }

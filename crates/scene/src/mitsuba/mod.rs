@@ -28,13 +28,21 @@
 //! ```
 
 pub(crate) mod bsdf;
+#[cfg(test)]
+mod bsdf_tests;
 pub(crate) mod build;
+pub(crate) mod emitter;
+pub(crate) mod instance;
+pub(crate) mod ior;
+pub(crate) mod meshfile;
 pub(crate) mod params;
 pub(crate) mod resolve;
 pub(crate) mod sensor;
 pub(crate) mod shape;
+pub(crate) mod sunsky;
 #[cfg(test)]
 mod tests;
+pub(crate) mod texture;
 pub(crate) mod transform;
 pub(crate) mod tree;
 pub(crate) mod xml;
@@ -64,6 +72,7 @@ pub(crate) fn load(
         material_of: HashMap::new(),
         black_material: None,
         missing: Vec::new(),
+        meshes: Default::default(),
     };
     for d in &resolved.unused_defines {
         cx.warnings.push(format!("{}: the define {d} is not used by the scene", path.display()));
@@ -96,6 +105,13 @@ pub(crate) fn load_str(
                 Ok(self.text.to_string())
             } else {
                 crate::source::OsFiles.read_text(path)
+            }
+        }
+        fn read_bytes(&self, path: &Path) -> std::io::Result<Vec<u8>> {
+            if path == self.path {
+                Ok(self.text.as_bytes().to_vec())
+            } else {
+                crate::source::OsFiles.read_bytes(path)
             }
         }
         fn is_file(&self, path: &Path) -> bool {

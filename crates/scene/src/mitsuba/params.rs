@@ -81,6 +81,17 @@ impl<'a> Params<'a> {
         )
     }
 
+    /// A `<point>` or `<vector>` (three coordinates).
+    pub fn point(&mut self, name: &str) -> Result<Option<DVec3>, SceneError> {
+        match self.find(name) {
+            None => Ok(None),
+            Some(p) => match &p.value {
+                PropValue::Point(v) | PropValue::Vector(v) => Ok(Some(*v)),
+                _ => Err(self.wrong_type(p, "a <point> or <vector>")),
+            },
+        }
+    }
+
     /// Where a parameter's value is written (for range errors found later).
     pub fn loc_of(&self, name: &str) -> SourceLoc {
         self.obj
@@ -195,7 +206,7 @@ impl<'a> Params<'a> {
     }
 
     /// The child object given as parameter `name` (`<texture name="reflectance">`).
-    fn named_object(&mut self, name: &str) -> Result<Option<ChildObj<'a>>, SceneError> {
+    pub fn named_object(&mut self, name: &str) -> Result<Option<ChildObj<'a>>, SceneError> {
         for (i, child) in self.obj.children.iter().enumerate() {
             if Self::child_name(child) == Some(name) {
                 self.used_children[i] = true;

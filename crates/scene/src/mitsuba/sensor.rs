@@ -14,7 +14,7 @@
 //! | sampler `independent` | `sample_count` | (Parallax's) | samples per pixel |
 //! | | `seed` | (Parallax's) | |
 //!
-//! Other reconstruction filters (`gaussian`, `tent`, ...) become [`FilterDesc::FallbackToBox`]
+//! `tent` and `gaussian` are supported; other reconstruction filters (`mitchell`, ...) become [`FilterDesc::FallbackToBox`]
 //! with a warning. Other samplers (`stratified`, `ldsampler`, `sobol`, ...) are treated as
 //! `independent` with their `sample_count`/`seed`, with a warning. With `allow_unsupported`,
 //! `thinlens` is used as a pinhole, an `ldrfilm` as an `hdrfilm` of the same size, and other
@@ -121,7 +121,7 @@ pub(crate) fn build_sensor(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Opti
     }
     let film = match only_one(p.objects(Category::Film)?, "<film>", obj)? {
         Some(f) => build_film(f.obj, ids, cx)?,
-        None => FilmDesc { width: 768, height: 576, filter: FilterDesc::Box, loc: obj.loc.clone() },
+        None => FilmDesc { width: 768, height: 576, filter: FilterDesc::Box, crop: None, loc: obj.loc.clone() },
     };
     let sampler = match only_one(p.objects(Category::Sampler)?, "<sampler>", obj)? {
         Some(s) => build_sampler(s.obj, ids, cx)?,
@@ -232,8 +232,30 @@ fn build_film(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<FilmDesc, SceneEr
         let all: Vec<&str> = all.iter().map(String::as_str).collect();
         p.ignore(&all);
     }
+    let crop = crop_window(&mut p, width, height)?;
     p.finish(cx)?;
-    Ok(FilmDesc { width: width as u32, height: height as u32, filter, loc: obj.loc.clone() })
+    Ok(FilmDesc { width: width as u32, height: height as u32, filter, crop, loc: obj.loc.clone() })
+}
+
+/// `crop_offset_x/y`, `crop_width/height` (Mitsuba 3; 0.x names map to these), checked to
+/// lie inside the image.
+fn crop_window(p: &mut Params, width: i64, height: i64) -> Result<Option<[u32; 4]>, SceneError> {
+    let x = p.integer("crop_offset_x")?;
+    let y = p.integer("crop_offset_y")?;
+    let w = p.integer("crop_width")?;
+    let h = p.integer("crop_height")?;
+    if x.is_none() && y.is_none() && w.is_none() && h.is_none() {
+        return Ok(None);
+    }
+    let (x, y) = (x.unwrap_or(0), y.unwrap_or(0));
+    let (w, h) = (w.unwrap_or(width - x), h.unwrap_or(height - y));
+    if x < 0 || y < 0 || w < 1 || h < 1 || x + w > width || y + h > height {
+        return Err(SceneError::at(
+            &p.loc_of("crop_width"),
+            format!("crop window {w}x{h} at ({x}, {y}) must lie inside the {width}x{height} image"),
+        ));
+    }
+    Ok(Some([x as u32, y as u32, w as u32, h as u32]))
 }
 
 fn size(p: &mut Params, name: &str, default: i64) -> Result<i64, SceneError> {
@@ -260,6 +282,20 @@ fn build_filter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<FilterDesc, Sce
             } else {
                 FilterDesc::Box
             }
+        }
+        "tent" => {
+            let r = p.float("radius")?.unwrap_or(1.0);
+            if !(r > 0.0 && r <= 16.0) {
+                return Err(SceneError::at(&p.loc_of("radius"), "tent radius must be in (0, 16] pixels"));
+            }
+            FilterDesc::Tent { radius: r as f32 }
+        }
+        "gaussian" => {
+            let s = p.float("stddev")?.unwrap_or(0.5);
+            if !(s > 0.0 && s <= 4.0) {
+                return Err(SceneError::at(&p.loc_of("stddev"), "gaussian stddev must be in (0, 4] pixels"));
+            }
+            FilterDesc::Gaussian { stddev: s as f32 }
         }
         name if FILTERS.contains(&name) => {
             cx.warnings.once(&format!("rfilter:{name}"), || {

@@ -28,8 +28,10 @@ fn lenient() -> LoadOptions {
 }
 
 fn reflectance(d: &SceneDescription, shape: usize) -> Vec3 {
-    let MaterialKind::Diffuse { reflectance } = d.materials[d.shapes[shape].material.unwrap()].kind;
-    reflectance
+    let MaterialKind::Diffuse { reflectance } = &d.materials[d.shapes[shape].material.unwrap()].kind else {
+        panic!("not diffuse")
+    };
+    reflectance.constant().expect("a constant reflectance")
 }
 
 #[test]
@@ -53,9 +55,8 @@ fn camera_film_sampler_and_integrator() {
         (39.3077, FovAxis::Smaller, 10.0, 2800.0)
     );
     assert_eq!(c.to_world.w_axis.truncate(), Vec3::new(278.0, 273.0, -800.0));
-    assert_eq!((c.film.width, c.film.height, c.film.filter), (320, 240, FilterDesc::FallbackToBox));
+    assert_eq!((c.film.width, c.film.height, c.film.filter), (320, 240, FilterDesc::Gaussian { stddev: 0.5 }));
     assert_eq!((c.sampler.sample_count, c.sampler.seed), (Some(16), Some(7)));
-    assert!(d.warnings.iter().any(|w| w.contains("gaussian")), "{:?}", d.warnings);
     let i = d.integrator.as_ref().unwrap();
     assert_eq!(i.kind, "path");
     assert_eq!(i.params[0].0, "max_depth");
@@ -257,15 +258,15 @@ fn broken_meshes_are_errors() {
 #[test]
 fn unsupported_features_warn_once_per_kind() {
     let files = scene(
-        r#"<bsdf type="roughplastic" id="a"><float name="alpha" value="0.1"/></bsdf>
-        <bsdf type="twosided" id="b"><bsdf type="conductor"/></bsdf>
-        <bsdf type="diffuse" id="c"><texture name="reflectance" type="bitmap"><string name="filename" value="x.png"/></texture></bsdf>
-        <shape type="sphere"/><shape type="sphere"/><shape type="ply"/>
-        <emitter type="envmap"><string name="filename" value="e.exr"/></emitter>
+        r#"<bsdf type="blendbsdf" id="a"><float name="weight" value="0.1"/></bsdf>
+        <bsdf type="twosided" id="b"><bsdf type="principled"/></bsdf>
+        <bsdf type="diffuse" id="c"><texture name="reflectance" type="voxelgrid"><string name="filename" value="x.vol"/></texture></bsdf>
+        <shape type="hair"/><shape type="hair"/><shape type="sdfgrid"/>
+        <emitter type="projector"><string name="filename" value="e.exr"/></emitter>
         <shape type="rectangle"><ref id="a"/></shape><shape type="rectangle"><ref id="b"/></shape><shape type="rectangle"><ref id="c"/></shape>
-        <shape type="rectangle"><bsdf type="roughplastic"/></shape>"#,
+        <shape type="rectangle"><bsdf type="blendbsdf"/></shape>"#,
     );
-    assert!(load(&files, &strict()).unwrap_err().contains("roughplastic"));
+    assert!(load(&files, &strict()).unwrap_err().contains("blendbsdf"));
     let d = load(&files, &lenient()).unwrap();
     assert_eq!(d.shapes.len(), 4);
     for s in 0..4 {
@@ -273,12 +274,12 @@ fn unsupported_features_warn_once_per_kind() {
     }
     assert!(d.materials[d.shapes[1].material.unwrap()].two_sided);
     let w = d.warnings.join("\n");
-    assert_eq!(w.matches("roughplastic").count(), 1, "{w}");
+    assert_eq!(w.matches("blendbsdf").count(), 1, "{w}");
     assert!(
-        w.contains("(1 more like this)") && w.contains("sphere") && w.contains("ply") && w.contains("envmap"),
+        w.contains("(1 more like this)") && w.contains("hair") && w.contains("sdfgrid") && w.contains("projector"),
         "{w}"
     );
-    assert!(w.contains("textures"), "{w}");
+    assert!(w.contains("unsupported texture"), "{w}");
 }
 
 #[test]

@@ -54,8 +54,8 @@ fn cbox_xml() {
     let d = load(&path, &LoadOptions::default()).unwrap();
     check_common(&d);
     let cam = d.camera.as_ref().unwrap();
-    assert_eq!(cam.film.filter, FilterDesc::FallbackToBox); // gaussian
-    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+    assert_eq!(cam.film.filter, FilterDesc::Gaussian { stddev: 0.5 });
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
     assert_eq!(d.integrator.as_ref().unwrap().params[0].1, ParamValue::Integer(6));
 }
 

@@ -6,6 +6,7 @@
 mod cornell_mitsuba;
 mod cornell_obj;
 mod shared_scenes;
+mod shapes;
 
 use std::path::PathBuf;
 
@@ -29,8 +30,10 @@ pub fn triangles(d: &SceneDescription) -> usize {
 }
 
 pub fn reflectance(d: &SceneDescription, material: usize) -> Vec3 {
-    let MaterialKind::Diffuse { reflectance } = d.materials[material].kind;
-    reflectance
+    let MaterialKind::Diffuse { reflectance } = &d.materials[material].kind else {
+        panic!("material {material} is not diffuse")
+    };
+    reflectance.constant().expect("a constant reflectance")
 }
 
 pub fn assert_close(got: Vec3, want: [f64; 3], rel: f64) {

@@ -16,8 +16,9 @@ fn veach_mis_mitsuba_04() {
     let Some(path) = shared("scenes/veach-mis-mitsuba/mi.xml") else {
         return;
     };
-    let err = load(&path, &LoadOptions::default()).unwrap_err().to_string();
-    assert!(err.contains("mi.xml:12:") && err.contains("sphere"), "{err}");
+    if let Err(e) = load(&path, &LoadOptions::default()) {
+        assert!(e.to_string().contains("mi.xml:"), "{e}");
+    }
     let d = load(&path, &lenient()).unwrap();
     let cam = d.camera.as_ref().unwrap();
     assert_eq!(
@@ -28,8 +29,8 @@ fn veach_mis_mitsuba_04() {
     assert_eq!(d.integrator.as_ref().unwrap().kind, "direct");
     let names: Vec<&str> = d.integrator.as_ref().unwrap().params.iter().map(|p| p.0.as_str()).collect();
     assert_eq!(names, ["emitter_samples", "bsdf_samples"]);
-    assert_eq!(d.shapes.len(), 5); // the 4 plates and the floor; the 5 sphere lights are skipped
-    assert_eq!(triangles(&d), 12);
+    assert_eq!(d.shapes.len(), 10); // 5 sphere lights, the 4 plates and the floor
+    assert_eq!(triangles(&d), 12 + 5 * 20_480);
 }
 
 #[test]

@@ -1,0 +1,452 @@
+//! The pure-Rust backend: a 4-wide BVH with SIMD box and triangle tests (`wide::f32x4`,
+//! SSE2 on any x86-64, so the binary stays portable), in safe code.
+//!
+//! Method (the classic single-ray BVH4 of Embree; Wald et al., "Embree: A Kernel
+//! Framework for Efficient CPU Ray Tracing", SIGGRAPH 2014):
+//! * build: top-down binned SAH directly into a 4-ary tree, in parallel with rayon
+//!   ([`build`]); leaves hold at most four triangles;
+//! * nodes: 128 bytes (two cache lines, 64-byte aligned), the four child boxes in SoA
+//!   (`lo/hi x axis x lane`) and four child references (a high bit marks a leaf);
+//! * leaves: one [`Tri4`] block of four triangles' vertices in SoA, tested at once with the
+//!   watertight test of Woop, Benthin and Wald (JCGT 2013), exactly as the scalar test in
+//!   `geometry/triangle.rs` decides (see [`tri4`]); blocks are stored in depth-first order;
+//! * traversal: a stack with entry distances. The near and far planes of each axis are
+//!   picked once per ray from the direction's signs (the ray octant), all four children
+//!   are tested at once, hit children are visited nearest first and stack entries farther
+//!   than the current hit are skipped. Occlusion has its own traversal that stops at the
+//!   first hit and does not sort;
+//! * robust slab test: the exit distance is scaled by `1 + 2 gamma(3)` (Ize, "Robust BVH
+//!   Ray Traversal", JCGT 2(2), 2013), so rounding never culls a box the ray touches, and
+//!   the entry distance is clamped to the ray's own `t_min` only. This is what keeps hits
+//!   at `t` of 1e-4 and less (contact rays over a floor) that obvhs' CWBVH loses.
+//!   A zero direction component is replaced by `±1e-30` (sign kept) so no slab distance
+//!   is NaN.
+//!
+//! The near-field query ([`Accelerator::triangles_within`]) walks the same tree, visiting
+//! nodes whose boxes meet the query ball's padded bounding box and testing the centroids of
+//! the leaf triangles.
+//!
+//! Parameters: `build::BINS` (16), `build::LEAF_SIZE` (4), the stack of `STACK` entries
+//! (enough for the depth bound the builder guarantees).
+
+mod build;
+mod tri4;
+
+use glam::{Vec3, Vec3A};
+use wide::{f32x8, CmpLe};
+
+use self::build::{Aabb, BuildNode, PrimRef, WIDTH};
+use self::tri4::{Shear4, Tri4};
+use super::Accelerator;
+use crate::geometry::{Geometry, Hit, Ray};
+
+/// Marks a child reference as a leaf (the rest is the block index).
+const LEAF: u32 = 1 << 31;
+/// An unused child slot (its box is empty, so it is never entered).
+const EMPTY: u32 = u32::MAX;
+/// Traversal stack entries kept inline; deeper stacks (possible only on degenerate trees)
+/// spill to the heap.
+const STACK: usize = 64;
+/// One lane per child.
+type Lanes = f32x8;
+/// `1 + 2 gamma(3)` with `gamma(n) = n u / (1 - n u)`, `u = 2^-24` (Ize 2013).
+const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+const EMPTY_NODE: Node = Node { bounds: [[Lanes::ZERO; 3]; 2], children: [EMPTY; WIDTH] };
+
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Node {
+    /// `bounds[0]` lower, `bounds[1]` upper corners; `[axis]` one lane per child.
+    bounds: [[Lanes; 3]; 2],
+    children: [u32; WIDTH],
+}
+
+pub struct WideBvh {
+    nodes: Vec<Node>,
+    blocks: Vec<Tri4>,
+    /// Centroid of every triangle, by global index (as [`super::centroids`] computes it).
+    centroids: Vec<Vec3>,
+}
+
+/// Per-ray constants of the slab test.
+struct RayBoxes {
+    o: [Lanes; 3],
+    inv_d: [Lanes; 3],
+    /// Per axis, 0 when the near plane is the lower one (direction >= 0), else 1.
+    near: [usize; 3],
+}
+
+impl RayBoxes {
+    #[inline]
+    fn new(ray: &Ray) -> Self {
+        let d = ray.d.to_array();
+        let mut inv_d = [0.0f32; 3];
+        let mut near = [0usize; 3];
+        for axis in 0..3 {
+            let di = if d[axis].abs() < 1e-30 { 1e-30f32.copysign(d[axis]) } else { d[axis] };
+            inv_d[axis] = 1.0 / di;
+            near[axis] = usize::from(di < 0.0);
+        }
+        RayBoxes {
+            o: [Lanes::splat(ray.o.x), Lanes::splat(ray.o.y), Lanes::splat(ray.o.z)],
+            inv_d: inv_d.map(Lanes::splat),
+            near,
+        }
+    }
+
+    /// Entry distances of the children and the mask of those the ray meets within
+    /// `(t_min, t_max)`.
+    #[inline(always)]
+    fn test(&self, node: &Node, t_min: Lanes, t_max: Lanes) -> (Lanes, i32) {
+        let [nx, ny, nz] = self.near;
+        let b = &node.bounds;
+        let tnx = (b[nx][0] - self.o[0]) * self.inv_d[0];
+        let tny = (b[ny][1] - self.o[1]) * self.inv_d[1];
+        let tnz = (b[nz][2] - self.o[2]) * self.inv_d[2];
+        let tfx = (b[1 - nx][0] - self.o[0]) * self.inv_d[0];
+        let tfy = (b[1 - ny][1] - self.o[1]) * self.inv_d[1];
+        let tfz = (b[1 - nz][2] - self.o[2]) * self.inv_d[2];
+        let t_near = tnx.fast_max(tny).fast_max(tnz.fast_max(t_min));
+        let t_far = (tfx.fast_min(tfy).fast_min(tfz) * Lanes::splat(EXIT_SCALE)).fast_min(t_max);
+        (t_near, t_near.cmp_le(t_far).move_mask())
+    }
+}
+
+impl WideBvh {
+    pub fn new(geometry: &Geometry) -> Self {
+        use rayon::prelude::*;
+        let mut refs: Vec<PrimRef> = (0..geometry.triangle_count() as u32)
+            .into_par_iter()
+            .map(|i| {
+                let [a, b, c] = geometry.vertices(i).map(Vec3A::from);
+                PrimRef { bb: Aabb { lo: a.min(b).min(c), hi: a.max(b).max(c) }, index: i }
+            })
+            .collect();
+        let centroids = super::centroids(geometry);
+        let mut bvh = WideBvh { nodes: Vec::new(), blocks: Vec::new(), centroids };
+        if let Some((_, BuildNode::Inner(root))) = build::build(&mut refs) {
+            bvh.nodes.reserve(refs.len() / 12 + 1);
+            bvh.blocks.reserve(refs.len() / 3 + 1);
+            bvh.nodes.push(EMPTY_NODE);
+            bvh.flatten(&root, 0, &refs, geometry);
+        }
+        bvh
+    }
+
+    /// Fills node `index` with `children`, then appends its subtree. The inner children of
+    /// a node are allocated next to each other, and so are its leaf blocks.
+    fn flatten(&mut self, children: &[(Aabb, BuildNode)], index: usize, refs: &[PrimRef], geometry: &Geometry) {
+        let mut lo = [[f32::INFINITY; WIDTH]; 3];
+        let mut hi = [[f32::NEG_INFINITY; WIDTH]; 3];
+        let mut refs_out = [EMPTY; WIDTH];
+        let mut inner = Vec::new();
+        for (lane, (bb, child)) in children.iter().enumerate() {
+            for axis in 0..3 {
+                lo[axis][lane] = bb.lo[axis];
+                hi[axis][lane] = bb.hi[axis];
+            }
+            refs_out[lane] = match child {
+                BuildNode::Leaf { start, len } => {
+                    let tris = refs[*start..start + len].iter().map(|r| (r.index, geometry.vertices(r.index)));
+                    self.blocks.push(Tri4::pack(tris));
+                    LEAF | (self.blocks.len() - 1) as u32
+                }
+                BuildNode::Inner(grandchildren) => {
+                    self.nodes.push(EMPTY_NODE);
+                    inner.push((self.nodes.len() - 1, grandchildren));
+                    (self.nodes.len() - 1) as u32
+                }
+            };
+        }
+        self.nodes[index] = Node { bounds: [lo.map(Lanes::from), hi.map(Lanes::from)], children: refs_out };
+        for (slot, grandchildren) in inner {
+            self.flatten(grandchildren, slot, refs, geometry);
+        }
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn block_count(&self) -> usize {
+        self.blocks.len()
+    }
+}
+
+/// A traversal stack of `(child reference, entry distance)`: `STACK` entries inline,
+/// the rest on the heap.
+struct Stack {
+    items: [(u32, f32); STACK],
+    len: usize,
+    spill: Vec<(u32, f32)>,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Self {
+        Stack { items: [(0, 0.0); STACK], len: 0, spill: Vec::new() }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, child: u32, t: f32) {
+        if self.len < STACK {
+            self.items[self.len] = (child, t);
+            self.len += 1;
+        } else {
+            self.spill.push((child, t));
+        }
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, f32)> {
+        if self.len == STACK {
+            if let Some(item) = self.spill.pop() {
+                return Some(item);
+            }
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        Some(self.items[self.len])
+    }
+}
+
+impl Accelerator for WideBvh {
+    fn name(&self) -> &'static str {
+        "bvh"
+    }
+
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let boxes = RayBoxes::new(ray);
+        let shear = Shear4::new(ray);
+        let t_min = Lanes::splat(ray.t_min);
+        let mut t_best = ray.t_max;
+        let mut best: Option<(u32, usize, f32, f32)> = None; // block, lane, b1, b2
+        let mut stack = Stack::new();
+        stack.push(0, ray.t_min);
+        'pop: while let Some((mut cur, t_entry)) = stack.pop() {
+            if t_entry > t_best * EXIT_SCALE {
+                continue;
+            }
+            // Descend through inner nodes, keeping the nearest hit child.
+            while cur & LEAF == 0 {
+                let node = &self.nodes[cur as usize];
+                let (t_near, mut mask) = boxes.test(node, t_min, Lanes::splat(t_best));
+                if mask == 0 {
+                    continue 'pop;
+                }
+                let t_near = t_near.to_array();
+                let first = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if mask == 0 {
+                    cur = node.children[first];
+                    continue;
+                }
+                let second = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if mask == 0 {
+                    let (near, far) = if t_near[first] <= t_near[second] { (first, second) } else { (second, first) };
+                    stack.push(node.children[far], t_near[far]);
+                    cur = node.children[near];
+                    continue;
+                }
+                // Three or more: sort by entry distance, push all but the nearest far to near.
+                let mut hits = [(0u32, 0.0f32); WIDTH];
+                hits[0] = (node.children[first], t_near[first]);
+                hits[1] = (node.children[second], t_near[second]);
+                let mut n = 2;
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    hits[n] = (node.children[lane], t_near[lane]);
+                    n += 1;
+                }
+                let hits = &mut hits[..n];
+                // Descending insertion sort (at most `WIDTH` entries).
+                for i in 1..n {
+                    let mut j = i;
+                    while j > 0 && hits[j - 1].1 < hits[j].1 {
+                        hits.swap(j - 1, j);
+                        j -= 1;
+                    }
+                }
+                for &(child, t) in &hits[..n - 1] {
+                    stack.push(child, t);
+                }
+                cur = hits[n - 1].0;
+            }
+            let block = cur & !LEAF;
+            if let Some((lane, t, b1, b2)) = shear.closest(&self.blocks[block as usize], ray.t_min, t_best) {
+                t_best = t;
+                best = Some((block, lane, b1, b2));
+            }
+        }
+        best.map(|(block, lane, b1, b2)| Hit { t: t_best, prim: self.blocks[block as usize].prim[lane], b1, b2 })
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let boxes = RayBoxes::new(ray);
+        let shear = Shear4::new(ray);
+        let (t_min, t_max) = (Lanes::splat(ray.t_min), Lanes::splat(ray.t_max));
+        let mut stack = Stack::new();
+        stack.push(0, ray.t_min);
+        'pop: while let Some((mut cur, _)) = stack.pop() {
+            while cur & LEAF == 0 {
+                let node = &self.nodes[cur as usize];
+                let (_, mut mask) = boxes.test(node, t_min, t_max);
+                if mask == 0 {
+                    continue 'pop;
+                }
+                let first = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    stack.push(node.children[lane], 0.0);
+                }
+                cur = node.children[first];
+            }
+            if shear.any(&self.blocks[(cur & !LEAF) as usize], ray.t_min, ray.t_max) {
+                return true;
+            }
+        }
+        false
+    }
+
+    fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>) {
+        if self.nodes.is_empty() || !(radius >= 0.0) {
+            return;
+        }
+        let r2 = radius * radius;
+        // Padded so rounding in the centroid or the distance never drops a candidate.
+        let pad = radius * 1.0001 + 1e-6 * (1.0 + center.abs().max_element());
+        let lo = (center - Vec3::splat(pad)).to_array().map(Lanes::splat);
+        let hi = (center + Vec3::splat(pad)).to_array().map(Lanes::splat);
+        let mut stack = Stack::new();
+        stack.push(0, 0.0);
+        while let Some((cur, _)) = stack.pop() {
+            if cur & LEAF != 0 {
+                for (_, prim) in self.blocks[(cur & !LEAF) as usize].triangles() {
+                    if self.centroids[prim as usize].distance_squared(center) <= r2 {
+                        out.push(prim);
+                    }
+                }
+                continue;
+            }
+            let node = &self.nodes[cur as usize];
+            let b = &node.bounds;
+            let overlap = (0..3)
+                .map(|axis| b[0][axis].cmp_le(hi[axis]) & lo[axis].cmp_le(b[1][axis]))
+                .fold(Lanes::splat(f32::from_bits(u32::MAX)), |a, m| a & m);
+            let mut mask = overlap.move_mask();
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                stack.push(node.children[lane], 0.0);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_geometry_builds_and_misses() {
+        let accel = WideBvh::new(&Geometry::default());
+        assert!(accel.intersect(&Ray::new(Vec3::ZERO, Vec3::X)).is_none());
+        assert!(!accel.occluded(&Ray::new(Vec3::ZERO, Vec3::X)));
+        let mut out = Vec::new();
+        accel.triangles_within(Vec3::ZERO, 10.0, &mut out);
+        assert!(out.is_empty());
+    }
+
+    #[test]
+    fn single_triangle_hit_matches_the_contract() {
+        let mut g = Geometry::default();
+        g.append(&[Vec3::ZERO, Vec3::X, Vec3::Y], &[], &[], &[[0, 1, 2]]);
+        let accel = WideBvh::new(&g);
+        let hit = accel.intersect(&Ray::new(Vec3::new(0.25, 0.5, 1.0), -Vec3::Z)).unwrap();
+        assert_eq!(hit.prim, 0);
+        assert!((hit.t - 1.0).abs() < 1e-6);
+        assert!((hit.b1 - 0.25).abs() < 1e-6 && (hit.b2 - 0.5).abs() < 1e-6);
+        assert!(accel.intersect(&Ray::new(Vec3::new(0.25, 0.5, -1.0), Vec3::Z)).is_some());
+        let o = Vec3::new(0.25, 0.25, 1.0);
+        assert!(accel.intersect(&Ray::segment(o, -Vec3::Z, 0.5)).is_none());
+        assert!(!accel.occluded(&Ray::segment(o, -Vec3::Z, 1.0)));
+        assert!(accel.occluded(&Ray::segment(o, -Vec3::Z, 1.001)));
+        // A flat (zero-thickness) box hit from 1e-6 above, straight down (-0.0 in x, z).
+        let down = Ray::new(Vec3::new(0.25, 0.25, 1e-6), Vec3::new(-0.0, -0.0, -1.0));
+        assert!((accel.intersect(&down).unwrap().t - 1e-6).abs() < 1e-9);
+        let mut out = Vec::new();
+        accel.triangles_within(Vec3::new(1.0 / 3.0, 1.0 / 3.0, 0.0), 0.0, &mut out);
+        assert_eq!(out, vec![0]);
+    }
+
+    /// The edge-leak probe of `embree.rs` (which only runs when Embree is linked): rays
+    /// aimed exactly at shared vertices and edges of a tilted, jittered grid all cross it,
+    /// so a watertight backend hits every one. This backend must leak none, and match the
+    /// brute-force oracle's distance.
+    #[test]
+    fn does_not_leak_through_shared_edges() {
+        use crate::accel::brute::BruteForce;
+        use crate::sampling::Sampler;
+        let n = 32u32;
+        let mut pos = Vec::new();
+        for i in 0..=n {
+            for j in 0..=n {
+                let mut s = Sampler::for_domain(10, (i * (n + 1) + j) as u64, 5);
+                let x = (i as f32 + 0.6 * s.next_1d() - 0.3) / n as f32 * 10.0 - 5.0;
+                let z = (j as f32 + 0.6 * s.next_1d() - 0.3) / n as f32 * 10.0 - 5.0;
+                pos.push(Vec3::new(x, 0.2 * x + 0.1 * z, z));
+            }
+        }
+        let mut tris = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let k = i * (n + 1) + j;
+                tris.push([k, k + 1, k + n + 2]);
+                tris.push([k, k + n + 2, k + n + 1]);
+            }
+        }
+        let mut g = Geometry::default();
+        g.append(&pos, &[], &[], &tris);
+        let vertex = |i: u32, j: u32| pos[(i * (n + 1) + j) as usize];
+        let (bvh, brute) = (WideBvh::new(&g), BruteForce::new(&g));
+        let mut leaks = [0usize; 2];
+        for k in 0..40_000u64 {
+            let mut s = Sampler::for_domain(11, k, 5);
+            let i = 1 + (s.next_1d() * (n - 2) as f32) as u32;
+            let j = 1 + (s.next_1d() * (n - 2) as f32) as u32;
+            let a = vertex(i, j);
+            let t = s.next_1d();
+            let target = match k % 8 {
+                0 | 2 => a,
+                1 | 3 => a.lerp(vertex(i + 1, j), t),
+                4 | 6 => a.lerp(vertex(i, j + 1), t),
+                _ => a.lerp(vertex(i + 1, j + 1), t),
+            };
+            let (x, z) = (s.next_1d() * 8.0 - 4.0, s.next_1d() * 8.0 - 4.0);
+            let o = Vec3::new(x, 0.2 * x + 0.1 * z + 1.0 + 3.0 * s.next_1d(), z);
+            let ray = Ray::new(o, (target - o).normalize());
+            let hit = bvh.intersect(&ray);
+            if hit.is_none() || !bvh.occluded(&ray) {
+                leaks[(k % 2) as usize] += 1;
+            }
+            let expected = brute.intersect(&ray);
+            // Triangles meeting at the aimed point give t a few ulps apart.
+            let (t, e) = (hit.map_or(-1.0, |h| h.t), expected.map_or(-1.0, |h| h.t));
+            assert!((t - e).abs() <= 1e-5 * e.abs(), "ray {k}: {t} vs oracle {e}");
+        }
+        assert_eq!(leaks, [0, 0], "[vertex, edge] leaks");
+    }
+}
