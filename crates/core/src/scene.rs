@@ -55,7 +55,9 @@ pub struct SceneBuilder {
     geometry: Geometry,
     materials: Vec<Material>,
     triangle_material: Vec<u32>,
-    triangle_emission: Vec<Option<Color>>,
+    /// Radiance and emitting-mesh index of each triangle that emits.
+    triangle_emission: Vec<Option<(Color, u32)>>,
+    meshes: u32,
     other_lights: Vec<Light>,
     film: FilmSettings,
 }
@@ -126,8 +128,9 @@ impl SceneBuilder {
             .collect();
         let range = self.geometry.append(mesh.positions, &normals, mesh.uvs, &kept);
         self.triangle_material.extend(std::iter::repeat_n(mesh.material, range.len()));
-        let emission = mesh.emission.filter(|e| e.max_element() > 0.0);
+        let emission = mesh.emission.filter(|e| e.max_element() > 0.0).map(|e| (e, self.meshes));
         self.triangle_emission.extend(std::iter::repeat_n(emission, range.len()));
+        self.meshes += 1;
         Ok(())
     }
 
@@ -150,15 +153,30 @@ impl SceneBuilder {
 
     pub fn build(self, camera: Camera, accel: AccelKind) -> Result<Scene, BuildError> {
         let mut lights = Vec::new();
+        let mut emitter_of = Vec::new();
         let mut triangle_light = vec![NO_LIGHT; self.geometry.triangle_count()];
         for (prim, e) in self.triangle_emission.iter().enumerate() {
-            if let Some(radiance) = e {
+            if let Some((radiance, mesh)) = e {
                 triangle_light[prim] = lights.len() as u32;
                 lights.push(Light::Area(AreaLight { prim: prim as u32, radiance: *radiance }));
+                emitter_of.push(*mesh);
             }
         }
-        lights.extend(self.other_lights);
-        let lights = LightSet::new(lights, &self.geometry);
+        // Each other light is an emitter of its own, numbered after the meshes.
+        for (k, l) in self.other_lights.into_iter().enumerate() {
+            lights.push(l);
+            emitter_of.push(self.meshes + k as u32);
+        }
+        // Renumber emitter ids densely so the uniform share is spread over real emitters.
+        let mut dense = std::collections::HashMap::new();
+        let emitter_of: Vec<u32> = emitter_of
+            .iter()
+            .map(|e| {
+                let n = dense.len() as u32;
+                *dense.entry(*e).or_insert(n)
+            })
+            .collect();
+        let lights = LightSet::with_emitters(lights, emitter_of, &self.geometry);
         let accel = accel::build(accel, &self.geometry)?;
         Ok(Scene {
             geometry: self.geometry,

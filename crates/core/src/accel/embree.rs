@@ -662,7 +662,9 @@ mod tests {
         let fast = EmbreeAccel::with_options(&g, EmbreeOptions { robust: false }).unwrap();
         let obvhs = super::super::bvh::ObvhsBvh::new(&g);
         let brute = super::super::brute::BruteForce::new(&g);
+        let bvh = super::super::wide_bvh::WideBvh::new(&g);
         let (lr, lf, lo, lb) = (leaks(&robust), leaks(&fast), leaks(&obvhs), leaks(&brute));
+        assert_eq!(leaks(&bvh), [0, 0], "the pure-Rust BVH leaks");
         eprintln!(
             "[vertex, edge] leaks of {}+{} rays: embree robust {lr:?}, non-robust {lf:?}, \
              obvhs {lo:?}, brute {lb:?}",

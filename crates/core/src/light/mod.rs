@@ -96,7 +96,11 @@ impl Light {
     }
 }
 
-/// All lights of a scene with a power-proportional selection distribution.
+/// Share of light selection spread evenly over emitters (the rest follows power).
+pub const UNIFORM_EMITTER_SHARE: f64 = 0.5;
+
+/// All lights of a scene with their selection distribution (by power, mixed with a
+/// uniform choice of emitter; see `with_emitters`).
 #[derive(Clone, Debug, Default)]
 pub struct LightSet {
     pub lights: Vec<Light>,
@@ -107,11 +111,44 @@ pub struct LightSet {
 }
 
 impl LightSet {
+    /// Every light is its own emitter (see `with_emitters`).
     pub fn new(lights: Vec<Light>, geometry: &Geometry) -> Self {
+        let emitters = (0..lights.len() as u32).collect();
+        Self::with_emitters(lights, emitters, geometry)
+    }
+
+    /// `emitter_of[i]` names the emitter light `i` belongs to (all triangles of one
+    /// emitting shape share one). Selection is a defensive mixture: with probability
+    /// 1 − `UNIFORM_EMITTER_SHARE` in proportion to power, otherwise a uniformly chosen
+    /// emitter and, within it, its lights in proportion to power. Pure power selection
+    /// starves weak lights close to the shading point (Veach's MIS scene: one distant
+    /// light has 200x the power of four near ones); the mixture bounds that loss at 2x for
+    /// the power-dominated case while every emitter keeps a fair share.
+    pub fn with_emitters(lights: Vec<Light>, emitter_of: Vec<u32>, geometry: &Geometry) -> Self {
+        assert_eq!(lights.len(), emitter_of.len(), "one emitter id per light");
         let (lo, hi) = geometry.bounds();
         let scene_radius = if lo.is_finite() && hi.is_finite() { 0.5 * (hi - lo).length() } else { 1.0 };
-        let weights: Vec<f32> =
-            lights.iter().map(|l| luminance(l.power(geometry, scene_radius)).max(0.0)).collect();
+        let power: Vec<f64> =
+            lights.iter().map(|l| luminance(l.power(geometry, scene_radius)).max(0.0) as f64).collect();
+        let total: f64 = power.iter().sum();
+        let emitters = emitter_of.iter().copied().max().map_or(0, |m| m as usize + 1);
+        let mut emitter_power = vec![0.0f64; emitters];
+        for (i, &e) in emitter_of.iter().enumerate() {
+            emitter_power[e as usize] += power[i];
+        }
+        let lit_emitters = emitter_power.iter().filter(|&&p| p > 0.0).count().max(1) as f64;
+        let weights: Vec<f32> = if total > 0.0 {
+            power
+                .iter()
+                .zip(&emitter_of)
+                .map(|(&p, &e)| {
+                    let within = if emitter_power[e as usize] > 0.0 { p / emitter_power[e as usize] } else { 0.0 };
+                    ((1.0 - UNIFORM_EMITTER_SHARE) * p / total + UNIFORM_EMITTER_SHARE * within / lit_emitters) as f32
+                })
+                .collect()
+        } else {
+            vec![0.0; lights.len()]
+        };
         let environment = lights
             .iter()
             .enumerate()
@@ -169,5 +206,34 @@ impl LightSet {
             Light::SunSky(l) if pmf > 0.0 => pmf * l.pdf(w),
             _ => 0.0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weak_emitters_keep_a_fair_share_of_samples() {
+        // Two point lights (two emitters), one 200x stronger.
+        let lights = vec![
+            Light::Point(PointLight { position: Vec3::ZERO, intensity: Color::splat(200.0) }),
+            Light::Point(PointLight { position: Vec3::X, intensity: Color::splat(1.0) }),
+        ];
+        let set = LightSet::new(lights, &Geometry::default());
+        let (strong, weak) = (set.selection_pmf(0), set.selection_pmf(1));
+        assert!((strong + weak - 1.0).abs() < 1e-6);
+        let expected_weak = (1.0 - UNIFORM_EMITTER_SHARE) / 201.0 + UNIFORM_EMITTER_SHARE / 2.0;
+        assert!((weak as f64 - expected_weak).abs() < 1e-6, "{weak}");
+    }
+
+    #[test]
+    fn lights_of_one_emitter_split_its_share_by_power() {
+        let lights = vec![
+            Light::Point(PointLight { position: Vec3::ZERO, intensity: Color::splat(3.0) }),
+            Light::Point(PointLight { position: Vec3::X, intensity: Color::splat(1.0) }),
+        ];
+        let set = LightSet::with_emitters(lights, vec![0, 0], &Geometry::default());
+        assert!((set.selection_pmf(0) - 0.75).abs() < 1e-6);
     }
 }

@@ -80,8 +80,10 @@ fn agree(
 }
 
 fn backends(geometry: &Geometry) -> Vec<Box<dyn Accelerator>> {
-    let mut out =
-        vec![accel::build(AccelKind::Bvh, geometry).unwrap(), accel::build(AccelKind::Obvhs, geometry).unwrap()];
+    let mut out = vec![
+        accel::build(AccelKind::Bvh, geometry).unwrap(),
+        accel::build(AccelKind::Obvhs, geometry).unwrap(),
+    ];
     if accel::embree_available() {
         out.push(accel::build(AccelKind::Embree, geometry).unwrap());
     }

@@ -4,7 +4,7 @@
 //!
 //! * A node starts as one candidate range of primitives. The candidate with the largest
 //!   surface area that is still too big for a leaf is split in two by the binned SAH
-//!   (`BINS` bins per axis over the centroid bounds, cost `area * ceil(n / 4)` per side,
+//!   (`BINS` = 32 bins per axis over the centroid bounds, cost `area * ceil(n / 4)` per side,
 //!   since leaves are tested four triangles at a time), until the node has `WIDTH` children
 //!   (`WIDTH` = 8) or nothing is left to split.
 //! * A range of at most `LEAF_SIZE` primitives is a leaf. When all centroids coincide
