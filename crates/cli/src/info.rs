@@ -46,7 +46,12 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         *kinds.entry(k).or_default() += 1;
     }
     let list: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
-    println!("lights     {} ({}); {} emitting shapes", scene.lights.lights.len(), list.join(", "), emissive.len());
+    println!(
+        "lights     {} ({}); {} emitting shapes",
+        scene.lights.lights.len(),
+        list.join(", "),
+        emissive.len()
+    );
     for s in emissive {
         println!("  {:<16} radiance {}", s.name, s.emission.unwrap_or_default());
     }

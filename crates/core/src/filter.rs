@@ -19,9 +19,15 @@ const GAUSSIAN_BINS: usize = 256;
 #[derive(Clone, Debug)]
 pub enum PixelFilter {
     Box,
-    Tent { radius: f32 },
+    Tent {
+        radius: f32,
+    },
     /// Tabulated over [-radius, radius]; sampled per axis.
-    Gaussian { stddev: f32, radius: f32, table: Distribution1D },
+    Gaussian {
+        stddev: f32,
+        radius: f32,
+        table: Distribution1D,
+    },
 }
 
 impl PixelFilter {
@@ -51,7 +57,9 @@ impl PixelFilter {
             PixelFilter::Tent { radius } => Vec2::new(sample_tent(u.x, *radius), sample_tent(u.y, *radius)),
             PixelFilter::Gaussian { radius, table, .. } => {
                 let axis = |u: f32| match table.sample(u) {
-                    Some((i, _, within)) => -radius + (i as f32 + within) / GAUSSIAN_BINS as f32 * 2.0 * radius,
+                    Some((i, _, within)) => {
+                        -radius + (i as f32 + within) / GAUSSIAN_BINS as f32 * 2.0 * radius
+                    }
                     None => 0.0,
                 };
                 Vec2::new(axis(u.x), axis(u.y))

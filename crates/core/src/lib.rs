@@ -10,6 +10,8 @@
 
 // Only `accel::embree` may opt out (it binds a C library); everything else is safe Rust.
 #![deny(unsafe_code)]
+// `!(a < b)` is deliberate throughout: it rejects NaN together with out-of-range values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accel;
 pub mod bsdf;

@@ -76,7 +76,9 @@ impl Texture {
         match self {
             Texture::Constant(c) => *c,
             Texture::Bitmap { bitmap, to_uv, nearest: false } => bitmap.lookup(to_uv.transform_point2(uv)),
-            Texture::Bitmap { bitmap, to_uv, nearest: true } => bitmap.lookup_nearest(to_uv.transform_point2(uv)),
+            Texture::Bitmap { bitmap, to_uv, nearest: true } => {
+                bitmap.lookup_nearest(to_uv.transform_point2(uv))
+            }
             Texture::Checkerboard { color0, color1, to_uv } => {
                 // Mitsuba: cells of half a unit; color0 where both or neither of the
                 // half-coordinates are in the lower half.

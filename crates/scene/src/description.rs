@@ -151,9 +151,22 @@ pub enum BitmapFilter {
 pub enum TextureDesc {
     Constant(Vec3),
     /// An image file: 8-bit PNG/JPEG are sRGB-decoded unless `raw`; EXR is linear.
-    Bitmap { path: PathBuf, to_uv: Affine2, raw: bool, filter: BitmapFilter, loc: SourceLoc },
-    Checkerboard { color0: Vec3, color1: Vec3, to_uv: Affine2 },
-    Scale { scale: f32, inner: Box<TextureDesc> },
+    Bitmap {
+        path: PathBuf,
+        to_uv: Affine2,
+        raw: bool,
+        filter: BitmapFilter,
+        loc: SourceLoc,
+    },
+    Checkerboard {
+        color0: Vec3,
+        color1: Vec3,
+        to_uv: Affine2,
+    },
+    Scale {
+        scale: f32,
+        inner: Box<TextureDesc>,
+    },
 }
 
 impl TextureDesc {
@@ -188,10 +201,26 @@ pub struct RoughnessDesc {
 #[derive(Clone, Debug)]
 pub enum MaterialKind {
     /// Lambertian; `reflectance` is the albedo in linear sRGB.
-    Diffuse { reflectance: TextureDesc },
-    Conductor { specular_reflectance: TextureDesc, eta: Vec3, k: Vec3 },
-    RoughConductor { specular_reflectance: TextureDesc, eta: Vec3, k: Vec3, roughness: RoughnessDesc },
-    Dielectric { int_ior: f32, ext_ior: f32, specular_reflectance: TextureDesc, specular_transmittance: TextureDesc },
+    Diffuse {
+        reflectance: TextureDesc,
+    },
+    Conductor {
+        specular_reflectance: TextureDesc,
+        eta: Vec3,
+        k: Vec3,
+    },
+    RoughConductor {
+        specular_reflectance: TextureDesc,
+        eta: Vec3,
+        k: Vec3,
+        roughness: RoughnessDesc,
+    },
+    Dielectric {
+        int_ior: f32,
+        ext_ior: f32,
+        specular_reflectance: TextureDesc,
+        specular_transmittance: TextureDesc,
+    },
     ThinDielectric {
         int_ior: f32,
         ext_ior: f32,

@@ -7,8 +7,8 @@ use std::time::Instant;
 use glam::Vec3;
 use parallax_core::accel::AccelKind;
 use parallax_core::camera::{Camera, FovAxis as CoreFovAxis};
-use parallax_core::material::Material;
 use parallax_core::filter::{CropWindow, PixelFilter};
+use parallax_core::material::Material;
 use parallax_core::scene::{FilmSettings, MeshInput, Scene, SceneBuilder};
 
 use crate::description::{FilterDesc, FovAxis, SceneDescription, SceneError};

@@ -25,6 +25,8 @@
 //! `spectrum` module documents the procedure); the CIE tables are in `cie_tables`.
 
 #![forbid(unsafe_code)]
+// `!(a < b)` is deliberate throughout: it rejects NaN together with out-of-range values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod cie_tables;
 pub mod description;

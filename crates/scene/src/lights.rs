@@ -17,21 +17,27 @@ pub(crate) fn build_light(e: &EmitterDesc) -> Result<Light, SceneError> {
         EmitterKind::Point { position, intensity } => {
             Light::Point(PointLight { position: *position, intensity: *intensity })
         }
-        EmitterKind::Spot { to_world, intensity, cutoff_degrees, beam_width_degrees } => Light::Spot(SpotLight {
-            position: to_world.transform_point3(Vec3::ZERO),
-            axis: to_world.transform_vector3(Vec3::Z).normalize(),
-            intensity: *intensity,
-            cutoff: cutoff_degrees.to_radians(),
-            beam_width: beam_width_degrees.to_radians(),
-        }),
+        EmitterKind::Spot { to_world, intensity, cutoff_degrees, beam_width_degrees } => {
+            Light::Spot(SpotLight {
+                position: to_world.transform_point3(Vec3::ZERO),
+                axis: to_world.transform_vector3(Vec3::Z).normalize(),
+                intensity: *intensity,
+                cutoff: cutoff_degrees.to_radians(),
+                beam_width: beam_width_degrees.to_radians(),
+            })
+        }
         EmitterKind::Directional { direction, irradiance } => {
             Light::Directional(DirectionalLight { direction: *direction, irradiance: *irradiance })
         }
         EmitterKind::Constant { radiance } => Light::Constant(ConstantLight { radiance: *radiance }),
         EmitterKind::Envmap { path, scale, to_world } => {
-            let image = Image::read(path).map_err(|err| SceneError::at(&e.loc, format!("environment map: {err}")))?;
+            let image =
+                Image::read(path).map_err(|err| SceneError::at(&e.loc, format!("environment map: {err}")))?;
             if image.width < 2 || image.height < 1 {
-                return Err(SceneError::at(&e.loc, format!("environment map '{}' is too small", path.display())));
+                return Err(SceneError::at(
+                    &e.loc,
+                    format!("environment map '{}' is too small", path.display()),
+                ));
             }
             if let Some(i) = image.pixels.iter().position(|p| !p.is_finite()) {
                 let (x, y) = (i as u32 % image.width, i as u32 / image.width);

@@ -83,6 +83,10 @@ fn cornell_box_quarter_resolution_agrees_with_mitsuba() {
         "cornell quarter: relMSE {:.5} (Mitsuba-equivalent {expected:.5}), mean luminance ratio {:.5}",
         c_ours.rel_mse, c_ours.mean_luminance_ratio
     );
-    assert!((c_ours.mean_luminance_ratio - 1.0).abs() < 0.01, "mean luminance ratio {}", c_ours.mean_luminance_ratio);
+    assert!(
+        (c_ours.mean_luminance_ratio - 1.0).abs() < 0.01,
+        "mean luminance ratio {}",
+        c_ours.mean_luminance_ratio
+    );
     assert!(c_ours.rel_mse < 1.5 * expected, "relMSE {} vs Mitsuba-equivalent {expected}", c_ours.rel_mse);
 }

@@ -105,7 +105,8 @@ pub fn escaped_radiance(scene: &Scene, w: Vec3, bsdf_pdf: f32, from_delta: bool)
         if le == Color::ZERO {
             continue;
         }
-        let weight = if from_delta { 1.0 } else { power_heuristic(bsdf_pdf, scene.lights.pdf_environment(i, w)) };
+        let weight =
+            if from_delta { 1.0 } else { power_heuristic(bsdf_pdf, scene.lights.pdf_environment(i, w)) };
         total += le * weight;
     }
     total

@@ -100,7 +100,15 @@ impl EnvmapLight {
             return None;
         }
         let pdf = pdf_uv / (2.0 * PI * PI * sin_t);
-        Some(LightSample { p: Vec3::ZERO, n: Vec3::ZERO, le: self.le(wi), pdf, wi, distance: f32::INFINITY, is_delta: false })
+        Some(LightSample {
+            p: Vec3::ZERO,
+            n: Vec3::ZERO,
+            le: self.le(wi),
+            pdf,
+            wi,
+            distance: f32::INFINITY,
+            is_delta: false,
+        })
     }
 
     pub fn power(&self, scene_radius: f32) -> Color {

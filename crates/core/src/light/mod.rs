@@ -142,8 +142,10 @@ impl LightSet {
                 .iter()
                 .zip(&emitter_of)
                 .map(|(&p, &e)| {
-                    let within = if emitter_power[e as usize] > 0.0 { p / emitter_power[e as usize] } else { 0.0 };
-                    ((1.0 - UNIFORM_EMITTER_SHARE) * p / total + UNIFORM_EMITTER_SHARE * within / lit_emitters) as f32
+                    let within =
+                        if emitter_power[e as usize] > 0.0 { p / emitter_power[e as usize] } else { 0.0 };
+                    ((1.0 - UNIFORM_EMITTER_SHARE) * p / total
+                        + UNIFORM_EMITTER_SHARE * within / lit_emitters) as f32
                 })
                 .collect()
         } else {

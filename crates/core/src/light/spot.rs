@@ -62,6 +62,14 @@ impl SpotLight {
         if f <= 0.0 {
             return None;
         }
-        Some(LightSample { p: self.position, n: Vec3::ZERO, le: self.intensity * (f / d2), pdf: 1.0, wi, distance, is_delta: true })
+        Some(LightSample {
+            p: self.position,
+            n: Vec3::ZERO,
+            le: self.intensity * (f / d2),
+            pdf: 1.0,
+            wi,
+            distance,
+            is_delta: true,
+        })
     }
 }

@@ -19,6 +19,8 @@
 //! computed in f32 in the same order (Mitsuba's Julian date is an f32 near 2.46 × 10⁶, so
 //! it moves in steps of 0.25 day), and the aperture's solid-angle ratio uses f32 `1 − cos`.
 
+#![allow(clippy::excessive_precision)] // constants as published / as Mitsuba prints them
+
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
 
 use glam::Vec3;

@@ -18,8 +18,7 @@ impl Distribution2D {
     /// `weights` are row-major, `width * height` non-negative values.
     pub fn new(weights: &[f32], width: usize, height: usize) -> Self {
         assert_eq!(weights.len(), width * height, "weights must cover the grid");
-        let rows: Vec<Distribution1D> =
-            weights.chunks_exact(width.max(1)).map(Distribution1D::new).collect();
+        let rows: Vec<Distribution1D> = weights.chunks_exact(width.max(1)).map(Distribution1D::new).collect();
         let row_sums: Vec<f32> = rows.iter().map(|r| r.total() as f32).collect();
         Distribution2D { width, height, marginal: Distribution1D::new(&row_sums), rows }
     }
@@ -32,7 +31,8 @@ impl Distribution2D {
     pub fn sample(&self, u: Vec2) -> Option<(Vec2, f32)> {
         let (row, p_row, v_in) = self.marginal.sample(u.y)?;
         let (col, p_col, u_in) = self.rows[row].sample(u.x)?;
-        let point = Vec2::new((col as f32 + u_in) / self.width as f32, (row as f32 + v_in) / self.height as f32);
+        let point =
+            Vec2::new((col as f32 + u_in) / self.width as f32, (row as f32 + v_in) / self.height as f32);
         Some((point, p_row * p_col * (self.width * self.height) as f32))
     }
 

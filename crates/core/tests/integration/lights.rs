@@ -36,11 +36,24 @@ fn floor_under(light: Light, rho: f32, spp: u32) -> Vec3 {
     })
     .unwrap();
     b.add_light(light);
-    let cam = Camera::new(look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO, Vec3::Z), 30.0, FovAxis::X, 16, 16, 1e-3, 1e4)
-        .unwrap();
+    let cam = Camera::new(
+        look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO, Vec3::Z),
+        30.0,
+        FovAxis::X,
+        16,
+        16,
+        1e-3,
+        1e4,
+    )
+    .unwrap();
     let scene = b.build(cam, AccelKind::Obvhs).unwrap();
     let settings = RenderSettings { spp, seed: 2, ..Default::default() };
-    PathIntegrator::default().render(&scene, &settings, &NoProgress, &Cancel::new()).film.develop().beauty.mean()
+    PathIntegrator::default()
+        .render(&scene, &settings, &NoProgress, &Cancel::new())
+        .film
+        .develop()
+        .beauty
+        .mean()
 }
 
 #[test]
@@ -63,7 +76,8 @@ fn point_light_irradiance_follows_the_inverse_square_law() {
     // A point light of intensity I at height h over a diffuse floor: the pixel straight
     // below sees ρ I / (π h²). With a narrow view the image mean is close to that.
     let (i, h, rho) = (10.0, 1.0, 0.5);
-    let light = Light::Point(PointLight { position: Vec3::new(0.0, h + 1e-3, 0.0), intensity: Color::splat(i) });
+    let light =
+        Light::Point(PointLight { position: Vec3::new(0.0, h + 1e-3, 0.0), intensity: Color::splat(i) });
     let mean = floor_under(light, rho, 4);
     let center = rho * i / (std::f32::consts::PI * h * h);
     // 30° view from height 1 covers |x| ≤ 0.27: cos³ falloff drops the mean by under 10%.
@@ -73,11 +87,11 @@ fn point_light_irradiance_follows_the_inverse_square_law() {
 #[test]
 fn envmap_sampling_matches_its_pdf() {
     // A lopsided map: a bright spot and a gradient, rotated.
-    let (w, h) = (32, 16);
+    let (w, h) = (32usize, 16usize);
     let pixels = (0..w * h)
         .map(|k| {
             let (x, y) = (k % w, k / w);
-            let spot = if (x as i32 - 20).abs() < 3 && (y as i32 - 5).abs() < 2 { 50.0 } else { 0.0 };
+            let spot = if x.abs_diff(20) < 3 && y.abs_diff(5) < 2 { 50.0 } else { 0.0 };
             Vec3::splat(0.1 + x as f32 / w as f32 + spot)
         })
         .collect();
@@ -114,10 +128,17 @@ fn envmap_sampling_matches_its_pdf() {
         for j in 0..pb * sub {
             let phi = (j as f64 + 0.5) * d_phi;
             let v = Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32);
-            expected[(i / sub) * pb + j / sub] += lights.pdf_environment(0, v) as f64 * d_cos * d_phi * n as f64;
+            expected[(i / sub) * pb + j / sub] +=
+                lights.pdf_environment(0, v) as f64 * d_cos * d_phi * n as f64;
         }
     }
     let r = chi_square(&observed, &expected);
     eprintln!("envmap χ² = {:.1} on {} dof, p = {:.3}", r.statistic, r.degrees_of_freedom, r.p_value);
-    assert!(r.p_value > 1e-3, "χ² = {:.1} on {} dof, p = {:.2e}", r.statistic, r.degrees_of_freedom, r.p_value);
+    assert!(
+        r.p_value > 1e-3,
+        "χ² = {:.1} on {} dof, p = {:.2e}",
+        r.statistic,
+        r.degrees_of_freedom,
+        r.p_value
+    );
 }

@@ -1,3 +1,4 @@
+#![allow(clippy::excessive_precision)] // numbers exactly as Mitsuba printed them
 //! The `sunsky` emitter against Mitsuba 3.9.1 (radiance for many directions, turbidities,
 //! albedos, apertures, scales and sun elevations, including the bathroom's 1.7° sun behind
 //! a to_world; solar positions) and a χ² test of its sampling against its pdf.

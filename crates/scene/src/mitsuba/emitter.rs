@@ -42,7 +42,12 @@ fn emission(p: &mut Params, name: &str, cx: &mut Ctx) -> Result<Option<Vec3>, Sc
         None => Ok(Some(Vec3::ONE)),
         Some(ColorValue::Rgb(c)) => Ok(Some(c.as_vec3())),
         Some(ColorValue::Unsupported { what, loc }) => {
-            cx.unsupported(&loc, "emitter-texture", || format!("{what} are not supported as '{name}'"), "the emitter is skipped")?;
+            cx.unsupported(
+                &loc,
+                "emitter-texture",
+                || format!("{what} are not supported as '{name}'"),
+                "the emitter is skipped",
+            )?;
             Ok(None)
         }
     }
@@ -56,7 +61,11 @@ fn has_scale_or_shear(m: &DMat4) -> bool {
         || cols[1].dot(cols[2]).abs() > 1e-4
 }
 
-pub(crate) fn build_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Option<EmitterDesc>, SceneError> {
+pub(crate) fn build_emitter(
+    obj: &Object,
+    ids: &Ids,
+    cx: &mut Ctx,
+) -> Result<Option<EmitterDesc>, SceneError> {
     let mut p = Params::new(obj, ids);
     p.ignore(&["sampling_weight"]);
     let kind = match obj.plugin.as_str() {
@@ -64,7 +73,10 @@ pub(crate) fn build_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Opt
             let to_world = p.transform("to_world")?;
             let position = match (p.point("position")?, to_world) {
                 (Some(_), Some(_)) => {
-                    return Err(SceneError::at(&obj.loc, "a point emitter takes 'position' or 'to_world', not both"));
+                    return Err(SceneError::at(
+                        &obj.loc,
+                        "a point emitter takes 'position' or 'to_world', not both",
+                    ));
                 }
                 (Some(pos), None) => pos,
                 (None, Some(m)) => m.transform_point3(DVec3::ZERO),
@@ -78,7 +90,8 @@ pub(crate) fn build_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Opt
             let Some(intensity) = emission(&mut p, "intensity", cx)? else { return Ok(None) };
             let cutoff = p.float("cutoff_angle")?.unwrap_or(20.0);
             let beam = p.float("beam_width")?.unwrap_or(cutoff * 0.75);
-            if !(cutoff > 0.0 && cutoff <= 180.0) || !(beam > 0.0 && beam <= cutoff) {
+            let valid = cutoff > 0.0 && cutoff <= 180.0 && beam > 0.0 && beam <= cutoff;
+            if !valid {
                 return Err(SceneError::at(
                     &p.loc_of("cutoff_angle"),
                     format!("spot: need 0 < beam_width ({beam}) ≤ cutoff_angle ({cutoff}) ≤ 180 degrees"),
@@ -95,14 +108,20 @@ pub(crate) fn build_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Opt
             let to_world = p.transform("to_world")?;
             let direction = match (p.point("direction")?, to_world) {
                 (Some(_), Some(_)) => {
-                    return Err(SceneError::at(&obj.loc, "a directional emitter takes 'direction' or 'to_world', not both"));
+                    return Err(SceneError::at(
+                        &obj.loc,
+                        "a directional emitter takes 'direction' or 'to_world', not both",
+                    ));
                 }
                 (Some(d), None) => d,
                 (None, Some(m)) => m.transform_vector3(DVec3::Z),
                 (None, None) => DVec3::Z,
             };
             if !(direction.length() > 0.0 && direction.is_finite()) {
-                return Err(SceneError::at(&p.loc_of("direction"), "the direction must be a non-zero vector"));
+                return Err(SceneError::at(
+                    &p.loc_of("direction"),
+                    "the direction must be a non-zero vector",
+                ));
             }
             let Some(irradiance) = emission(&mut p, "irradiance", cx)? else { return Ok(None) };
             EmitterKind::Directional { direction: direction.normalize().as_vec3(), irradiance }
@@ -112,9 +131,9 @@ pub(crate) fn build_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Opt
             EmitterKind::Constant { radiance }
         }
         "envmap" => {
-            let filename = p
-                .string("filename")?
-                .ok_or_else(|| SceneError::at(&obj.loc, "an envmap needs <string name=\"filename\" value=\"...\"/>"))?;
+            let filename = p.string("filename")?.ok_or_else(|| {
+                SceneError::at(&obj.loc, "an envmap needs <string name=\"filename\" value=\"...\"/>")
+            })?;
             let file_loc = p.loc_of("filename");
             let xml_dir = obj.loc.file.parent().map(Path::to_path_buf).unwrap_or_default();
             let main_dir = cx.main_dir.clone();
@@ -135,7 +154,10 @@ pub(crate) fn build_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Opt
             };
             let scale = p.float("scale")?.unwrap_or(1.0);
             if !(scale.is_finite() && scale >= 0.0) {
-                return Err(SceneError::at(&p.loc_of("scale"), "envmap 'scale' must be a non-negative number"));
+                return Err(SceneError::at(
+                    &p.loc_of("scale"),
+                    "envmap 'scale' must be a non-negative number",
+                ));
             }
             let to_world = p.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
             if has_scale_or_shear(&to_world) {
@@ -209,11 +231,14 @@ mod tests {
 
     #[test]
     fn bad_emitters_are_located_errors() {
-        let e = load(r#"<emitter type="spot"><float name="cutoff_angle" value="-3"/></emitter>"#).unwrap_err();
+        let e =
+            load(r#"<emitter type="spot"><float name="cutoff_angle" value="-3"/></emitter>"#).unwrap_err();
         assert!(e.to_string().contains("scene.xml:2:"), "{e}");
-        let e = load(r#"<emitter type="constant"><float name="radiance_typo" value="1"/></emitter>"#).unwrap_err();
+        let e = load(r#"<emitter type="constant"><float name="radiance_typo" value="1"/></emitter>"#)
+            .unwrap_err();
         assert!(e.to_string().contains("radiance_typo"), "{e}");
-        let e = load(r#"<emitter type="envmap"><string name="filename" value="missing.exr"/></emitter>"#).unwrap_err();
+        let e = load(r#"<emitter type="envmap"><string name="filename" value="missing.exr"/></emitter>"#)
+            .unwrap_err();
         assert!(e.to_string().contains("missing.exr"), "{e}");
         let e = load(r#"<emitter type="laser"/>"#).unwrap_err();
         assert!(e.to_string().contains("laser"), "{e}");

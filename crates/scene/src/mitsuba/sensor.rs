@@ -121,7 +121,9 @@ pub(crate) fn build_sensor(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Opti
     }
     let film = match only_one(p.objects(Category::Film)?, "<film>", obj)? {
         Some(f) => build_film(f.obj, ids, cx)?,
-        None => FilmDesc { width: 768, height: 576, filter: FilterDesc::Box, crop: None, loc: obj.loc.clone() },
+        None => {
+            FilmDesc { width: 768, height: 576, filter: FilterDesc::Box, crop: None, loc: obj.loc.clone() }
+        }
     };
     let sampler = match only_one(p.objects(Category::Sampler)?, "<sampler>", obj)? {
         Some(s) => build_sampler(s.obj, ids, cx)?,

@@ -50,7 +50,7 @@ fn ply_and_serialized_shapes() {
     assert!((a[0] - 4.5).abs() < 1e-6 && (a[1] - 2.0).abs() < 1e-6 && (a[2] - 0.5).abs() < 1e-6, "{a:?}");
     assert_eq!(d.shapes[1].name, "s1");
     assert_eq!(d.shapes[2].name, "a"); // the name stored in the file (version 4)
-    // PLY and serialized uvs are not flipped; smooth normals computed unless face_normals.
+                                       // PLY and serialized uvs are not flipped; smooth normals computed unless face_normals.
     assert_eq!(d.shapes[0].mesh.uvs[2], Vec2::new(0.0, 0.25));
     assert_eq!(d.shapes[0].mesh.normals, vec![Vec3::Z; 3]);
     assert!(d.shapes[1].mesh.normals.is_empty());

@@ -32,6 +32,8 @@
 //! `stretch` ≠ 1 and `extend` = true are unsupported. The radiance is Mitsuba 3's RGB
 //! model, not 0.6's spectral one rendered into a bitmap.
 
+#![allow(clippy::excessive_precision)] // constants as published / as Mitsuba prints them
+
 use glam::{DMat4, DVec3, Mat3, Vec3};
 use parallax_core::light::sunsky_model::{solar_direction, SolarTime, DEFAULT_SUN_APERTURE_DEGREES};
 

@@ -55,7 +55,10 @@ fn camera_film_sampler_and_integrator() {
         (39.3077, FovAxis::Smaller, 10.0, 2800.0)
     );
     assert_eq!(c.to_world.w_axis.truncate(), Vec3::new(278.0, 273.0, -800.0));
-    assert_eq!((c.film.width, c.film.height, c.film.filter), (320, 240, FilterDesc::Gaussian { stddev: 0.5 }));
+    assert_eq!(
+        (c.film.width, c.film.height, c.film.filter),
+        (320, 240, FilterDesc::Gaussian { stddev: 0.5 })
+    );
     assert_eq!((c.sampler.sample_count, c.sampler.seed), (Some(16), Some(7)));
     let i = d.integrator.as_ref().unwrap();
     assert_eq!(i.kind, "path");
@@ -276,7 +279,10 @@ fn unsupported_features_warn_once_per_kind() {
     let w = d.warnings.join("\n");
     assert_eq!(w.matches("blendbsdf").count(), 1, "{w}");
     assert!(
-        w.contains("(1 more like this)") && w.contains("hair") && w.contains("sdfgrid") && w.contains("projector"),
+        w.contains("(1 more like this)")
+            && w.contains("hair")
+            && w.contains("sdfgrid")
+            && w.contains("projector"),
         "{w}"
     );
     assert!(w.contains("unsupported texture"), "{w}");

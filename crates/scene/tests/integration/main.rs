@@ -5,8 +5,8 @@
 
 mod cornell_mitsuba;
 mod cornell_obj;
-mod shared_scenes;
 mod shapes;
+mod shared_scenes;
 
 use std::path::PathBuf;
 
