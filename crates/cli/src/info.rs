@@ -34,14 +34,13 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         use parallax_core::light::Light;
         let k = match l {
             Light::Area(_) => "area triangle",
+            Light::Sphere(_) => "sphere",
             Light::Point(_) => "point",
             Light::Spot(_) => "spot",
             Light::Directional(_) => "directional",
             Light::Constant(_) => "constant",
             Light::Envmap(_) => "envmap",
             Light::SunSky(_) => "sunsky",
-            #[allow(unreachable_patterns)]
-            _ => "other",
         };
         *kinds.entry(k).or_default() += 1;
     }

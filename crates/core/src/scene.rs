@@ -8,7 +8,7 @@ use crate::accel::{self, AccelError, AccelKind, Accelerator};
 use crate::camera::Camera;
 use crate::filter::{CropWindow, PixelFilter};
 use crate::geometry::{Geometry, Hit, Ray};
-use crate::light::{AreaLight, Light, LightSet};
+use crate::light::{AreaLight, Light, LightSet, SphereLight};
 use crate::material::Material;
 use crate::Color;
 
@@ -58,6 +58,8 @@ pub struct SceneBuilder {
     /// Radiance and emitting-mesh index of each triangle that emits.
     triangle_emission: Vec<Option<(Color, u32)>>,
     meshes: u32,
+    /// Emitting meshes that are spheres: (mesh index, centre, radius).
+    sphere_emitters: Vec<(u32, Vec3, f32)>,
     other_lights: Vec<Light>,
     film: FilmSettings,
 }
@@ -74,6 +76,9 @@ pub struct MeshInput<'a> {
     pub material: u32,
     /// Front-side radiance of an area light on every triangle of the mesh.
     pub emission: Option<Color>,
+    /// The mesh tessellates this sphere (centre, radius; vertices on it, outward winding):
+    /// as an emitter it is sampled as a sphere.
+    pub sphere: Option<(Vec3, f32)>,
 }
 
 impl SceneBuilder {
@@ -130,6 +135,11 @@ impl SceneBuilder {
         self.triangle_material.extend(std::iter::repeat_n(mesh.material, range.len()));
         let emission = mesh.emission.filter(|e| e.max_element() > 0.0).map(|e| (e, self.meshes));
         self.triangle_emission.extend(std::iter::repeat_n(emission, range.len()));
+        if let (Some(_), Some((c, r))) = (emission, mesh.sphere) {
+            if c.is_finite() && r.is_finite() && r > 0.0 {
+                self.sphere_emitters.push((self.meshes, c, r));
+            }
+        }
         self.meshes += 1;
         Ok(())
     }
@@ -155,8 +165,17 @@ impl SceneBuilder {
         let mut lights = Vec::new();
         let mut emitter_of = Vec::new();
         let mut triangle_light = vec![NO_LIGHT; self.geometry.triangle_count()];
+        let mut sphere_light_of_mesh = std::collections::HashMap::new();
         for (prim, e) in self.triangle_emission.iter().enumerate() {
-            if let Some((radiance, mesh)) = e {
+            let Some((radiance, mesh)) = e else { continue };
+            if let Some(&(_, center, radius)) = self.sphere_emitters.iter().find(|s| s.0 == *mesh) {
+                let index = *sphere_light_of_mesh.entry(*mesh).or_insert_with(|| {
+                    lights.push(Light::Sphere(SphereLight { center, radius, radiance: *radiance }));
+                    emitter_of.push(*mesh);
+                    lights.len() as u32 - 1
+                });
+                triangle_light[prim] = index;
+            } else {
                 triangle_light[prim] = lights.len() as u32;
                 lights.push(Light::Area(AreaLight { prim: prim as u32, radiance: *radiance }));
                 emitter_of.push(*mesh);
@@ -207,16 +226,20 @@ impl Scene {
         &self.materials[self.triangle_material[prim as usize] as usize]
     }
 
+    /// The light a triangle belongs to and the radiance it emits toward `wo` from a point
+    /// with geometric normal `ng` (front side only), if the triangle emits.
     #[inline]
-    pub fn area_light(&self, prim: u32) -> Option<(usize, &AreaLight)> {
+    pub fn emitted(&self, prim: u32, ng: Vec3, wo: Vec3) -> Option<(usize, Color)> {
         let index = self.triangle_light[prim as usize];
         if index == NO_LIGHT {
             return None;
         }
-        match &self.lights.lights[index as usize] {
-            Light::Area(l) => Some((index as usize, l)),
-            _ => None,
-        }
+        let le = match &self.lights.lights[index as usize] {
+            Light::Area(l) => l.le(ng, wo),
+            Light::Sphere(l) if ng.dot(wo) > 0.0 => l.radiance,
+            _ => Color::ZERO,
+        };
+        Some((index as usize, le))
     }
 
     pub fn bounds(&self) -> (Vec3, Vec3) {

@@ -288,6 +288,9 @@ pub struct ShapeDesc {
     /// Area emitter radiance (W m⁻² sr⁻¹, linear sRGB), emitted on the front side only
     /// (the side the geometric normal, from the winding order, points to).
     pub emission: Option<Vec3>,
+    /// For a `sphere` shape: its world-space centre and radius (the mesh tessellates it),
+    /// so an emitting sphere can be sampled as a sphere.
+    pub sphere: Option<(Vec3, f32)>,
     pub loc: SourceLoc,
 }
 

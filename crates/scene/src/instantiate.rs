@@ -53,6 +53,7 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
                 triangles: &shape.mesh.indices,
                 material,
                 emission: shape.emission,
+                sphere: shape.sphere,
             })
             .map_err(|e| SceneError::at(&shape.loc, e.to_string()))?;
     }

@@ -140,6 +140,7 @@ pub(crate) fn load(
             mesh,
             material: Some(material),
             emission: emitted,
+            sphere: None,
             loc: file_loc.clone(),
         });
     }

@@ -103,8 +103,7 @@ impl PixelEstimator for PathIntegrator {
             let si = scene.geometry.surface(&hit);
             let wo = -ray.d;
 
-            if let Some((light_index, light)) = scene.area_light(si.prim) {
-                let le = light.le(si.ng, wo);
+            if let Some((light_index, le)) = scene.emitted(si.prim, si.ng, wo) {
                 if le != Color::ZERO {
                     if depth == 0 {
                         if !self.hide_emitters {

@@ -14,6 +14,7 @@ pub mod constant;
 pub mod directional;
 pub mod envmap;
 pub mod point;
+pub mod sphere;
 pub mod spot;
 pub mod sunsky;
 pub mod sunsky_model;
@@ -25,6 +26,7 @@ pub use constant::ConstantLight;
 pub use directional::DirectionalLight;
 pub use envmap::EnvmapLight;
 pub use point::PointLight;
+pub use sphere::SphereLight;
 pub use spot::SpotLight;
 pub use sunsky::{SunSkyLight, SunSkyParams};
 
@@ -36,6 +38,8 @@ use crate::Color;
 #[derive(Clone, Debug)]
 pub enum Light {
     Area(AreaLight),
+    /// An emitting sphere shape, sampled by its cone (its triangles are traced).
+    Sphere(SphereLight),
     Point(PointLight),
     Spot(SpotLight),
     Directional(DirectionalLight),
@@ -75,6 +79,7 @@ impl Light {
     pub fn power(&self, geometry: &Geometry, scene_radius: f32) -> Color {
         match self {
             Light::Area(l) => l.power(geometry),
+            Light::Sphere(l) => l.power(),
             Light::Point(l) => l.power(),
             Light::Spot(l) => l.power(),
             Light::Directional(l) => l.power(scene_radius),
@@ -177,6 +182,7 @@ impl LightSet {
         let (index, pmf, _) = self.selection.sample(u_select)?;
         let mut s = match &self.lights[index] {
             Light::Area(l) => l.sample(geometry, p, u)?,
+            Light::Sphere(l) => l.sample(p, u)?,
             Light::Point(l) => l.sample(p)?,
             Light::Spot(l) => l.sample(p)?,
             Light::Directional(l) => l.sample()?,
@@ -194,6 +200,7 @@ impl LightSet {
         let pmf = self.selection.pmf(light);
         match &self.lights[light] {
             Light::Area(l) if pmf > 0.0 => pmf * l.pdf(geometry, p, p_light, n_light),
+            Light::Sphere(l) if pmf > 0.0 => pmf * l.pdf(p),
             _ => 0.0,
         }
     }

@@ -59,6 +59,7 @@ pub fn furnace_box(rho: f32, le: f32, width: u32, height: u32, accel: AccelKind)
         triangles: &triangles,
         material: m,
         emission: Some(Color::splat(le)),
+        sphere: None,
     })
     .unwrap();
     let camera = Camera::new(
@@ -91,6 +92,7 @@ pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
             triangles: &tris[2 * k..2 * k + 2],
             material: mat,
             emission: None,
+            sphere: None,
         })
         .unwrap();
     }
@@ -103,6 +105,7 @@ pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
         triangles: &bt,
         material: white,
         emission: None,
+        sphere: None,
     })
     .unwrap();
     let light = [
@@ -119,6 +122,7 @@ pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
         triangles: &[[0, 1, 2], [0, 2, 3]],
         material: white,
         emission: Some(Color::new(12.0, 10.0, 8.0)),
+        sphere: None,
     })
     .unwrap();
     let camera = Camera::new(

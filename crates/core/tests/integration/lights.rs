@@ -33,6 +33,7 @@ fn floor_under(light: Light, rho: f32, spp: u32) -> Vec3 {
         triangles: &[[0, 2, 1], [0, 3, 2]],
         material: m,
         emission: None,
+        sphere: None,
     })
     .unwrap();
     b.add_light(light);

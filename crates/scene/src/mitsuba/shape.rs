@@ -106,6 +106,7 @@ pub(crate) fn build_shape(
     }
 
     let named = |default: &str| obj.id.clone().unwrap_or_else(|| default.to_string());
+    let mut is_sphere = false;
     let (mut mesh, name, mesh_loc, face_normals) = match obj.plugin.as_str() {
         "obj" | "ply" | "serialized" => {
             let Some(m) = file_mesh(obj, &mut p, cx)? else {
@@ -122,6 +123,7 @@ pub(crate) fn build_shape(
             let radius = positive(&mut p, "radius")?;
             to_world = to_world * DMat4::from_translation(center) * DMat4::from_scale(DVec3::splat(radius));
             let mesh = quadrics::sphere(quadrics::SPHERE_SUBDIVISIONS);
+            is_sphere = true;
             (mesh, named("sphere"), obj.loc.clone(), false)
         }
         _ => {
@@ -166,7 +168,21 @@ pub(crate) fn build_shape(
         None => None,
     };
     p.finish(cx)?;
-    Ok(Some(ShapeDesc { name, mesh, material, emission, loc: obj.loc.clone() }))
+    let sphere = if is_sphere && !flip_normals { analytic_sphere(&to_world) } else { None };
+    Ok(Some(ShapeDesc { name, mesh, material, emission, sphere, loc: obj.loc.clone() }))
+}
+
+/// Centre and radius of the unit sphere under `to_world`, when that is a similarity
+/// (uniform scale, rotation, translation): otherwise the shape is an ellipsoid.
+fn analytic_sphere(to_world: &DMat4) -> Option<(glam::Vec3, f32)> {
+    let cols = [to_world.x_axis.truncate(), to_world.y_axis.truncate(), to_world.z_axis.truncate()];
+    let r = cols[0].length();
+    let uniform = cols.iter().all(|c| (c.length() - r).abs() <= 1e-6 * r)
+        && cols[0].dot(cols[1]).abs() <= 1e-6 * r * r
+        && cols[0].dot(cols[2]).abs() <= 1e-6 * r * r
+        && cols[1].dot(cols[2]).abs() <= 1e-6 * r * r;
+    (uniform && r > 0.0 && to_world.determinant() > 0.0)
+        .then(|| (to_world.w_axis.truncate().as_vec3(), r as f32))
 }
 
 /// A `radius`-like parameter: default 1, must be positive.

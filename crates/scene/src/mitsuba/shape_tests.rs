@@ -196,3 +196,15 @@ fn the_cache_serves_repeated_files_and_keeps_document_order() {
         assert_eq!(s.mesh.indices.len(), [2, 1, 1][i % 3]);
     }
 }
+
+#[test]
+fn emitting_spheres_keep_their_analytic_centre_and_radius() {
+    use glam::{DMat4, DVec3};
+    let similar = DMat4::from_translation(DVec3::new(1.0, 2.0, 3.0))
+        * DMat4::from_rotation_y(0.7)
+        * DMat4::from_scale(DVec3::splat(0.25));
+    let (c, r) = super::analytic_sphere(&similar).unwrap();
+    assert!((c - glam::Vec3::new(1.0, 2.0, 3.0)).length() < 1e-6 && (r - 0.25).abs() < 1e-6);
+    assert!(super::analytic_sphere(&DMat4::from_scale(DVec3::new(1.0, 2.0, 1.0))).is_none(), "ellipsoid");
+    assert!(super::analytic_sphere(&DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0))).is_none(), "mirrored");
+}
