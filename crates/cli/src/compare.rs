@@ -26,8 +26,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let c = metrics::compare(&img, &reference)?;
     if let Some(map) = &args.map {
         let m = metrics::error_map(&img, &reference)?;
-        image::write(map, &m, &Layers { named: vec![] })
-            .with_context(|| format!("writing {}", map.display()))?;
+        image::write(map, &m, &Layers::default()).with_context(|| format!("writing {}", map.display()))?;
     }
     if args.json {
         let v = serde_json::json!({

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use clap::Args;
-use parallax_core::image::{self, Layers};
+use parallax_core::image::{self, Layers, ToneMap};
 use parallax_core::integrator::{self, ParamValue, Params};
 use parallax_core::render::{Cancel, RenderSettings};
 
@@ -164,7 +164,15 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
     image::write(
         output,
         &images.beauty,
-        &Layers { named: vec![("albedo", &images.albedo), ("normal", &images.normal)] },
+        &Layers {
+            named: vec![("albedo", &images.albedo), ("normal", &images.normal)],
+            tonemap: desc
+                .camera
+                .as_ref()
+                .and_then(|c| c.film.tonemap)
+                .map(|t| ToneMap { exposure: t.exposure, gamma: t.gamma })
+                .unwrap_or_default(),
+        },
     )
     .with_context(|| format!("writing {}", output.display()))?;
     let rays = outcome.counters.rays + outcome.counters.shadow_rays;

@@ -2,6 +2,8 @@
 //! each, the light set, the camera and a built accelerator. Scene files never reach here;
 //! `parallax-scene` parses them and feeds a `SceneBuilder`.
 
+use std::sync::Arc;
+
 use glam::{Vec2, Vec3};
 
 use crate::accel::{self, AccelError, AccelKind, Accelerator};
@@ -10,6 +12,7 @@ use crate::filter::{CropWindow, PixelFilter};
 use crate::geometry::{Geometry, Hit, Ray};
 use crate::light::{AreaLight, Light, LightSet, SphereLight};
 use crate::material::Material;
+use crate::texture::Texture;
 use crate::Color;
 
 pub const NO_LIGHT: u32 = u32::MAX;
@@ -57,6 +60,8 @@ pub struct SceneBuilder {
     triangle_material: Vec<u32>,
     /// Radiance and emitting-mesh index of each triangle that emits.
     triangle_emission: Vec<Option<(Color, u32)>>,
+    /// Radiance texture of each emitting mesh that has one, by mesh index.
+    emission_textures: std::collections::HashMap<u32, Arc<Texture>>,
     meshes: u32,
     /// Emitting meshes that are spheres: (mesh index, centre, radius).
     sphere_emitters: Vec<(u32, Vec3, f32)>,
@@ -79,6 +84,8 @@ pub struct MeshInput<'a> {
     /// The mesh tessellates this sphere (centre, radius; vertices on it, outward winding):
     /// as an emitter it is sampled as a sphere.
     pub sphere: Option<(Vec3, f32)>,
+    /// Multiplies `emission` at the surface's texture coordinates.
+    pub emission_texture: Option<Texture>,
 }
 
 impl SceneBuilder {
@@ -135,6 +142,9 @@ impl SceneBuilder {
         self.triangle_material.extend(std::iter::repeat_n(mesh.material, range.len()));
         let emission = mesh.emission.filter(|e| e.max_element() > 0.0).map(|e| (e, self.meshes));
         self.triangle_emission.extend(std::iter::repeat_n(emission, range.len()));
+        if let (Some(_), Some(t)) = (emission, &mesh.emission_texture) {
+            self.emission_textures.insert(self.meshes, Arc::new(t.clone()));
+        }
         if let (Some(_), Some((c, r))) = (emission, mesh.sphere) {
             if c.is_finite() && r.is_finite() && r > 0.0 {
                 self.sphere_emitters.push((self.meshes, c, r));
@@ -168,7 +178,10 @@ impl SceneBuilder {
         let mut sphere_light_of_mesh = std::collections::HashMap::new();
         for (prim, e) in self.triangle_emission.iter().enumerate() {
             let Some((radiance, mesh)) = e else { continue };
-            if let Some(&(_, center, radius)) = self.sphere_emitters.iter().find(|s| s.0 == *mesh) {
+            let texture = self.emission_textures.get(mesh).cloned();
+            if let (Some(&(_, center, radius)), None) =
+                (self.sphere_emitters.iter().find(|s| s.0 == *mesh), &texture)
+            {
                 let index = *sphere_light_of_mesh.entry(*mesh).or_insert_with(|| {
                     lights.push(Light::Sphere(SphereLight { center, radius, radiance: *radiance }));
                     emitter_of.push(*mesh);
@@ -177,7 +190,7 @@ impl SceneBuilder {
                 triangle_light[prim] = index;
             } else {
                 triangle_light[prim] = lights.len() as u32;
-                lights.push(Light::Area(AreaLight { prim: prim as u32, radiance: *radiance }));
+                lights.push(Light::Area(AreaLight { prim: prim as u32, radiance: *radiance, texture }));
                 emitter_of.push(*mesh);
             }
         }
@@ -229,13 +242,13 @@ impl Scene {
     /// The light a triangle belongs to and the radiance it emits toward `wo` from a point
     /// with geometric normal `ng` (front side only), if the triangle emits.
     #[inline]
-    pub fn emitted(&self, prim: u32, ng: Vec3, wo: Vec3) -> Option<(usize, Color)> {
+    pub fn emitted(&self, prim: u32, ng: Vec3, wo: Vec3, uv: Vec2) -> Option<(usize, Color)> {
         let index = self.triangle_light[prim as usize];
         if index == NO_LIGHT {
             return None;
         }
         let le = match &self.lights.lights[index as usize] {
-            Light::Area(l) => l.le(ng, wo),
+            Light::Area(l) => l.le(ng, wo, uv),
             Light::Sphere(l) if ng.dot(wo) > 0.0 => l.radiance,
             _ => Color::ZERO,
         };

@@ -10,7 +10,8 @@
 
 use std::sync::Arc;
 
-use glam::{Affine2, Vec2, Vec3};
+pub use glam::Affine2;
+use glam::{Vec2, Vec3};
 
 use crate::Color;
 

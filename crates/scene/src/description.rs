@@ -98,7 +98,16 @@ pub struct FilmDesc {
     pub filter: FilterDesc,
     /// Mitsuba's crop window (x, y, width, height) in pixels of the full image.
     pub crop: Option<[u32; 4]>,
+    /// An `ldrfilm`'s display mapping, applied to 8-bit outputs (PNG).
+    pub tonemap: Option<ToneMapDesc>,
     pub loc: SourceLoc,
+}
+
+/// Exposure in stops and gamma (`None`: the sRGB curve) for 8-bit output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ToneMapDesc {
+    pub exposure: f32,
+    pub gamma: Option<f32>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -291,6 +300,8 @@ pub struct ShapeDesc {
     /// For a `sphere` shape: its world-space centre and radius (the mesh tessellates it),
     /// so an emitting sphere can be sampled as a sphere.
     pub sphere: Option<(Vec3, f32)>,
+    /// A texture multiplying `emission` over the surface (Mitsuba's textured `radiance`).
+    pub emission_texture: Option<TextureDesc>,
     pub loc: SourceLoc,
 }
 

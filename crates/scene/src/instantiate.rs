@@ -35,7 +35,10 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
     }
     let mut default_material = None;
     let mut input_triangles = 0usize;
-    for shape in &desc.shapes {
+    let emission_textures = crate::materials::build_textures(
+        &desc.shapes.iter().map(|s| s.emission_texture.as_ref()).collect::<Vec<_>>(),
+    )?;
+    for (shape, emission_texture) in desc.shapes.iter().zip(emission_textures) {
         let material = match shape.material {
             Some(i) => *material_ids.get(i).ok_or_else(|| {
                 SceneError::at(&shape.loc, format!("shape '{}' refers to a missing material", shape.name))
@@ -54,6 +57,7 @@ pub fn instantiate(desc: &SceneDescription, accel: AccelKind) -> Result<Instanti
                 material,
                 emission: shape.emission,
                 sphere: shape.sphere,
+                emission_texture,
             })
             .map_err(|e| SceneError::at(&shape.loc, e.to_string()))?;
     }

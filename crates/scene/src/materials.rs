@@ -122,12 +122,11 @@ fn scalar_mean(t: &Texture) -> f32 {
 }
 
 /// Builds every material; bitmaps are loaded once per (file, raw), in parallel.
-pub(crate) fn build_materials(materials: &[MaterialDesc]) -> Result<Vec<Material>, SceneError> {
+/// Decodes every bitmap the given textures use, each distinct file once, in parallel.
+fn load_bitmaps<'a>(textures: impl Iterator<Item = &'a TextureDesc>) -> Result<BitmapCache, SceneError> {
     let mut wanted = Vec::new();
-    for m in materials {
-        for t in textures_of(&m.kind).into_iter().chain(m.opacity.as_ref()) {
-            collect_bitmaps(t, &mut wanted);
-        }
+    for t in textures {
+        collect_bitmaps(t, &mut wanted);
     }
     let mut unique: Vec<(&PathBuf, bool, &SourceLoc)> = Vec::new();
     for w in wanted {
@@ -147,6 +146,19 @@ pub(crate) fn build_materials(materials: &[MaterialDesc]) -> Result<Vec<Material
         let (k, v) = r?;
         bitmaps.insert(k, v);
     }
+    Ok(bitmaps)
+}
+
+/// Core textures for optional texture descriptions (area lights' textured radiance).
+pub(crate) fn build_textures(descs: &[Option<&TextureDesc>]) -> Result<Vec<Option<Texture>>, SceneError> {
+    let bitmaps = load_bitmaps(descs.iter().flatten().copied())?;
+    Ok(descs.iter().map(|d| d.map(|t| texture(t, &bitmaps))).collect())
+}
+
+pub(crate) fn build_materials(materials: &[MaterialDesc]) -> Result<Vec<Material>, SceneError> {
+    let bitmaps = load_bitmaps(
+        materials.iter().flat_map(|m| textures_of(&m.kind).into_iter().chain(m.opacity.as_ref())),
+    )?;
 
     let mut coatings: HashMap<(u8, u32, u32), RoughCoating> = HashMap::new();
     let mut out = Vec::with_capacity(materials.len());

@@ -141,6 +141,7 @@ pub(crate) fn load(
             material: Some(material),
             emission: emitted,
             sphere: None,
+            emission_texture: None,
             loc: file_loc.clone(),
         });
     }

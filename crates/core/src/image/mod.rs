@@ -88,9 +88,20 @@ impl Image {
     }
 }
 
-/// Extra layers written beside the beauty image where the format allows (EXR).
+/// Extra layers written beside the beauty image where the format allows (EXR), and how
+/// 8-bit formats (PNG) map linear values to display values.
+#[derive(Default)]
 pub struct Layers<'a> {
     pub named: Vec<(&'a str, &'a Image)>,
+    pub tonemap: ToneMap,
+}
+
+/// Display mapping for 8-bit output (Mitsuba's `ldrfilm`): scale by 2^`exposure`, then the
+/// sRGB curve (`gamma` = None) or a plain power 1/`gamma`; values clamp to [0, 1].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ToneMap {
+    pub exposure: f32,
+    pub gamma: Option<f32>,
 }
 
 /// Writes `beauty` (and, for EXR, the named layers) by extension, atomically.
@@ -98,7 +109,7 @@ pub fn write(path: &Path, beauty: &Image, layers: &Layers<'_>) -> Result<(), Ima
     match extension(path).as_deref() {
         Some("exr") => atomic_write(path, |tmp| exr_io::write(tmp, beauty, layers)),
         Some("pfm") => atomic_write(path, |tmp| pfm::write(tmp, beauty)),
-        Some("png") => atomic_write(path, |tmp| png::write(tmp, beauty)),
+        Some("png") => atomic_write(path, |tmp| png::write(tmp, beauty, &layers.tonemap)),
         _ => Err(ImageError::UnknownFormat { path: path.to_path_buf() }),
     }
 }

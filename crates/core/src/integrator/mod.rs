@@ -4,10 +4,12 @@
 //! | name | method | file |
 //! |---|---|---|
 //! | `path` | unidirectional path tracing with NEE and MIS (the ground truth) | `path.rs` |
+//! | `direct` | direct illumination only: `path` with `max_depth` = 2 | `path.rs` |
 
 pub mod direct;
 pub mod params;
 pub mod path;
+pub mod photon;
 
 pub use params::{ParamError, ParamValue, Params};
 
@@ -48,13 +50,15 @@ pub trait Integrator: Sync {
 }
 
 /// The integrators this build knows, by name.
-pub const INTEGRATORS: &[&str] = &["path"];
+pub const INTEGRATORS: &[&str] = &["path", "direct", "photon"];
 
 /// Builds an integrator by name; `params` must all be consumed (an unknown name is an
 /// error, as is a value of the wrong type).
 pub fn create(name: &str, params: &mut Params) -> Result<Box<dyn Integrator>, ParamError> {
     let integrator: Box<dyn Integrator> = match name {
         "path" => Box::new(path::PathIntegrator::from_params(params)?),
+        "direct" => Box::new(path::PathIntegrator::direct_from_params(params)?),
+        "photon" => Box::new(photon::PhotonIntegrator::from_params(params)?),
         other => return Err(ParamError::UnknownIntegrator(other.to_string(), INTEGRATORS.join(", "))),
     };
     params.finish()?;

@@ -11,6 +11,7 @@
 //! | `max_depth` | -1 | longest path in segments (1: emitters seen directly, 2: direct light); -1 unbounded |
 //! | `rr_depth` | 5 | vertex from which Russian roulette may end paths |
 //! | `hide_emitters` | false | emitters seen directly from the camera are black |
+//! | `strict_normals` | true | accepted for Mitsuba 0.x scenes; Parallax is always strict |
 //!
 //! Scene snippet: `<integrator type="path"><integer name="max_depth" value="-1"/></integrator>`
 
@@ -54,7 +55,32 @@ impl PathIntegrator {
             return Err(params.out_of_range("rr_depth", "must be at least 1"));
         }
         let hide_emitters = params.boolean("hide_emitters", d.hide_emitters)?;
+        // Mitsuba 0.x's `strictNormals`: Parallax always requires geometric and shading
+        // normals to agree on the side of a direction (`ShadingPoint::sides_agree`).
+        if !params.boolean("strict_normals", true)? {
+            tracing::warn!(
+                "path: strict_normals = false is not supported; normals are always treated strictly"
+            );
+        }
         Ok(PathIntegrator { max_depth: max_depth as i32, rr_depth: rr_depth as u32, hide_emitters })
+    }
+}
+
+impl PathIntegrator {
+    /// Mitsuba's `direct` integrator: emission plus one bounce of direct light, which is
+    /// this path tracer stopped at depth 2. Its `emitter_samples` and `bsdf_samples` (how
+    /// many of each per camera sample) change only the noise, not the expected image;
+    /// they are accepted and each pixel sample takes one of each.
+    pub fn direct_from_params(params: &mut Params) -> Result<Self, ParamError> {
+        params.set_integrator("direct");
+        for name in ["emitter_samples", "bsdf_samples", "shading_samples"] {
+            if params.integer(name, 1)? < 0 {
+                return Err(params.out_of_range(name, "must be non-negative"));
+            }
+        }
+        let hide_emitters = params.boolean("hide_emitters", false)?;
+        let _strict = params.boolean("strict_normals", true)?;
+        Ok(PathIntegrator { max_depth: 2, rr_depth: u32::MAX, hide_emitters })
     }
 }
 
@@ -103,7 +129,7 @@ impl PixelEstimator for PathIntegrator {
             let si = scene.geometry.surface(&hit);
             let wo = -ray.d;
 
-            if let Some((light_index, le)) = scene.emitted(si.prim, si.ng, wo) {
+            if let Some((light_index, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
                 if le != Color::ZERO {
                     if depth == 0 {
                         if !self.hide_emitters {

@@ -173,6 +173,12 @@ impl LightSet {
         self.selection.pmf(light)
     }
 
+    /// Picks a light with the selection distribution: (index, probability). Photon
+    /// emission uses it.
+    pub fn select(&self, u: f32) -> Option<(usize, f32)> {
+        self.selection.sample(u).map(|(index, pmf, _)| (index, pmf))
+    }
+
     pub fn scene_radius(&self) -> f32 {
         self.scene_radius
     }

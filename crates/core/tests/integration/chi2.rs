@@ -121,7 +121,10 @@ fn triangle_light_sampling_matches_its_solid_angle_pdf() {
     // Wind so the front faces the origin.
     let tri = if (b - a).cross(c - a).dot(-a) > 0.0 { [0, 1, 2] } else { [0, 2, 1] };
     geometry.append(&verts, &[], &[], &[tri]);
-    let lights = LightSet::new(vec![Light::Area(AreaLight { prim: 0, radiance: Color::ONE })], &geometry);
+    let lights = LightSet::new(
+        vec![Light::Area(AreaLight { prim: 0, radiance: Color::ONE, texture: None })],
+        &geometry,
+    );
     let p = Vec3::ZERO;
     let n_light = geometry.face_normal(0);
     run(

@@ -60,6 +60,7 @@ pub fn furnace_box(rho: f32, le: f32, width: u32, height: u32, accel: AccelKind)
         material: m,
         emission: Some(Color::splat(le)),
         sphere: None,
+        emission_texture: None,
     })
     .unwrap();
     let camera = Camera::new(
@@ -93,6 +94,7 @@ pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
             material: mat,
             emission: None,
             sphere: None,
+            emission_texture: None,
         })
         .unwrap();
     }
@@ -106,6 +108,7 @@ pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
         material: white,
         emission: None,
         sphere: None,
+        emission_texture: None,
     })
     .unwrap();
     let light = [
@@ -123,6 +126,7 @@ pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
         material: white,
         emission: Some(Color::new(12.0, 10.0, 8.0)),
         sphere: None,
+        emission_texture: None,
     })
     .unwrap();
     let camera = Camera::new(

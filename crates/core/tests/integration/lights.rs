@@ -34,6 +34,7 @@ fn floor_under(light: Light, rho: f32, spp: u32) -> Vec3 {
         material: m,
         emission: None,
         sphere: None,
+        emission_texture: None,
     })
     .unwrap();
     b.add_light(light);
@@ -141,5 +142,79 @@ fn envmap_sampling_matches_its_pdf() {
         r.statistic,
         r.degrees_of_freedom,
         r.p_value
+    );
+}
+
+#[test]
+fn textured_area_light_is_seen_and_sampled_with_its_texture() {
+    use parallax_core::texture::Texture;
+    // A floor lit by a large emitting ceiling whose radiance is a fine 0/2 checkerboard
+    // (mean 1): the floor must receive what a uniform ceiling of radiance 1 gives, both
+    // through light sampling (which reads the texture at the sampled point) and BSDF
+    // sampling (which reads it at the hit).
+    let render = |texture: Option<Texture>| {
+        let mut b = SceneBuilder::new();
+        let m = b.add_material(Material::diffuse(Color::splat(0.5)));
+        let s = 50.0;
+        let quad =
+            |y: f32| [Vec3::new(-s, y, -s), Vec3::new(s, y, -s), Vec3::new(s, y, s), Vec3::new(-s, y, s)];
+        let uvs = [
+            parallax_core::Vec2::ZERO,
+            parallax_core::Vec2::X,
+            parallax_core::Vec2::ONE,
+            parallax_core::Vec2::Y,
+        ];
+        b.add_mesh(&MeshInput {
+            name: "floor",
+            positions: &quad(0.0),
+            normals: &[],
+            uvs: &[],
+            triangles: &[[0, 2, 1], [0, 3, 2]],
+            material: m,
+            emission: None,
+            sphere: None,
+            emission_texture: None,
+        })
+        .unwrap();
+        b.add_mesh(&MeshInput {
+            name: "ceiling",
+            positions: &quad(1.0),
+            normals: &[],
+            uvs: &uvs,
+            triangles: &[[0, 1, 2], [0, 2, 3]],
+            material: m,
+            emission: Some(Color::ONE),
+            sphere: None,
+            emission_texture: texture,
+        })
+        .unwrap();
+        let cam = Camera::new(
+            look_at(Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.0, 0.0, 0.01), Vec3::Z),
+            30.0,
+            FovAxis::X,
+            16,
+            16,
+            1e-3,
+            1e4,
+        )
+        .unwrap();
+        let scene = b.build(cam, AccelKind::Obvhs).unwrap();
+        let settings = RenderSettings { spp: 64, seed: 4, ..Default::default() };
+        PathIntegrator { max_depth: 2, ..Default::default() }
+            .render(&scene, &settings, &NoProgress, &Cancel::new())
+            .film
+            .develop()
+            .beauty
+            .mean()
+    };
+    let checker = Texture::Checkerboard {
+        color0: Color::ZERO,
+        color1: Color::splat(2.0),
+        to_uv: parallax_core::texture::Affine2::from_scale(parallax_core::Vec2::splat(400.0)),
+    };
+    let (uniform, textured) = (render(None), render(Some(checker)));
+    assert!(
+        (textured - uniform).abs().max_element() < 0.03 * uniform.max_element(),
+        "{textured} vs {uniform}"
     );
 }

@@ -7,4 +7,5 @@ mod common;
 mod determinism;
 mod furnace;
 mod lights;
+mod photon;
 mod sunsky;

@@ -53,7 +53,8 @@ fn emission(p: &mut Params, name: &str, cx: &mut Ctx) -> Result<Option<Vec3>, Sc
     }
 }
 
-fn has_scale_or_shear(m: &DMat4) -> bool {
+/// Whether a transform's linear part is not a rotation (envmap and sunsky frames must be).
+pub(crate) fn has_scale_or_shear(m: &DMat4) -> bool {
     let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
     cols.iter().any(|c| (c.length() - 1.0).abs() > 1e-4)
         || cols[0].dot(cols[1]).abs() > 1e-4
@@ -227,6 +228,21 @@ mod tests {
             EmitterKind::Directional { direction, .. } => assert_eq!(*direction, -glam::Vec3::Y),
             k => panic!("{k:?}"),
         }
+    }
+
+    #[test]
+    fn area_emitters_may_have_a_textured_radiance() {
+        let d = load(
+            r#"<shape type="rectangle"><emitter type="area">
+                 <texture name="radiance" type="checkerboard"><rgb name="color0" value="0"/><rgb name="color1" value="1"/></texture>
+               </emitter></shape>
+               <shape type="cube"><emitter type="area"><rgb name="radiance" value="3"/></emitter></shape>"#,
+        )
+        .unwrap();
+        assert!(matches!(d.shapes[0].emission_texture, Some(crate::TextureDesc::Checkerboard { .. })));
+        assert_eq!(d.shapes[0].emission, Some(glam::Vec3::ONE));
+        assert!(d.shapes[1].emission_texture.is_none());
+        assert_eq!(d.shapes[1].emission, Some(glam::Vec3::splat(3.0)));
     }
 
     #[test]

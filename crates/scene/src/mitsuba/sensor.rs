@@ -17,7 +17,8 @@
 //! `tent` and `gaussian` are supported; other reconstruction filters (`mitchell`, ...) become [`FilterDesc::FallbackToBox`]
 //! with a warning. Other samplers (`stratified`, `ldsampler`, `sobol`, ...) are treated as
 //! `independent` with their `sample_count`/`seed`, with a warning. With `allow_unsupported`,
-//! `thinlens` is used as a pinhole, an `ldrfilm` as an `hdrfilm` of the same size, and other
+//! `thinlens` is used as a pinhole; an `ldrfilm` sets the display mapping of 8-bit outputs
+//! (`exposure`, `gamma`), and other
 //! sensors are skipped (no camera: the builder frames the scene).
 //!
 //! ```xml
@@ -32,7 +33,7 @@
 
 use glam::{DMat3, DMat4};
 
-use crate::description::{CameraDesc, FilmDesc, FilterDesc, FovAxis, SamplerDesc, SceneError};
+use crate::description::{CameraDesc, FilmDesc, FilterDesc, FovAxis, SamplerDesc, SceneError, ToneMapDesc};
 use crate::mitsuba::build::Ctx;
 use crate::mitsuba::params::{ChildObj, Params};
 use crate::mitsuba::tree::{Category, Ids, Object};
@@ -121,9 +122,14 @@ pub(crate) fn build_sensor(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Opti
     }
     let film = match only_one(p.objects(Category::Film)?, "<film>", obj)? {
         Some(f) => build_film(f.obj, ids, cx)?,
-        None => {
-            FilmDesc { width: 768, height: 576, filter: FilterDesc::Box, crop: None, loc: obj.loc.clone() }
-        }
+        None => FilmDesc {
+            width: 768,
+            height: 576,
+            filter: FilterDesc::Box,
+            crop: None,
+            tonemap: None,
+            loc: obj.loc.clone(),
+        },
     };
     let sampler = match only_one(p.objects(Category::Sampler)?, "<sampler>", obj)? {
         Some(s) => build_sampler(s.obj, ids, cx)?,
@@ -192,13 +198,7 @@ fn check_rigid(m: &DMat4) -> Result<(), String> {
 
 fn build_film(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<FilmDesc, SceneError> {
     match obj.plugin.as_str() {
-        "hdrfilm" => {}
-        "ldrfilm" => cx.unsupported(
-            &obj.loc,
-            "film:ldrfilm",
-            || "ldrfilm (tone-mapped output) is not supported".into(),
-            "it is treated as an hdrfilm of the same size (linear output; tone mapping ignored)",
-        )?,
+        "hdrfilm" | "ldrfilm" => {}
         other => cx.unsupported(
             &obj.loc,
             &format!("film:{other}"),
@@ -221,22 +221,45 @@ fn build_film(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<FilmDesc, SceneEr
         "high_quality_edges",
         "sample_border",
     ]);
-    if obj.plugin != "hdrfilm" {
-        // The fallback ignores whatever else the unsupported film takes.
-        p.ignore(&["gamma", "exposure", "tonemap_method", "key", "burn", "dithering"]);
-    }
+    let tonemap = if obj.plugin == "ldrfilm" { Some(ldr_tonemap(&mut p, cx)?) } else { None };
     let filter = match only_one(p.objects(Category::Rfilter)?, "<rfilter>", obj)? {
         Some(f) => build_filter(f.obj, ids, cx)?,
         None => FilterDesc::Box,
     };
-    if obj.plugin != "hdrfilm" {
+    if obj.plugin != "hdrfilm" && obj.plugin != "ldrfilm" {
         let all: Vec<String> = obj.props.iter().map(|x| x.name.clone()).collect();
         let all: Vec<&str> = all.iter().map(String::as_str).collect();
         p.ignore(&all);
     }
     let crop = crop_window(&mut p, width, height)?;
     p.finish(cx)?;
-    Ok(FilmDesc { width: width as u32, height: height as u32, filter, crop, loc: obj.loc.clone() })
+    Ok(FilmDesc { width: width as u32, height: height as u32, filter, crop, tonemap, loc: obj.loc.clone() })
+}
+
+/// An `ldrfilm`'s display mapping: `exposure` (stops, default 0) and `gamma` (-1, the
+/// default, means the sRGB curve). Reinhard tone mapping is not supported: gamma is used.
+fn ldr_tonemap(p: &mut Params, cx: &mut Ctx) -> Result<ToneMapDesc, SceneError> {
+    let exposure = p.float("exposure")?.unwrap_or(0.0);
+    let gamma = p.float("gamma")?.unwrap_or(-1.0);
+    if !exposure.is_finite() || !(gamma == -1.0 || gamma > 0.0) {
+        return Err(SceneError::at(
+            &p.loc_of("gamma"),
+            "ldrfilm: exposure must be finite and gamma -1 (sRGB) or positive",
+        ));
+    }
+    if let Some(m) = p.string("tonemap_method")? {
+        if m != "gamma" {
+            let loc = p.loc_of("tonemap_method");
+            cx.unsupported(
+                &loc,
+                "ldrfilm:reinhard",
+                || format!("ldrfilm tonemap_method '{m}' is not supported"),
+                "the gamma curve is used",
+            )?;
+        }
+    }
+    p.ignore(&["key", "burn", "dithering"]);
+    Ok(ToneMapDesc { exposure: exposure as f32, gamma: (gamma > 0.0).then_some(gamma as f32) })
 }
 
 /// `crop_offset_x/y`, `crop_width/height` (Mitsuba 3; 0.x names map to these), checked to

@@ -40,13 +40,16 @@ use std::path::Path;
 
 use glam::{DMat4, DVec3, Vec3};
 
-use crate::description::{MaterialDesc, MaterialKind, MeshDesc, SceneError, ShapeDesc, SourceLoc};
+use crate::description::{
+    MaterialDesc, MaterialKind, MeshDesc, SceneError, ShapeDesc, SourceLoc, TextureDesc,
+};
 use crate::mesh::{self, primitives, quadrics};
 use crate::mitsuba::bsdf;
 use crate::mitsuba::build::Ctx;
 use crate::mitsuba::instance;
 use crate::mitsuba::meshfile::{self, MeshFormat};
-use crate::mitsuba::params::{ColorValue, Params};
+use crate::mitsuba::params::Params;
+use crate::mitsuba::texture;
 use crate::mitsuba::tree::{Category, Ids, Object};
 use crate::spectrum::ColorRole;
 
@@ -158,9 +161,12 @@ pub(crate) fn build_shape(
     }
     mesh::validate(&mesh).map_err(|m| SceneError::at(&mesh_loc, format!("'{name}': {m}")))?;
 
-    let emission = match emitters.first() {
-        Some(e) => build_area_emitter(e.obj, ids, cx)?,
-        None => None,
+    let (emission, emission_texture) = match emitters.first() {
+        Some(e) => match build_area_emitter(e.obj, ids, cx)? {
+            Some((radiance, texture)) => (Some(radiance), texture),
+            None => (None, None),
+        },
+        None => (None, None),
     };
     let material = match bsdfs.first() {
         Some(b) => Some(bsdf::material_for(b.obj, ids, cx, 0)?),
@@ -169,7 +175,7 @@ pub(crate) fn build_shape(
     };
     p.finish(cx)?;
     let sphere = if is_sphere && !flip_normals { analytic_sphere(&to_world) } else { None };
-    Ok(Some(ShapeDesc { name, mesh, material, emission, sphere, loc: obj.loc.clone() }))
+    Ok(Some(ShapeDesc { name, mesh, material, emission, sphere, emission_texture, loc: obj.loc.clone() }))
 }
 
 /// Centre and radius of the unit sphere under `to_world`, when that is a similarity
@@ -269,7 +275,13 @@ fn black_material(cx: &mut Ctx, loc: &SourceLoc) -> usize {
 }
 
 /// An emitter inside a shape: its radiance, or `None` if it emits nothing or was skipped.
-fn build_area_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Option<Vec3>, SceneError> {
+/// An area emitter: its radiance and, if the radiance is a texture, that texture (the
+/// radiance is then 1 times the texture).
+fn build_area_emitter(
+    obj: &Object,
+    ids: &Ids,
+    cx: &mut Ctx,
+) -> Result<Option<(Vec3, Option<TextureDesc>)>, SceneError> {
     if obj.plugin != "area" {
         cx.unsupported(
             &obj.loc,
@@ -280,23 +292,15 @@ fn build_area_emitter(obj: &Object, ids: &Ids, cx: &mut Ctx) -> Result<Option<Ve
         return Ok(None);
     }
     let mut p = Params::new(obj, ids);
-    let radiance = match p.color("radiance", ColorRole::Emission, cx)? {
-        None => DVec3::ONE,
-        Some(ColorValue::Rgb(c)) => c,
-        Some(ColorValue::Unsupported { what, loc }) => {
-            cx.unsupported(
-                &loc,
-                "radiance-texture",
-                || format!("{what} are not supported as an emitter's radiance"),
-                "the emitter is skipped",
-            )?;
-            p.finish(cx)?;
-            return Ok(None);
-        }
+    let (radiance, texture) = match texture::texture_param(&mut p, "radiance", ColorRole::Emission, ids, cx)?
+    {
+        None => (DVec3::ONE, None),
+        Some(TextureDesc::Constant(c)) => (c.as_dvec3(), None),
+        Some(t) => (DVec3::ONE, Some(t)),
     };
     p.ignore(&["sampling_weight"]);
     p.finish(cx)?;
-    Ok((radiance != DVec3::ZERO).then(|| radiance.as_vec3()))
+    Ok((radiance != DVec3::ZERO).then(|| (radiance.as_vec3(), texture)))
 }
 
 #[cfg(test)]

@@ -77,14 +77,6 @@ fn int_in(p: &mut Params, name: &str, default: i64, lo: i64, hi: i64) -> Result<
     Ok(v as i32)
 }
 
-fn has_scale_or_shear(m: &DMat4) -> bool {
-    let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
-    cols.iter().any(|c| (c.length() - 1.0).abs() > 1e-4)
-        || cols[0].dot(cols[1]).abs() > 1e-4
-        || cols[0].dot(cols[2]).abs() > 1e-4
-        || cols[1].dot(cols[2]).abs() > 1e-4
-}
-
 pub(crate) fn build_sunsky(
     obj: &Object,
     p: &mut Params,
@@ -126,7 +118,7 @@ pub(crate) fn build_sunsky(
         )?;
     }
     let mut to_world = p.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
-    if has_scale_or_shear(&to_world) {
+    if super::emitter::has_scale_or_shear(&to_world) {
         return Err(SceneError::at(&p.loc_of("to_world"), "a sunsky's to_world must be a rotation"));
     }
     if legacy {

@@ -1,0 +1,329 @@
+//! Photon mapping with final gathering (Jensen 1996; Jensen 2001, ch. 9), YafaRay's
+//! baseline: a global photon map (`crate::photon`) is built once per render, then each
+//! camera path
+//!
+//! 1. follows delta (specular) lobes, adding emission it meets;
+//! 2. at the first vertex with a non-delta component adds direct light by next-event
+//!    estimation (`estimate_direct`, MIS-weighted; its BSDF-sampled complement comes from
+//!    one BSDF sample, which also decides whether to continue through a delta lobe, e.g.
+//!    the coating of `plastic`);
+//! 3. adds indirect light by a final gather: `fg_samples` cosine-weighted rays whose hits
+//!    read the photon map's outgoing-radiance estimate (Σ f Φ / πr²); a gather ray that
+//!    meets a delta surface follows it (up to `GATHER_SPECULAR_BOUNCES`), adding emission
+//!    seen through it, since next-event estimation cannot see lights behind glass.
+//!
+//! With `show_map = true` step 2–3 are replaced by the map's estimate at the first non-
+//! delta camera vertex (plus emission), to inspect the coarse solution.
+//!
+//! | parameter | default | meaning |
+//! |---|---|---|
+//! | `photons` | 200000 | photons emitted for the global map |
+//! | `lookup` | 50 | k, photons per density estimate |
+//! | `radius` | 0 | maximum search radius, world units; 0 = 1/20 of the scene's bounding radius |
+//! | `fg_samples` | 32 | final-gather rays per shading point |
+//! | `show_map` | false | show the map's radiance estimate instead of gathering |
+//!
+//! Scene snippet: `<integrator type="photon"><integer name="photons" value="500000"/>
+//! <integer name="fg_samples" value="32"/></integrator>` or
+//! `--integrator photon --set photons=500000 --set lookup=50`.
+//!
+//! Not yet (issue 4, next steps): caustic map, radiance photons (Christensen 1999),
+//! `fg_bounces`/`fg_min_dist`, save/load of the maps.
+
+use std::time::Instant;
+
+use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
+use crate::film::PixelSample;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::math::Frame;
+use crate::photon::{PhotonMap, PhotonSettings};
+use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::sampling::warp::square_to_cosine_hemisphere;
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::Color;
+
+/// Most delta bounces of a camera path before its first non-delta vertex.
+const MAX_SPECULAR_DEPTH: u32 = 16;
+/// Most delta bounces a gather ray follows before reading the map.
+const GATHER_SPECULAR_BOUNCES: u32 = 4;
+/// Most opacity pass-throughs along one ray.
+const MAX_PASS_THROUGHS: u32 = 64;
+
+#[derive(Clone, Debug)]
+pub struct PhotonIntegrator {
+    pub photons: u64,
+    pub lookup: usize,
+    /// 0: automatic (see the module docs).
+    pub radius: f32,
+    pub fg_samples: u32,
+    pub show_map: bool,
+}
+
+impl Default for PhotonIntegrator {
+    fn default() -> Self {
+        PhotonIntegrator { photons: 200_000, lookup: 50, radius: 0.0, fg_samples: 32, show_map: false }
+    }
+}
+
+impl PhotonIntegrator {
+    pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
+        params.set_integrator("photon");
+        let d = Self::default();
+        let photons = params.integer("photons", d.photons as i64)?;
+        if !(1..=1_000_000_000).contains(&photons) {
+            return Err(params.out_of_range("photons", "must be between 1 and 10^9"));
+        }
+        let lookup = params.integer("lookup", d.lookup as i64)?;
+        if !(1..=10_000).contains(&lookup) {
+            return Err(params.out_of_range("lookup", "must be between 1 and 10000"));
+        }
+        let radius = params.float("radius", d.radius as f64)?;
+        if !(radius >= 0.0 && radius < f32::MAX as f64) {
+            return Err(params.out_of_range("radius", "must be non-negative (0 = automatic)"));
+        }
+        let fg_samples = params.integer("fg_samples", d.fg_samples as i64)?;
+        if !(1..=65_536).contains(&fg_samples) {
+            return Err(params.out_of_range("fg_samples", "must be between 1 and 65536"));
+        }
+        let show_map = params.boolean("show_map", d.show_map)?;
+        Ok(PhotonIntegrator {
+            photons: photons as u64,
+            lookup: lookup as usize,
+            radius: radius as f32,
+            fg_samples: fg_samples as u32,
+            show_map,
+        })
+    }
+
+    /// The map's settings for `scene` (resolving the automatic radius).
+    pub fn photon_settings(&self, scene: &Scene, seed: u64) -> PhotonSettings {
+        let radius = if self.radius > 0.0 { self.radius } else { scene.lights.scene_radius() / 20.0 };
+        PhotonSettings { photons: self.photons, lookup: self.lookup, radius, seed }
+    }
+}
+
+impl Integrator for PhotonIntegrator {
+    fn name(&self) -> &'static str {
+        "photon"
+    }
+
+    fn render(
+        &self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        progress: &dyn ProgressSink,
+        cancel: &Cancel,
+    ) -> RenderOutcome {
+        let start = Instant::now();
+        progress.begin("photons", self.photons);
+        let (map, stats) = PhotonMap::build(scene, &self.photon_settings(scene, settings.seed));
+        progress.advance(self.photons);
+        progress.end();
+        tracing::info!(
+            "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building",
+            stats.emitted,
+            stats.stored,
+            stats.trace_seconds,
+            stats.build_seconds
+        );
+        let photon_seconds = start.elapsed().as_secs_f64();
+        let estimator = PhotonEstimator { params: self, map: &map };
+        let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+        outcome.counters.rays += stats.rays;
+        outcome.phases.insert(0, ("photons".to_string(), photon_seconds));
+        outcome
+    }
+}
+
+/// The per-ray estimator over a built map.
+pub struct PhotonEstimator<'a> {
+    pub params: &'a PhotonIntegrator,
+    pub map: &'a PhotonMap,
+}
+
+impl PixelEstimator for PhotonEstimator<'_> {
+    fn estimate(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> PixelSample {
+        let mut out = PixelSample::default();
+        let mut radiance = Color::ZERO;
+        let mut throughput = Color::ONE;
+        let mut depth = 0u32;
+        let mut pass_throughs = 0u32;
+        while depth <= MAX_SPECULAR_DEPTH {
+            counters.rays += 1;
+            let Some(hit) = scene.intersect(&ray) else {
+                radiance += throughput * escaped_radiance(scene, ray.d, 0.0, true);
+                break;
+            };
+            let si = scene.geometry.surface(&hit);
+            let wo = -ray.d;
+            // Only the camera and delta vertices reach here: emission counts unweighted.
+            if let Some((_, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
+                radiance += throughput * le;
+            }
+            let material = scene.material(si.prim);
+            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
+                let u_mask = sampler.next_1d();
+                if u_mask >= material.opacity_at(si.uv) {
+                    pass_throughs += 1;
+                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
+                    continue;
+                }
+            }
+            let bsdf = material.at(si.uv);
+            if depth == 0 {
+                out.albedo = bsdf.bsdf.albedo();
+                out.normal = si.ns;
+            }
+            depth += 1;
+            let frame = Frame::from_normal(si.ns);
+            let wo_local = frame.to_local(wo);
+            let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
+            if !sp.sides_agree(wo, wo_local) {
+                break;
+            }
+            let smooth = bsdf.bsdf.has_smooth_component();
+            if smooth && self.params.show_map {
+                radiance += throughput * self.map.radiance(si.p, si.ng, &frame, &bsdf, wo);
+                break;
+            }
+            if smooth {
+                radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+                radiance += throughput * self.gather(scene, &sp, sampler, counters);
+            }
+            let u_lobe = sampler.next_1d();
+            let u = sampler.next_2d();
+            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
+                break;
+            };
+            let wi = frame.to_world(bs.wi);
+            if !sp.sides_agree(wi, bs.wi) {
+                break;
+            }
+            let weight = bs.f * (bs.wi.z.abs() / bs.pdf);
+            let next = Ray::new(offset_origin(si.p, si.ng, wi), wi);
+            if bs.is_delta {
+                throughput *= weight;
+                ray = next;
+                continue;
+            }
+            // A non-delta sample only supplies the BSDF-sampled half of the MIS direct
+            // light; indirect light came from the gather.
+            counters.rays += 1;
+            match scene.intersect(&next) {
+                None => radiance += throughput * weight * escaped_radiance(scene, wi, bs.pdf, false),
+                Some(h) => {
+                    let s = scene.geometry.surface(&h);
+                    if let Some((light, le)) = scene.emitted(s.prim, s.ng, -wi, s.uv) {
+                        let w = emission_mis_weight(scene, light, si.p, bs.pdf, s.p, s.ng);
+                        radiance += throughput * weight * le * w;
+                    }
+                }
+            }
+            break;
+        }
+        out.radiance = radiance;
+        out
+    }
+}
+
+impl PhotonEstimator<'_> {
+    /// Indirect radiance toward `sp.wo_local` by `fg_samples` cosine-weighted gather rays
+    /// on the side of `wo` (reflection only), each reading the photon map where it lands:
+    /// (1/N) Σ f(ωo, ωi) π L_map (the cosine cancels against the pdf cos/π).
+    fn gather(
+        &self,
+        scene: &Scene,
+        sp: &ShadingPoint<'_>,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> Color {
+        let n = self.params.fg_samples;
+        let side = if sp.wo_local.z >= 0.0 { 1.0 } else { -1.0 };
+        let mut sum = Color::ZERO;
+        for _ in 0..n {
+            let mut wi_local = square_to_cosine_hemisphere(sampler.next_2d());
+            wi_local.z *= side;
+            let wi = sp.frame.to_world(wi_local);
+            if !sp.sides_agree(wi, wi_local) {
+                continue;
+            }
+            let f = sp.bsdf.eval(sp.wo_local, wi_local);
+            if f == Color::ZERO {
+                continue;
+            }
+            let ray = Ray::new(offset_origin(sp.p, sp.ng, wi), wi);
+            sum += f * std::f32::consts::PI * self.gather_ray(scene, ray, sampler, counters);
+        }
+        sum / n as f32
+    }
+
+    /// Radiance arriving along a gather ray: the map's estimate at the first non-delta
+    /// surface, after following up to `GATHER_SPECULAR_BOUNCES` delta bounces (emission
+    /// seen only through delta bounces counts; direct emission is next-event estimation's).
+    fn gather_ray(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> Color {
+        let mut throughput = Color::ONE;
+        let mut acc = Color::ZERO;
+        let mut bounces = 0u32;
+        let mut pass_throughs = 0u32;
+        loop {
+            counters.rays += 1;
+            let Some(hit) = scene.intersect(&ray) else {
+                if bounces > 0 {
+                    acc += throughput * escaped_radiance(scene, ray.d, 0.0, true);
+                }
+                return acc;
+            };
+            let si = scene.geometry.surface(&hit);
+            let wo = -ray.d;
+            if bounces > 0 {
+                if let Some((_, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
+                    acc += throughput * le;
+                }
+            }
+            let material = scene.material(si.prim);
+            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
+                pass_throughs += 1;
+                if sampler.next_1d() >= material.opacity_at(si.uv) {
+                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
+                    continue;
+                }
+            }
+            let bsdf = material.at(si.uv);
+            let frame = Frame::from_normal(si.ns);
+            if bsdf.bsdf.has_smooth_component() {
+                return acc + throughput * self.map.radiance(si.p, si.ng, &frame, &bsdf, wo);
+            }
+            if bounces >= GATHER_SPECULAR_BOUNCES {
+                return acc;
+            }
+            bounces += 1;
+            let wo_local = frame.to_local(wo);
+            let u_lobe = sampler.next_1d();
+            let u = sampler.next_2d();
+            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
+                return acc;
+            };
+            let wi = frame.to_world(bs.wi);
+            if !(wi.dot(si.ng) * bs.wi.z > 0.0 && wo.dot(si.ng) * wo_local.z > 0.0) {
+                return acc;
+            }
+            throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
+            ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
+        }
+    }
+}

@@ -1,0 +1,203 @@
+//! A balanced kd-tree over points for k-nearest-neighbour queries (Jensen 2001, §6.3,
+//! "Locating the nearest photons"; Bentley 1975).
+//!
+//! The tree is implicit: `build` reorders the items in place so that every range
+//! `[lo, hi)` has its splitting item at `(lo + hi) / 2`, the left subtree before it and the
+//! right subtree after it; only one split axis per item is stored. Construction splits at
+//! the median along the axis of largest extent with `select_nth_unstable_by`, which is
+//! deterministic, so the same items in the same order give the same tree.
+//!
+//! The interface is deliberately tiny (`build`, `nearest`) so a crate such as `kiddo` can
+//! replace it without touching the photon map.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use glam::Vec3;
+
+/// One neighbour found by a query: squared distance and index (in tree order).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Neighbour {
+    pub d2: f32,
+    pub index: u32,
+}
+
+impl Eq for Neighbour {}
+
+impl PartialOrd for Neighbour {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Neighbour {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.d2.total_cmp(&other.d2).then(self.index.cmp(&other.index))
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct KdTree {
+    points: Vec<Vec3>,
+    axis: Vec<u8>,
+}
+
+impl KdTree {
+    /// Reorders `items` into tree order and builds the tree over `position(item)`; query
+    /// results index the reordered slice.
+    pub fn build<T>(items: &mut [T], position: impl Fn(&T) -> Vec3 + Copy) -> KdTree {
+        let mut axis = vec![0u8; items.len()];
+        build_range(items, &mut axis, position);
+        let points = items.iter().map(position).collect();
+        KdTree { points, axis }
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The at most `k` nearest points to `q` within squared distance `r2_max` for which
+    /// `accept(index)` holds, written to `out` (cleared first) in no particular order.
+    pub fn nearest(
+        &self,
+        q: Vec3,
+        k: usize,
+        r2_max: f32,
+        accept: impl Fn(usize) -> bool,
+        out: &mut Vec<Neighbour>,
+    ) {
+        out.clear();
+        if k == 0 || self.points.is_empty() || !(r2_max > 0.0) {
+            return;
+        }
+        let mut heap = BinaryHeap::with_capacity(k + 1);
+        let mut query = Query { tree: self, q, k, r2: r2_max, heap: &mut heap, accept: &accept };
+        query.visit(0, self.points.len());
+        out.extend(heap.into_iter());
+    }
+}
+
+fn build_range<T>(items: &mut [T], axis: &mut [u8], position: impl Fn(&T) -> Vec3 + Copy) {
+    if items.len() <= 1 {
+        return;
+    }
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for item in items.iter() {
+        let p = position(item);
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let extent = hi - lo;
+    let a = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    let mid = items.len() / 2;
+    items.select_nth_unstable_by(mid, |x, y| position(x)[a].total_cmp(&position(y)[a]));
+    axis[mid] = a as u8;
+    let (left, rest) = items.split_at_mut(mid);
+    let (axis_left, axis_rest) = axis.split_at_mut(mid);
+    build_range(left, axis_left, position);
+    build_range(&mut rest[1..], &mut axis_rest[1..], position);
+}
+
+struct Query<'a, F> {
+    tree: &'a KdTree,
+    q: Vec3,
+    k: usize,
+    /// Current squared search radius: `r2_max`, shrunk to the k-th distance once k are found.
+    r2: f32,
+    heap: &'a mut BinaryHeap<Neighbour>,
+    accept: &'a F,
+}
+
+impl<F: Fn(usize) -> bool> Query<'_, F> {
+    fn visit(&mut self, lo: usize, hi: usize) {
+        if lo >= hi {
+            return;
+        }
+        let mid = (lo + hi) / 2;
+        let p = self.tree.points[mid];
+        let diff = if hi - lo > 1 {
+            let a = self.tree.axis[mid] as usize;
+            let d = self.q[a] - p[a];
+            let (near, far) = if d < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
+            self.visit(near.0, near.1);
+            Some((d, far))
+        } else {
+            None
+        };
+        let d2 = (p - self.q).length_squared();
+        if d2 < self.r2 && (self.accept)(mid) {
+            self.heap.push(Neighbour { d2, index: mid as u32 });
+            if self.heap.len() > self.k {
+                self.heap.pop();
+            }
+            if self.heap.len() == self.k {
+                self.r2 = self.heap.peek().map_or(self.r2, |n| n.d2);
+            }
+        }
+        if let Some((d, far)) = diff {
+            if d * d < self.r2 {
+                self.visit(far.0, far.1);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Sampler;
+
+    #[test]
+    fn matches_brute_force() {
+        let mut pts: Vec<Vec3> = (0..2000)
+            .map(|i| {
+                let mut s = Sampler::for_domain(1, i, 7);
+                Vec3::new(s.next_1d(), s.next_1d(), s.next_1d() * 0.1)
+            })
+            .collect();
+        let tree = KdTree::build(&mut pts, |p| *p);
+        let mut out = Vec::new();
+        for j in 0..50 {
+            let mut s = Sampler::for_domain(2, j, 7);
+            let q = Vec3::new(s.next_1d(), s.next_1d(), 0.05);
+            let (k, r2) = (1 + j as usize % 20, 0.01 + 0.001 * j as f32);
+            let accept = |i: usize| i % 3 != 0;
+            tree.nearest(q, k, r2, accept, &mut out);
+            let mut brute: Vec<Neighbour> = pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| Neighbour { d2: (*p - q).length_squared(), index: i as u32 })
+                .filter(|n| n.d2 < r2 && accept(n.index as usize))
+                .collect();
+            brute.sort();
+            brute.truncate(k);
+            out.sort();
+            assert_eq!(out, brute, "query {j}");
+        }
+    }
+
+    #[test]
+    fn empty_and_degenerate_queries_find_nothing() {
+        let mut none: Vec<Vec3> = Vec::new();
+        let tree = KdTree::build(&mut none, |p| *p);
+        let mut out = vec![Neighbour { d2: 0.0, index: 0 }];
+        tree.nearest(Vec3::ZERO, 5, 1.0, |_| true, &mut out);
+        assert!(out.is_empty());
+        let mut same = vec![Vec3::ONE; 10];
+        let tree = KdTree::build(&mut same, |p| *p);
+        tree.nearest(Vec3::ONE, 3, f32::NAN, |_| true, &mut out);
+        assert!(out.is_empty());
+        tree.nearest(Vec3::ONE, 3, 1.0, |_| true, &mut out);
+        assert_eq!(out.len(), 3);
+    }
+}

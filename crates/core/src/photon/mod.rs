@@ -1,0 +1,316 @@
+//! The global photon map (Jensen 1996, "Global illumination using photon maps"; Jensen
+//! 2001, *Realistic Image Synthesis Using Photon Mapping*, ch. 5–7): the coarse global
+//! solution that the `photon` integrator gathers from and irradiance decomposition reads
+//! its radiances from.
+//!
+//! **Shooting** (`PhotonMap::build`): photon i is a pure function of (i, seed): its random
+//! numbers come from `Sampler::for_domain(PHOTON_DOMAIN, i, seed)`. Photons are traced in
+//! parallel in batches of `BATCH` and the batches are concatenated in index order, so the
+//! map does not depend on the number of threads. Emission: [`emit`]. At every hit on a
+//! surface whose BSDF has a non-delta component the photon is stored (all bounces,
+//! including the first: the map holds direct light too), then it scatters by sampling the
+//! BSDF with `wo` = the direction it came from (the adjoint BSDF; every BSDF here is
+//! reciprocal except for refraction, see below) and survives Russian roulette with
+//! probability min(1, max(Φ_new)/max(Φ)), which keeps a photon's power roughly constant
+//! (Jensen 2001, §5.2.3). A path is cut after `MAX_BOUNCES` bounces as a safety net.
+//!
+//! *Adjoint corrections* (Veach 1997, §5.2–5.3): (1) our refractive BSDFs follow Mitsuba's
+//! radiance transport and scale transmitted radiance by (η_wo / η_wi)²; importance
+//! (photons) must not be scaled, so a transmitted photon is multiplied by (η_wi / η_wo)²
+//! (`importance_scale`). (2) Shading normals: the photon weight is f·|ω_o·n_s||ω_i·n_g| /
+//! (p·|ω_o·n_g|) instead of f·|ω_i·n_s|/p (Veach eq. 5.17).
+//!
+//! **Density estimation** (Jensen 2001, eq. 7.6): with the k nearest photons within the
+//! maximum radius that lie on the front side (stored normal within `NORMAL_COS` of the
+//! query normal, arriving from the front), irradiance E(p, n) ≈ Σ Φ_k / (π r²), r the
+//! distance of the k-th photon (or the maximum radius when fewer are found), and outgoing
+//! radiance L(p, ω_o) ≈ Σ f(ω_o, ω_k) Φ_k / (π r²), which is ρE/π for a diffuse surface.
+//!
+//! | setting | meaning |
+//! |---|---|
+//! | `photons` | photons emitted (all of them count in the 1/N of the estimate) |
+//! | `lookup` | k, photons per density estimate |
+//! | `radius` | maximum search radius, world units |
+//! | `seed` | keys every photon's random numbers |
+//!
+//! Not yet here (issue 4, later steps): caustic map, cone/Epanechnikov kernels,
+//! precomputed radiance photons (Christensen 1999), save/load.
+
+pub mod emit;
+pub mod kdtree;
+
+use std::f32::consts::PI;
+use std::time::Instant;
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use crate::bsdf::{Bsdf, SurfaceBsdf};
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::math::Frame;
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::Color;
+use emit::{emit, BoundingSphere};
+use kdtree::{KdTree, Neighbour};
+
+/// Domain tag of photon random streams (see `Sampler::for_domain`).
+pub const PHOTON_DOMAIN: u64 = 0x5048_4f54; // "PHOT"
+/// Photons per parallel batch; fixed, so the map does not depend on the thread count.
+pub const BATCH: u64 = 4096;
+/// Safety cap on the bounces of one photon (Russian roulette ends nearly all before).
+pub const MAX_BOUNCES: u32 = 64;
+/// A photon counts for a query with normal n only if dot(n, photon normal) exceeds this.
+pub const NORMAL_COS: f32 = 0.8;
+
+/// One stored photon.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Photon {
+    pub p: Vec3,
+    /// Unit direction toward where the photon came from.
+    pub wi: Vec3,
+    /// Power Φ (W, per channel), already divided by the number of emitted photons.
+    pub power: Color,
+    /// Geometric normal on the side the photon arrived from.
+    pub n: Vec3,
+}
+
+#[derive(Clone, Debug)]
+pub struct PhotonSettings {
+    pub photons: u64,
+    pub lookup: usize,
+    pub radius: f32,
+    pub seed: u64,
+}
+
+/// What building the map cost.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PhotonStats {
+    pub emitted: u64,
+    pub stored: u64,
+    pub rays: u64,
+    pub trace_seconds: f64,
+    pub build_seconds: f64,
+}
+
+/// The global photon map with its lookup settings.
+#[derive(Clone, Debug)]
+pub struct PhotonMap {
+    photons: Vec<Photon>,
+    tree: KdTree,
+    lookup: usize,
+    radius: f32,
+}
+
+impl PhotonMap {
+    /// Shoots `settings.photons` photons into `scene` and builds the map.
+    pub fn build(scene: &Scene, settings: &PhotonSettings) -> (PhotonMap, PhotonStats) {
+        let start = Instant::now();
+        let (photons, rays) = shoot(scene, settings.photons, settings.seed);
+        let trace_seconds = start.elapsed().as_secs_f64();
+        let start = Instant::now();
+        let map = PhotonMap::from_photons(photons, settings.lookup, settings.radius);
+        let stats = PhotonStats {
+            emitted: settings.photons,
+            stored: map.photons.len() as u64,
+            rays,
+            trace_seconds,
+            build_seconds: start.elapsed().as_secs_f64(),
+        };
+        (map, stats)
+    }
+
+    /// A map over given photons (their powers already divided by the emitted count).
+    pub fn from_photons(mut photons: Vec<Photon>, lookup: usize, radius: f32) -> PhotonMap {
+        let tree = KdTree::build(&mut photons, |ph| ph.p);
+        PhotonMap { photons, tree, lookup: lookup.max(1), radius }
+    }
+
+    /// The stored photons, in tree order.
+    pub fn photons(&self) -> &[Photon] {
+        &self.photons
+    }
+
+    pub fn len(&self) -> usize {
+        self.photons.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.photons.is_empty()
+    }
+
+    /// The front-side photons nearest `p` and the squared radius of the disc they cover.
+    fn gather(&self, p: Vec3, n: Vec3, out: &mut Vec<Neighbour>) -> f32 {
+        let r2_max = self.radius * self.radius;
+        let accept = |i: usize| {
+            let ph = &self.photons[i];
+            ph.n.dot(n) > NORMAL_COS && ph.wi.dot(n) > 0.0
+        };
+        self.tree.nearest(p, self.lookup, r2_max, accept, out);
+        if out.len() >= self.lookup {
+            out.iter().fold(0.0f32, |m, nb| m.max(nb.d2))
+        } else {
+            r2_max
+        }
+    }
+
+    /// Irradiance E(p, n) on the side `n` faces (n unit).
+    pub fn irradiance(&self, p: Vec3, n: Vec3) -> Color {
+        NEIGHBOURS.with(|cell| {
+            let mut out = cell.take();
+            let r2 = self.gather(p, n, &mut out);
+            let sum: Color = out.iter().map(|nb| self.photons[nb.index as usize].power).sum();
+            cell.set(out);
+            if r2 > 0.0 {
+                sum / (PI * r2)
+            } else {
+                Color::ZERO
+            }
+        })
+    }
+
+    /// Radiance reflected by a diffuse surface of albedo `rho` at (p, n): ρE/π.
+    pub fn diffuse_radiance(&self, p: Vec3, n: Vec3, rho: Color) -> Color {
+        rho * self.irradiance(p, n) * (1.0 / PI)
+    }
+
+    /// Outgoing radiance toward `wo` (world, unit) at `p` with geometric normal `ng`
+    /// (either side) and shading frame `frame` for `bsdf`: Σ f(ω_o, ω_k) Φ_k / (π r²).
+    pub fn radiance(&self, p: Vec3, ng: Vec3, frame: &Frame, bsdf: &SurfaceBsdf, wo: Vec3) -> Color {
+        let n = if ng.dot(wo) >= 0.0 { ng } else { -ng };
+        let wo_local = frame.to_local(wo);
+        NEIGHBOURS.with(|cell| {
+            let mut out = cell.take();
+            let r2 = self.gather(p, n, &mut out);
+            let mut sum = Color::ZERO;
+            for nb in &out {
+                let ph = &self.photons[nb.index as usize];
+                let wi_local = frame.to_local(ph.wi);
+                if wi_local.z * wo_local.z > 0.0 {
+                    sum += bsdf.eval(wo_local, wi_local) * ph.power;
+                }
+            }
+            cell.set(out);
+            if r2 > 0.0 {
+                sum / (PI * r2)
+            } else {
+                Color::ZERO
+            }
+        })
+    }
+}
+
+thread_local! {
+    /// Per-thread neighbour buffer, so lookups do not allocate.
+    static NEIGHBOURS: std::cell::Cell<Vec<Neighbour>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// Traces photons 0..count in parallel batches; returns the stored photons in index order
+/// and the number of rays traced.
+pub fn shoot(scene: &Scene, count: u64, seed: u64) -> (Vec<Photon>, u64) {
+    let bounds = BoundingSphere::of_scene(scene);
+    let inv_count = if count > 0 { 1.0 / count as f64 } else { 0.0 } as f32;
+    let batches = count.div_ceil(BATCH);
+    let results: Vec<(Vec<Photon>, u64)> = (0..batches)
+        .into_par_iter()
+        .map(|b| {
+            let mut out = Vec::new();
+            let mut rays = 0;
+            for i in b * BATCH..((b + 1) * BATCH).min(count) {
+                let mut sampler = Sampler::for_domain(PHOTON_DOMAIN, i, seed);
+                rays += trace_photon(scene, &bounds, &mut sampler, inv_count, &mut out);
+            }
+            (out, rays)
+        })
+        .collect();
+    let total = results.iter().map(|r| r.0.len()).sum();
+    let mut photons = Vec::with_capacity(total);
+    let mut rays = 0;
+    for (batch, r) in results {
+        photons.extend(batch);
+        rays += r;
+    }
+    (photons, rays)
+}
+
+/// Traces one photon, appending what it deposits; returns the rays traced.
+fn trace_photon(
+    scene: &Scene,
+    bounds: &BoundingSphere,
+    sampler: &mut Sampler,
+    scale: f32,
+    out: &mut Vec<Photon>,
+) -> u64 {
+    let Some(e) = emit(scene, bounds, sampler) else {
+        return 0;
+    };
+    let mut ray = e.ray;
+    let mut beta = e.power * scale;
+    let mut rays = 0;
+    for _ in 0..MAX_BOUNCES {
+        rays += 1;
+        let Some(hit) = scene.intersect(&ray) else {
+            break;
+        };
+        let si = scene.geometry.surface(&hit);
+        let wo = -ray.d;
+        let material = scene.material(si.prim);
+        if material.opacity.is_some() && sampler.next_1d() >= material.opacity_at(si.uv) {
+            ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
+            continue;
+        }
+        let bsdf = material.at(si.uv);
+        let frame = Frame::from_normal(si.ns);
+        let wo_local = frame.to_local(wo);
+        let cos_o_g = wo.dot(si.ng);
+        if !(cos_o_g * wo_local.z > 0.0) {
+            break;
+        }
+        if bsdf.bsdf.has_smooth_component() {
+            let n = if cos_o_g > 0.0 { si.ng } else { -si.ng };
+            out.push(Photon { p: si.p, wi: wo, power: beta, n });
+        }
+        let u_lobe = sampler.next_1d();
+        let u = sampler.next_2d();
+        let u_rr = sampler.next_1d();
+        let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
+            break;
+        };
+        let wi = frame.to_world(bs.wi);
+        let cos_i_g = wi.dot(si.ng);
+        if !(cos_i_g * bs.wi.z > 0.0 && bs.pdf > 0.0) {
+            break;
+        }
+        // f |ωo·ns| |ωi·ng| / (p |ωo·ng|): the adjoint weight with shading normals.
+        let weight = bs.f
+            * (wo_local.z.abs() * cos_i_g.abs() / (bs.pdf * cos_o_g.abs()))
+            * importance_scale(&bsdf.bsdf, wo_local.z, bs.wi.z);
+        let next = beta * weight;
+        let survive = (next.max_element() / beta.max_element()).min(1.0);
+        if !(u_rr < survive) || !next.is_finite() {
+            break;
+        }
+        beta = next / survive;
+        ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
+    }
+    rays
+}
+
+/// Undoes the radiance scaling (η_wo/η_wi)² of refraction for a photon going from the
+/// side of `wo_z` to the side of `wi_z` (1 for reflection and thin sheets).
+fn importance_scale(bsdf: &Bsdf, wo_z: f32, wi_z: f32) -> f32 {
+    let eta = match bsdf {
+        Bsdf::Dielectric(b) => b.eta,
+        Bsdf::RoughDielectric(b) => b.eta,
+        _ => return 1.0,
+    };
+    if wo_z * wi_z >= 0.0 || !(eta > 0.0) {
+        1.0
+    } else if wo_z > 0.0 {
+        // Outside (η_ext) into the inside (η_int): (η_int/η_ext)² = η².
+        eta * eta
+    } else {
+        1.0 / (eta * eta)
+    }
+}
