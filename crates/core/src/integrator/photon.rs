@@ -11,6 +11,11 @@
 //!    read the photon map's outgoing-radiance estimate (Σ f Φ / πr²); a gather ray that
 //!    meets a delta surface follows it (up to `GATHER_SPECULAR_BOUNCES`), adding emission
 //!    seen through it, since next-event estimation cannot see lights behind glass.
+//!    With `radiance_lookup = true` a gather hit on a `diffuse` surface reads instead the
+//!    one nearest precomputed radiance photon (Christensen 1999; `crate::photon` module
+//!    docs): ρ(uv)·E/π, falling back to the full estimate when no radiance photon with a
+//!    compatible normal lies within the radius. Other (glossy, plastic) gather hits keep
+//!    the full estimate.
 //!
 //! With `show_map = true` step 2–3 are replaced by the map's estimate at the first non-
 //! delta camera vertex (plus emission), to inspect the coarse solution.
@@ -21,19 +26,22 @@
 //! | `lookup` | 50 | k, photons per density estimate |
 //! | `radius` | 0 | maximum search radius, world units; 0 = 1/20 of the scene's bounding radius |
 //! | `fg_samples` | 32 | final-gather rays per shading point |
-//! | `show_map` | false | show the map's radiance estimate instead of gathering |
+//! | `show_map` | false | show the map's radiance estimate instead of gathering (the same lookup the gather uses) |
+//! | `radiance_lookup` | true | gather hits on diffuse surfaces read the nearest radiance photon |
+//! | `radiance_photons` | 0.125 | fraction of stored photons made radiance photons (every round(1/f)-th); only used with `radiance_lookup` |
 //!
 //! Scene snippet: `<integrator type="photon"><integer name="photons" value="500000"/>
 //! <integer name="fg_samples" value="32"/></integrator>` or
 //! `--integrator photon --set photons=500000 --set lookup=50`.
 //!
-//! Not yet (issue 4, next steps): caustic map, radiance photons (Christensen 1999),
-//! `fg_bounces`/`fg_min_dist`, save/load of the maps.
+//! Not yet (issue 4, next steps): caustic map, `fg_bounces`/`fg_min_dist`, save/load of
+//! the maps.
 
 use std::time::Instant;
 
 use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
+use crate::bsdf::{Bsdf, SurfaceBsdf};
 use crate::film::PixelSample;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
@@ -44,6 +52,7 @@ use crate::sampling::warp::square_to_cosine_hemisphere;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
+use glam::Vec3;
 
 /// Most delta bounces of a camera path before its first non-delta vertex.
 const MAX_SPECULAR_DEPTH: u32 = 16;
@@ -60,11 +69,23 @@ pub struct PhotonIntegrator {
     pub radius: f32,
     pub fg_samples: u32,
     pub show_map: bool,
+    /// Read radiance photons at diffuse gather hits.
+    pub radiance_lookup: bool,
+    /// Fraction of stored photons made radiance photons (when `radiance_lookup`).
+    pub radiance_photons: f32,
 }
 
 impl Default for PhotonIntegrator {
     fn default() -> Self {
-        PhotonIntegrator { photons: 200_000, lookup: 50, radius: 0.0, fg_samples: 32, show_map: false }
+        PhotonIntegrator {
+            photons: 200_000,
+            lookup: 50,
+            radius: 0.0,
+            fg_samples: 32,
+            show_map: false,
+            radiance_lookup: true,
+            radiance_photons: 0.125,
+        }
     }
 }
 
@@ -89,19 +110,27 @@ impl PhotonIntegrator {
             return Err(params.out_of_range("fg_samples", "must be between 1 and 65536"));
         }
         let show_map = params.boolean("show_map", d.show_map)?;
+        let radiance_lookup = params.boolean("radiance_lookup", d.radiance_lookup)?;
+        let radiance_photons = params.float("radiance_photons", d.radiance_photons as f64)?;
+        if !(radiance_photons > 0.0 && radiance_photons <= 1.0) {
+            return Err(params.out_of_range("radiance_photons", "must be in (0, 1]"));
+        }
         Ok(PhotonIntegrator {
             photons: photons as u64,
             lookup: lookup as usize,
             radius: radius as f32,
             fg_samples: fg_samples as u32,
             show_map,
+            radiance_lookup,
+            radiance_photons: radiance_photons as f32,
         })
     }
 
     /// The map's settings for `scene` (resolving the automatic radius).
     pub fn photon_settings(&self, scene: &Scene, seed: u64) -> PhotonSettings {
         let radius = if self.radius > 0.0 { self.radius } else { scene.lights.scene_radius() / 20.0 };
-        PhotonSettings { photons: self.photons, lookup: self.lookup, radius, seed }
+        let radiance_photons = if self.radiance_lookup { self.radiance_photons } else { 0.0 };
+        PhotonSettings { photons: self.photons, lookup: self.lookup, radius, seed, radiance_photons }
     }
 }
 
@@ -123,11 +152,14 @@ impl Integrator for PhotonIntegrator {
         progress.advance(self.photons);
         progress.end();
         tracing::info!(
-            "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building",
+            "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building \
+             ({} radiance photons in {:.2} s)",
             stats.emitted,
             stats.stored,
             stats.trace_seconds,
-            stats.build_seconds
+            stats.build_seconds,
+            stats.radiance_photons,
+            stats.radiance_seconds
         );
         let photon_seconds = start.elapsed().as_secs_f64();
         let estimator = PhotonEstimator { params: self, map: &map };
@@ -192,7 +224,7 @@ impl PixelEstimator for PhotonEstimator<'_> {
             }
             let smooth = bsdf.bsdf.has_smooth_component();
             if smooth && self.params.show_map {
-                radiance += throughput * self.map.radiance(si.p, si.ng, &frame, &bsdf, wo);
+                radiance += throughput * self.map_radiance(si.p, si.ng, &frame, &bsdf, wo);
                 break;
             }
             if smooth {
@@ -236,6 +268,22 @@ impl PixelEstimator for PhotonEstimator<'_> {
 }
 
 impl PhotonEstimator<'_> {
+    /// The map's outgoing radiance toward `wo` at a hit: from the radiance photons for a
+    /// diffuse BSDF when `radiance_lookup` is on, else the full estimate.
+    fn map_radiance(&self, p: Vec3, ng: Vec3, frame: &Frame, bsdf: &SurfaceBsdf, wo: Vec3) -> Color {
+        if self.params.radiance_lookup {
+            if let Bsdf::Diffuse(d) = &bsdf.bsdf {
+                // Same sides as the full estimate: a one-sided diffuse seen from behind is black.
+                if !(frame.to_local(wo).z > 0.0 || bsdf.two_sided) {
+                    return Color::ZERO;
+                }
+                let n = if ng.dot(wo) >= 0.0 { ng } else { -ng };
+                return self.map.fast_diffuse_radiance(p, n, d.reflectance);
+            }
+        }
+        self.map.radiance(p, ng, frame, bsdf, wo)
+    }
+
     /// Indirect radiance toward `sp.wo_local` by `fg_samples` cosine-weighted gather rays
     /// on the side of `wo` (reflection only), each reading the photon map where it lands:
     /// (1/N) Σ f(ωo, ωi) π L_map (the cosine cancels against the pdf cos/π).
@@ -306,7 +354,7 @@ impl PhotonEstimator<'_> {
             let bsdf = material.at(si.uv);
             let frame = Frame::from_normal(si.ns);
             if bsdf.bsdf.has_smooth_component() {
-                return acc + throughput * self.map.radiance(si.p, si.ng, &frame, &bsdf, wo);
+                return acc + throughput * self.map_radiance(si.p, si.ng, &frame, &bsdf, wo);
             }
             if bounces >= GATHER_SPECULAR_BOUNCES {
                 return acc;

@@ -77,7 +77,60 @@ impl KdTree {
         let mut heap = BinaryHeap::with_capacity(k + 1);
         let mut query = Query { tree: self, q, k, r2: r2_max, heap: &mut heap, accept: &accept };
         query.visit(0, self.points.len());
-        out.extend(heap.into_iter());
+        out.extend(heap);
+    }
+
+    /// The one nearest point to `q` within squared distance `r2_max` for which
+    /// `accept(index)` holds (ties to the lower index): `nearest` with k = 1, without
+    /// the heap.
+    pub fn nearest_one(&self, q: Vec3, r2_max: f32, accept: impl Fn(usize) -> bool) -> Option<Neighbour> {
+        if self.points.is_empty() || !(r2_max > 0.0) {
+            return None;
+        }
+        let mut best = None;
+        let mut r2 = r2_max;
+        self.visit_one(0, self.points.len(), q, &accept, &mut r2, &mut best);
+        best
+    }
+
+    fn visit_one(
+        &self,
+        lo: usize,
+        hi: usize,
+        q: Vec3,
+        accept: &impl Fn(usize) -> bool,
+        r2: &mut f32,
+        best: &mut Option<Neighbour>,
+    ) {
+        if lo >= hi {
+            return;
+        }
+        let mid = (lo + hi) / 2;
+        let p = self.points[mid];
+        let split = if hi - lo > 1 {
+            let a = self.axis[mid] as usize;
+            let d = q[a] - p[a];
+            let (near, far) = if d < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
+            self.visit_one(near.0, near.1, q, accept, r2, best);
+            Some((d, far))
+        } else {
+            None
+        };
+        let d2 = (p - q).length_squared();
+        let candidate = Neighbour { d2, index: mid as u32 };
+        let better = match best {
+            Some(b) => candidate < *b,
+            None => d2 < *r2,
+        };
+        if better && accept(mid) {
+            *best = Some(candidate);
+            *r2 = d2;
+        }
+        if let Some((d, far)) = split {
+            if d * d <= *r2 {
+                self.visit_one(far.0, far.1, q, accept, r2, best);
+            }
+        }
     }
 }
 
@@ -171,7 +224,7 @@ mod tests {
             let mut s = Sampler::for_domain(2, j, 7);
             let q = Vec3::new(s.next_1d(), s.next_1d(), 0.05);
             let (k, r2) = (1 + j as usize % 20, 0.01 + 0.001 * j as f32);
-            let accept = |i: usize| i % 3 != 0;
+            let accept = |i: usize| !i.is_multiple_of(3);
             tree.nearest(q, k, r2, accept, &mut out);
             let mut brute: Vec<Neighbour> = pts
                 .iter()
@@ -183,6 +236,7 @@ mod tests {
             brute.truncate(k);
             out.sort();
             assert_eq!(out, brute, "query {j}");
+            assert_eq!(tree.nearest_one(q, r2, accept), brute.first().copied(), "query {j}, k = 1");
         }
     }
 

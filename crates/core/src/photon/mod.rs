@@ -22,9 +22,27 @@
 //!
 //! **Density estimation** (Jensen 2001, eq. 7.6): with the k nearest photons within the
 //! maximum radius that lie on the front side (stored normal within `NORMAL_COS` of the
-//! query normal, arriving from the front), irradiance E(p, n) ≈ Σ Φ_k / (π r²), r the
-//! distance of the k-th photon (or the maximum radius when fewer are found), and outgoing
-//! radiance L(p, ω_o) ≈ Σ f(ω_o, ω_k) Φ_k / (π r²), which is ρE/π for a diffuse surface.
+//! query normal, arriving from the front), irradiance E(p, n) ≈ Σ Φ_i / (π r²) and outgoing
+//! radiance L(p, ω_o) ≈ Σ f(ω_o, ω_i) Φ_i / (π r²), which is ρE/π for a diffuse surface.
+//! *Radius bias correction*: when all k are found, r is the distance of the k-th photon
+//! and the sum runs over the k − 1 photons strictly inside it (the k-th, on the boundary,
+//! is dropped). This is the k-nearest-neighbour density estimator (k−1)/(N π r_k²) of
+//! Loftsgaarden & Quesenberry (1965) (Fukunaga 1990, §6.2), unbiased for a locally uniform
+//! density, whereas Jensen's k/(N π r_k²) overestimates it by k/(k−1) (+2 % at k = 50).
+//! When fewer than k photons lie within the maximum radius, all of them count over the
+//! disc of the maximum radius (a fixed-radius estimate, unbiased as it is). With k = 1 the
+//! one photon is kept.
+//!
+//! **Radiance photons** (Christensen 1999, "Faster photon map global illumination"): after
+//! the map is built, the irradiance E (the full estimate above, from the map) is
+//! precomputed at every round(1/f)-th photon in tree order (f = `radiance_photons`, see
+//! [`radiance_stride`]), in parallel but collected in index order, so the
+//! result is deterministic; positions, normals and E go into a second kd-tree.
+//! [`PhotonMap::fast_irradiance`] then reads the ONE nearest radiance photon within the
+//! maximum radius whose normal is within `RADIANCE_NORMAL_COS` of the query normal (and
+//! falls back to the full estimate when there is none), and
+//! [`PhotonMap::fast_diffuse_radiance`] returns ρE/π from it: one 1-nearest search instead
+//! of a k-nearest search and k BSDF evaluations.
 //!
 //! | setting | meaning |
 //! |---|---|
@@ -32,9 +50,9 @@
 //! | `lookup` | k, photons per density estimate |
 //! | `radius` | maximum search radius, world units |
 //! | `seed` | keys every photon's random numbers |
+//! | `radiance_photons` | fraction f of the stored photons that become radiance photons (every round(1/f)-th, f in (0, 1]); 0 = none |
 //!
-//! Not yet here (issue 4, later steps): caustic map, cone/Epanechnikov kernels,
-//! precomputed radiance photons (Christensen 1999), save/load.
+//! Not yet here (issue 4, later steps): caustic map, cone/Epanechnikov kernels, save/load.
 
 pub mod emit;
 pub mod kdtree;
@@ -63,6 +81,26 @@ pub const BATCH: u64 = 4096;
 pub const MAX_BOUNCES: u32 = 64;
 /// A photon counts for a query with normal n only if dot(n, photon normal) exceeds this.
 pub const NORMAL_COS: f32 = 0.8;
+/// A radiance photon serves a query with normal n only if dot(n, its normal) exceeds this
+/// (Christensen 1999 uses the same test).
+pub const RADIANCE_NORMAL_COS: f32 = 0.9;
+
+/// A precomputed irradiance sample (Christensen 1999).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadiancePhoton {
+    pub p: Vec3,
+    /// The normal of the photon it was computed at (the side it is valid for).
+    pub n: Vec3,
+    /// Irradiance E(p, n) from the full map.
+    pub e: Color,
+}
+
+/// The radiance photons in their own kd-tree.
+#[derive(Clone, Debug, Default)]
+struct RadianceMap {
+    photons: Vec<RadiancePhoton>,
+    tree: KdTree,
+}
 
 /// One stored photon.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,6 +120,18 @@ pub struct PhotonSettings {
     pub lookup: usize,
     pub radius: f32,
     pub seed: u64,
+    /// Fraction of the stored photons at which irradiance is precomputed; 0 = none.
+    pub radiance_photons: f32,
+}
+
+/// Every how many photons (in tree order) one becomes a radiance photon for the fraction
+/// `fraction`: round(1/f), at least 1; `None` for f ≤ 0 (or not a number).
+pub fn radiance_stride(fraction: f32) -> Option<usize> {
+    if fraction > 0.0 {
+        Some(((1.0 / fraction.min(1.0)).round() as usize).max(1))
+    } else {
+        None
+    }
 }
 
 /// What building the map cost.
@@ -92,6 +142,9 @@ pub struct PhotonStats {
     pub rays: u64,
     pub trace_seconds: f64,
     pub build_seconds: f64,
+    /// Radiance photons precomputed, and the time it took (included in `build_seconds`).
+    pub radiance_photons: u64,
+    pub radiance_seconds: f64,
 }
 
 /// The global photon map with its lookup settings.
@@ -101,6 +154,7 @@ pub struct PhotonMap {
     tree: KdTree,
     lookup: usize,
     radius: f32,
+    radiance: Option<RadianceMap>,
 }
 
 impl PhotonMap {
@@ -110,21 +164,69 @@ impl PhotonMap {
         let (photons, rays) = shoot(scene, settings.photons, settings.seed);
         let trace_seconds = start.elapsed().as_secs_f64();
         let start = Instant::now();
-        let map = PhotonMap::from_photons(photons, settings.lookup, settings.radius);
+        let mut map = PhotonMap::from_photons(photons, settings.lookup, settings.radius);
+        let radiance_start = Instant::now();
+        if let Some(stride) = radiance_stride(settings.radiance_photons) {
+            map.precompute_radiance_photons(stride);
+        }
         let stats = PhotonStats {
             emitted: settings.photons,
             stored: map.photons.len() as u64,
             rays,
             trace_seconds,
             build_seconds: start.elapsed().as_secs_f64(),
+            radiance_photons: map.radiance_photons().len() as u64,
+            radiance_seconds: radiance_start.elapsed().as_secs_f64(),
         };
         (map, stats)
     }
 
-    /// A map over given photons (their powers already divided by the emitted count).
+    /// A map over given photons (their powers already divided by the emitted count),
+    /// without radiance photons.
     pub fn from_photons(mut photons: Vec<Photon>, lookup: usize, radius: f32) -> PhotonMap {
         let tree = KdTree::build(&mut photons, |ph| ph.p);
-        PhotonMap { photons, tree, lookup: lookup.max(1), radius }
+        PhotonMap { photons, tree, lookup: lookup.max(1), radius, radiance: None }
+    }
+
+    /// (Re)computes the radiance photons at every `stride`-th photon in tree order:
+    /// E from the full estimate, in parallel, collected in index order (deterministic).
+    pub fn precompute_radiance_photons(&mut self, stride: usize) {
+        let stride = stride.max(1);
+        let indices: Vec<usize> = (0..self.photons.len()).step_by(stride).collect();
+        let mut photons: Vec<RadiancePhoton> = indices
+            .par_iter()
+            .map(|&i| {
+                let ph = &self.photons[i];
+                RadiancePhoton { p: ph.p, n: ph.n, e: self.irradiance(ph.p, ph.n) }
+            })
+            .collect();
+        let tree = KdTree::build(&mut photons, |rp| rp.p);
+        self.radiance = Some(RadianceMap { photons, tree });
+    }
+
+    /// The radiance photons, in their tree order (empty if none were computed).
+    pub fn radiance_photons(&self) -> &[RadiancePhoton] {
+        self.radiance.as_ref().map_or(&[], |r| &r.photons)
+    }
+
+    /// Irradiance of the one nearest radiance photon within the maximum radius whose
+    /// normal agrees with `n` (dot > `RADIANCE_NORMAL_COS`); `None` if there is none.
+    pub fn radiance_photon_irradiance(&self, p: Vec3, n: Vec3) -> Option<Color> {
+        let rm = self.radiance.as_ref()?;
+        let accept = |i: usize| rm.photons[i].n.dot(n) > RADIANCE_NORMAL_COS;
+        let r2_max = self.radius * self.radius;
+        rm.tree.nearest_one(p, r2_max, accept).map(|nb| rm.photons[nb.index as usize].e)
+    }
+
+    /// Irradiance from the radiance photons, or the full estimate when none serves (or
+    /// none were computed).
+    pub fn fast_irradiance(&self, p: Vec3, n: Vec3) -> Color {
+        self.radiance_photon_irradiance(p, n).unwrap_or_else(|| self.irradiance(p, n))
+    }
+
+    /// ρE/π with E from [`PhotonMap::fast_irradiance`].
+    pub fn fast_diffuse_radiance(&self, p: Vec3, n: Vec3, rho: Color) -> Color {
+        rho * self.fast_irradiance(p, n) * (1.0 / PI)
     }
 
     /// The stored photons, in tree order.
@@ -149,7 +251,13 @@ impl PhotonMap {
         };
         self.tree.nearest(p, self.lookup, r2_max, accept, out);
         if out.len() >= self.lookup {
-            out.iter().fold(0.0f32, |m, nb| m.max(nb.d2))
+            let far = (0..out.len()).max_by(|&a, &b| out[a].cmp(&out[b])).unwrap_or(0);
+            let r2 = out[far].d2;
+            // The (k−1) correction (module docs): the k-th photon sets r but is not counted.
+            if self.lookup > 1 {
+                out.swap_remove(far);
+            }
+            r2
         } else {
             r2_max
         }

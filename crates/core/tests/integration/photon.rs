@@ -48,7 +48,7 @@ fn furnace_density_estimate_converges_to_the_exact_answer() {
     // More photons and more of them per estimate: the radius (the k-th distance) shrinks
     // as 1/sqrt(N/k) while the noise falls as 1/sqrt(k).
     for (photons, lookup) in [(4_000u64, 16usize), (16_000, 40), (64_000, 100)] {
-        let settings = PhotonSettings { photons, lookup, radius: 1.0, seed: 5 };
+        let settings = PhotonSettings { photons, lookup, radius: 1.0, seed: 5, radiance_photons: 0.0 };
         let (map, stats) = PhotonMap::build(&scene, &settings);
         assert!(stats.stored > photons, "every photon lands on a wall, most bounce");
         let (mut sum, mut sum2) = (0.0f64, 0.0f64);
@@ -76,7 +76,8 @@ fn furnace_density_estimate_converges_to_the_exact_answer() {
 fn photon_maps_do_not_depend_on_the_thread_count() {
     let scene = little_room(8, 8, AccelKind::Obvhs);
     // Several batches of 4096 photons.
-    let settings = PhotonSettings { photons: 10_000, lookup: 20, radius: 0.1, seed: 3 };
+    let settings =
+        PhotonSettings { photons: 10_000, lookup: 20, radius: 0.1, seed: 3, radiance_photons: 0.25 };
     let build = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| PhotonMap::build(&scene, &settings).0)
@@ -97,6 +98,56 @@ fn photon_maps_do_not_depend_on_the_thread_count() {
         b.irradiance(Vec3::new(0.5, 0.0, 0.5), Vec3::Y).to_array().map(f32::to_bits)
     );
     assert!(e.min_element() > 0.0, "the floor is lit");
+    let rp_bits = |m: &PhotonMap| {
+        m.radiance_photons()
+            .iter()
+            .flat_map(|rp| [rp.p, rp.n, rp.e])
+            .flat_map(|v| v.to_array().map(f32::to_bits))
+            .collect::<Vec<u32>>()
+    };
+    assert_eq!(a.radiance_photons().len(), a.len().div_ceil(4));
+    assert_eq!(rp_bits(&a), rp_bits(&b));
+}
+
+#[test]
+fn radiance_photons_agree_with_the_full_estimate_in_the_furnace() {
+    // Same furnace as above (exact ρE/π = 0.5 everywhere on the walls). The radiance photon
+    // nearest a query carries the full estimate at a point ~ r/2 away, so the two differ by
+    // the estimate's noise (≈ 1/sqrt(k) each, partly shared) and nothing systematic.
+    let (rho, le) = (0.5f32, 0.5f32);
+    let exact = (le * rho / (1.0 - rho)) as f64;
+    let scene = furnace_box(rho, le, 4, 4, AccelKind::Obvhs);
+    let settings =
+        PhotonSettings { photons: 64_000, lookup: 100, radius: 1.0, seed: 5, radiance_photons: 0.25 };
+    let (map, stats) = PhotonMap::build(&scene, &settings);
+    assert_eq!(stats.radiance_photons as usize, map.len().div_ceil(4));
+    let points = wall_points(8);
+    let (mut diff, mut diff2, mut fast_bias) = (0.0f64, 0.0f64, 0.0f64);
+    for (p, n) in &points {
+        let rho = Color::splat(rho);
+        let full = map.diffuse_radiance(*p, *n, rho).x as f64;
+        let e = map.radiance_photon_irradiance(*p, *n).expect("a radiance photon within the radius");
+        let fast = (rho * e).x as f64 / std::f64::consts::PI;
+        assert!((map.fast_diffuse_radiance(*p, *n, rho).x as f64 - fast).abs() < 1e-6 * fast);
+        let rel = fast / full - 1.0;
+        diff += rel;
+        diff2 += rel * rel;
+        fast_bias += fast / exact - 1.0;
+    }
+    let m = points.len() as f64;
+    let (mean, rms, fast_bias) = (diff / m, (diff2 / m).sqrt(), fast_bias / m);
+    eprintln!(
+        "furnace: radiance photons vs full estimate (64k photons, k = 100): \
+         mean rel. difference {mean:+.4}, rms {rms:.4}; radiance photons vs exact {fast_bias:+.4}"
+    );
+    assert!(mean.abs() < 0.02, "mean {mean}");
+    assert!(rms < 0.15, "rms {rms}");
+    assert!(fast_bias.abs() < 0.03, "bias {fast_bias}");
+    // A normal no radiance photon has (the walls are axis-aligned) finds none and falls back.
+    let tilted = Vec3::new(1.0, 1.0, 0.0).normalize();
+    let q = Vec3::new(-1.0, -1.0, 0.0);
+    assert!(map.radiance_photon_irradiance(q, tilted).is_none());
+    assert_eq!(map.fast_irradiance(q, tilted), map.irradiance(q, tilted));
 }
 
 #[test]
@@ -107,6 +158,9 @@ fn bad_parameters_are_typed_errors() {
         ("radius", ParamValue::Float(-1.0)),
         ("fg_samples", ParamValue::Integer(0)),
         ("show_map", ParamValue::Integer(1)),
+        ("radiance_lookup", ParamValue::Integer(1)),
+        ("radiance_photons", ParamValue::Float(0.0)),
+        ("radiance_photons", ParamValue::Float(1.5)),
         ("fg_sample", ParamValue::Integer(8)),
     ] {
         let mut params = Params::new();
@@ -132,8 +186,7 @@ fn final_gather_image_is_close_to_the_path_tracer() {
         .film
         .develop()
         .beauty;
-    let photon =
-        PhotonIntegrator { photons: 40_000, lookup: 50, radius: 0.0, fg_samples: 16, show_map: false };
+    let photon = PhotonIntegrator { photons: 40_000, fg_samples: 16, ..Default::default() };
     let image = photon
         .render(
             &scene,
