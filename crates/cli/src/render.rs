@@ -7,6 +7,7 @@ use anyhow::{bail, Context};
 use clap::Args;
 use parallax_core::image::{self, Layers, ToneMap};
 use parallax_core::integrator::{self, ParamValue, Params};
+use parallax_core::photon::{io as photon_io, PhotonMap};
 use parallax_core::render::{Cancel, RenderSettings};
 
 use crate::progress::Progress;
@@ -42,6 +43,13 @@ pub struct RenderArgs {
     /// Write timings and counters as JSON.
     #[arg(long, value_name = "FILE.json")]
     pub stats: Option<PathBuf>,
+    /// Save the photon map to FILE (`--integrator photon` only).
+    #[arg(long, value_name = "FILE")]
+    pub save_photons: Option<PathBuf>,
+    /// Render with the photon map in FILE instead of shooting photons (`--integrator photon`
+    /// only; the file must have been saved for the same scene).
+    #[arg(long, value_name = "FILE")]
+    pub load_photons: Option<PathBuf>,
 }
 
 fn peak_memory_bytes() -> Option<u64> {
@@ -120,9 +128,64 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         let (k, v) = s.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {s}: expected NAME=VALUE"))?;
         params.push(k.trim(), ParamValue::parse_cli(v.trim()), "--set");
     }
-    let integrator = integrator::create(&name, &mut params)?;
-
+    let photon_file = args.save_photons.is_some() || args.load_photons.is_some();
+    if photon_file && name != "photon" {
+        bail!("--save-photons and --load-photons need --integrator photon (this render uses `{name}`)");
+    }
     let spp = args.spp.or(built.file_spp).unwrap_or(DEFAULT_SPP).max(1);
+    // With a photon map file the CLI builds or loads the map and hands it to the integrator.
+    let mut photon_phases = Vec::new();
+    let mut photon_rays = 0;
+    let mut photon_map_json = serde_json::Value::Null;
+    let integrator: Box<dyn integrator::Integrator> = if photon_file {
+        let p = integrator::photon::PhotonIntegrator::from_params(&mut params)?;
+        params.finish()?;
+        let wanted = p.photon_settings(scene, args.seed);
+        let t = Instant::now();
+        let (map, made_with) = if let Some(path) = &args.load_photons {
+            let (map, file) = photon_io::load(path, scene)?;
+            photon_phases.push(("photon_load".to_string(), t.elapsed().as_secs_f64()));
+            let differ = wanted.photons != file.photons
+                || wanted.seed != file.seed
+                || wanted.lookup != file.lookup
+                || wanted.radius.to_bits() != file.radius.to_bits()
+                || wanted.radiance_photons.to_bits() != file.radiance_photons.to_bits();
+            if differ {
+                tracing::warn!(
+                    "{}: the map was built with {:?}; this render asked for {:?}; the file's map is used",
+                    path.display(),
+                    file,
+                    wanted
+                );
+            }
+            tracing::info!(
+                "loaded photon map {} ({} photons), photon phase skipped",
+                path.display(),
+                map.len()
+            );
+            photon_map_json = serde_json::json!({ "source": "loaded", "file": path });
+            (map, file)
+        } else {
+            let (map, stats) = PhotonMap::build(scene, &wanted);
+            photon_phases.push(("photons".to_string(), t.elapsed().as_secs_f64()));
+            photon_rays = stats.rays;
+            photon_map_json = serde_json::json!({ "source": "built" });
+            (map, wanted)
+        };
+        if let Some(path) = &args.save_photons {
+            let t = Instant::now();
+            photon_io::save(path, scene, &map, &made_with)?;
+            photon_phases.push(("photon_save".to_string(), t.elapsed().as_secs_f64()));
+            tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
+            photon_map_json["saved"] = serde_json::json!(path);
+        }
+        photon_map_json["photons"] = serde_json::json!(map.len());
+        photon_map_json["radiance_photons"] = serde_json::json!(map.radiance_photons().len());
+        Box::new(p.with_map(map))
+    } else {
+        integrator::create(&name, &mut params)?
+    };
+
     let settings = RenderSettings {
         spp,
         seed: args.seed,
@@ -154,7 +217,9 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         });
     }
     let progress = Progress::for_stderr();
-    let outcome = integrator.render(scene, &settings, &progress, &cancel);
+    let mut outcome = integrator.render(scene, &settings, &progress, &cancel);
+    outcome.phases.splice(0..0, photon_phases);
+    outcome.counters.rays += photon_rays;
     if outcome.stopped_early {
         tracing::warn!("stopped early after {} of {} spp", outcome.spp_done, spp);
     }
@@ -208,6 +273,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             "rays": { "camera_and_bounce": outcome.counters.rays, "shadow": outcome.counters.shadow_rays, "total": rays },
             "rays_per_second": rays as f64 / render_seconds.max(1e-9),
             "peak_memory_bytes": peak_memory_bytes(),
+            "photon_map": photon_map_json,
         });
         let text = serde_json::to_string_pretty(&v)?;
         image::atomic_write(stats_path, |tmp| {

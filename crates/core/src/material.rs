@@ -125,6 +125,19 @@ pub struct Material {
 }
 
 impl Material {
+    /// Whether the material can scatter through a Dirac delta lobe (mirror, smooth glass,
+    /// a smooth plastic coating): the only way caustic paths arise.
+    pub fn has_delta_lobe(&self) -> bool {
+        matches!(
+            self.model,
+            MaterialModel::Conductor { .. }
+                | MaterialModel::Dielectric { .. }
+                | MaterialModel::ThinDielectric { .. }
+                | MaterialModel::Plastic { .. }
+        )
+    }
+
+
     pub fn new(model: MaterialModel, two_sided: bool) -> Self {
         Material { model, two_sided, opacity: None }
     }

@@ -75,6 +75,65 @@ fn thread_count_does_not_change_the_image() {
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
 
+#[test]
+fn photon_maps_save_and_load_through_the_cli() {
+    let scene = workspace_root().join("scenes/cornell-box.xml");
+    let s = scene.to_str().unwrap();
+    let map = scratch("cornell.pxpm");
+    let (built, loaded) = (scratch("pm-built.pfm"), scratch("pm-loaded.pfm"));
+    let stats = scratch("pm-loaded.json");
+    let common =
+        ["render", s, "-D", "res=16", "--spp", "1", "--integrator", "photon", "--set", "photons=3000"];
+    let run = |extra: &[&str]| {
+        let args: Vec<&str> = common.iter().chain(extra).copied().collect();
+        let o = parallax(&args);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&["--set", "fg_samples=2", "--save-photons", map.to_str().unwrap(), "-o", built.to_str().unwrap()]);
+    run(&[
+        "--set",
+        "fg_samples=2",
+        "--load-photons",
+        map.to_str().unwrap(),
+        "-o",
+        loaded.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert_eq!(std::fs::read(&built).unwrap(), std::fs::read(&loaded).unwrap());
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["photon_map"]["source"], "loaded", "{json}");
+    assert!(json["seconds"]["photon_load"].as_f64().is_some(), "{json}");
+    assert!(json["seconds"].get("photons").is_none(), "the photon phase is skipped: {json}");
+
+    let out = scratch("pm-x.pfm");
+    let o = out.to_str().unwrap();
+    fails_with(
+        &["render", s, "-D", "res=8", "--load-photons", map.to_str().unwrap(), "-o", o],
+        "--integrator photon",
+    );
+    let mut bytes = std::fs::read(&map).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 1;
+    let damaged = scratch("damaged.pxpm");
+    std::fs::write(&damaged, bytes).unwrap();
+    fails_with(
+        &[
+            "render",
+            s,
+            "-D",
+            "res=8",
+            "--integrator",
+            "photon",
+            "--load-photons",
+            damaged.to_str().unwrap(),
+            "-o",
+            o,
+        ],
+        "checksum",
+    );
+}
+
 fn fails_with(args: &[&str], needle: &str) {
     let out = parallax(args);
     let err = String::from_utf8_lossy(&out.stderr);

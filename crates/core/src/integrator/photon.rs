@@ -17,7 +17,16 @@
 //!    compatible normal lies within the radius. Other (glossy, plastic) gather hits keep
 //!    the full estimate.
 //!
-//! With `show_map = true` step 2–3 are replaced by the map's estimate at the first non-
+//! 4. adds caustics (light → one or more delta bounces → this vertex) from the caustic
+//!    map (`crate::photon::caustic`), read directly with its cone filter. With a caustic
+//!    map the gather rays of step 3 no longer add the emission (or escaped environment
+//!    radiance) they see through delta bounces: those are exactly the caustic map's paths.
+//!    The global map keeps caustic photons (a gather ray landing in a caustic must see
+//!    it), and it is only read at gather hits, never at the camera vertex, so nothing is
+//!    counted twice. `caustic_photons = 0` (or a preloaded global map, whose file has no
+//!    caustic map yet) falls back to the gather rays seeing lights through glass.
+//!
+//! With `show_map = true` step 2–4 are replaced by the map's estimate at the first non-
 //! delta camera vertex (plus emission), to inspect the coarse solution.
 //!
 //! | parameter | default | meaning |
@@ -29,13 +38,14 @@
 //! | `show_map` | false | show the map's radiance estimate instead of gathering (the same lookup the gather uses) |
 //! | `radiance_lookup` | true | gather hits on diffuse surfaces read the nearest radiance photon |
 //! | `radiance_photons` | 0.125 | fraction of stored photons made radiance photons (every round(1/f)-th); only used with `radiance_lookup` |
+//! | `caustic_photons` | 500000 | photons emitted for the caustic map (YafaRay's `cPhotons`; only those that meet a delta surface cost more than one ray); 0 = no caustic map |
+//! | `caustic_lookup` | 50 | k, photons per caustic estimate (cone filter), at least 2 |
 //!
 //! Scene snippet: `<integrator type="photon"><integer name="photons" value="500000"/>
 //! <integer name="fg_samples" value="32"/></integrator>` or
 //! `--integrator photon --set photons=500000 --set lookup=50`.
 //!
-//! Not yet (issue 4, next steps): caustic map, `fg_bounces`/`fg_min_dist`, save/load of
-//! the maps.
+//! Not yet (issue 4, next steps): `fg_bounces`/`fg_min_dist`, save/load of the caustic map.
 
 use std::time::Instant;
 
@@ -46,6 +56,7 @@ use crate::film::PixelSample;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::math::Frame;
+use crate::photon::caustic::{CausticMap, CausticSettings};
 use crate::photon::{PhotonMap, PhotonSettings};
 use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::warp::square_to_cosine_hemisphere;
@@ -73,6 +84,13 @@ pub struct PhotonIntegrator {
     pub radiance_lookup: bool,
     /// Fraction of stored photons made radiance photons (when `radiance_lookup`).
     pub radiance_photons: f32,
+    /// Photons emitted for the caustic map; 0 = none.
+    pub caustic_photons: u64,
+    /// k of the caustic estimate.
+    pub caustic_lookup: usize,
+    /// A map to render with instead of shooting one (e.g. loaded by `photon::io`); the
+    /// photon phase is skipped. Set by [`PhotonIntegrator::with_map`].
+    pub preloaded: Option<std::sync::Arc<PhotonMap>>,
 }
 
 impl Default for PhotonIntegrator {
@@ -85,6 +103,9 @@ impl Default for PhotonIntegrator {
             show_map: false,
             radiance_lookup: true,
             radiance_photons: 0.125,
+            caustic_photons: 500_000,
+            caustic_lookup: 50,
+            preloaded: None,
         }
     }
 }
@@ -115,6 +136,14 @@ impl PhotonIntegrator {
         if !(radiance_photons > 0.0 && radiance_photons <= 1.0) {
             return Err(params.out_of_range("radiance_photons", "must be in (0, 1]"));
         }
+        let caustic_photons = params.integer("caustic_photons", d.caustic_photons as i64)?;
+        if !(0..=1_000_000_000).contains(&caustic_photons) {
+            return Err(params.out_of_range("caustic_photons", "must be between 0 and 10^9"));
+        }
+        let caustic_lookup = params.integer("caustic_lookup", d.caustic_lookup as i64)?;
+        if !(2..=10_000).contains(&caustic_lookup) {
+            return Err(params.out_of_range("caustic_lookup", "must be between 2 and 10000"));
+        }
         Ok(PhotonIntegrator {
             photons: photons as u64,
             lookup: lookup as usize,
@@ -123,7 +152,22 @@ impl PhotonIntegrator {
             show_map,
             radiance_lookup,
             radiance_photons: radiance_photons as f32,
+            caustic_photons: caustic_photons as u64,
+            caustic_lookup: caustic_lookup as usize,
+            preloaded: None,
         })
+    }
+
+    /// Renders with `map` (built or loaded beforehand) instead of shooting photons.
+    pub fn with_map(mut self, map: PhotonMap) -> Self {
+        self.preloaded = Some(std::sync::Arc::new(map));
+        self
+    }
+
+    /// The caustic map's settings for `scene` (the same maximum radius as the global map).
+    pub fn caustic_settings(&self, scene: &Scene, seed: u64) -> CausticSettings {
+        let radius = self.photon_settings(scene, seed).radius;
+        CausticSettings { photons: self.caustic_photons, lookup: self.caustic_lookup, radius, seed }
     }
 
     /// The map's settings for `scene` (resolving the automatic radius).
@@ -146,6 +190,15 @@ impl Integrator for PhotonIntegrator {
         progress: &dyn ProgressSink,
         cancel: &Cancel,
     ) -> RenderOutcome {
+        if let Some(map) = &self.preloaded {
+            tracing::info!(
+                "photon map: preloaded ({} photons, {} radiance photons), photon phase skipped",
+                map.len(),
+                map.radiance_photons().len()
+            );
+            let estimator = PhotonEstimator { params: self, map, caustic: None };
+            return render::render_tiles(scene, &estimator, settings, progress, cancel);
+        }
         let start = Instant::now();
         progress.begin("photons", self.photons);
         let (map, stats) = PhotonMap::build(scene, &self.photon_settings(scene, settings.seed));
@@ -161,10 +214,23 @@ impl Integrator for PhotonIntegrator {
             stats.radiance_photons,
             stats.radiance_seconds
         );
+        // Without delta lobes no caustic path exists: skip shooting for an empty map.
+        let any_delta = scene.materials.iter().any(|m| m.has_delta_lobe());
+        let caustic = (self.caustic_photons > 0 && !self.show_map && any_delta).then(|| {
+            let (caustic, cstats) = CausticMap::build(scene, &self.caustic_settings(scene, settings.seed));
+            tracing::info!(
+                "caustic map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building",
+                cstats.emitted,
+                cstats.stored,
+                cstats.trace_seconds,
+                cstats.build_seconds
+            );
+            (caustic, cstats.rays)
+        });
         let photon_seconds = start.elapsed().as_secs_f64();
-        let estimator = PhotonEstimator { params: self, map: &map };
+        let estimator = PhotonEstimator { params: self, map: &map, caustic: caustic.as_ref().map(|c| &c.0) };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
-        outcome.counters.rays += stats.rays;
+        outcome.counters.rays += stats.rays + caustic.as_ref().map_or(0, |c| c.1);
         outcome.phases.insert(0, ("photons".to_string(), photon_seconds));
         outcome
     }
@@ -174,6 +240,9 @@ impl Integrator for PhotonIntegrator {
 pub struct PhotonEstimator<'a> {
     pub params: &'a PhotonIntegrator,
     pub map: &'a PhotonMap,
+    /// The caustic map, read at camera vertices; `None`: gather rays see lights through
+    /// delta bounces instead.
+    pub caustic: Option<&'a CausticMap>,
 }
 
 impl PixelEstimator for PhotonEstimator<'_> {
@@ -230,6 +299,9 @@ impl PixelEstimator for PhotonEstimator<'_> {
             if smooth {
                 radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
                 radiance += throughput * self.gather(scene, &sp, sampler, counters);
+                if let Some(caustic) = self.caustic {
+                    radiance += throughput * caustic.radiance(si.p, si.ng, &frame, &bsdf, wo);
+                }
             }
             let u_lobe = sampler.next_1d();
             let u = sampler.next_2d();
@@ -316,7 +388,8 @@ impl PhotonEstimator<'_> {
 
     /// Radiance arriving along a gather ray: the map's estimate at the first non-delta
     /// surface, after following up to `GATHER_SPECULAR_BOUNCES` delta bounces (emission
-    /// seen only through delta bounces counts; direct emission is next-event estimation's).
+    /// seen only through delta bounces counts, and only without a caustic map, which holds
+    /// those paths; direct emission is next-event estimation's).
     fn gather_ray(
         &self,
         scene: &Scene,
@@ -331,14 +404,15 @@ impl PhotonEstimator<'_> {
         loop {
             counters.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
-                if bounces > 0 {
+                // Light seen through delta bounces is a caustic: the caustic map's if any.
+                if bounces > 0 && self.caustic.is_none() {
                     acc += throughput * escaped_radiance(scene, ray.d, 0.0, true);
                 }
                 return acc;
             };
             let si = scene.geometry.surface(&hit);
             let wo = -ray.d;
-            if bounces > 0 {
+            if bounces > 0 && self.caustic.is_none() {
                 if let Some((_, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
                     acc += throughput * le;
                 }

@@ -60,6 +60,18 @@ impl KdTree {
         self.points.is_empty()
     }
 
+    /// The split axis (0, 1, 2) of every item, in tree order (what `from_parts` takes back).
+    pub fn axes(&self) -> &[u8] {
+        &self.axis
+    }
+
+    /// A tree over points already in tree order with their split axes (as saved from
+    /// `build` + `axes`), without rebuilding, so a reloaded tree is the same tree;
+    /// `None` unless the lengths match and every axis is 0, 1 or 2.
+    pub fn from_parts(points: Vec<Vec3>, axis: Vec<u8>) -> Option<KdTree> {
+        (points.len() == axis.len() && axis.iter().all(|&a| a < 3)).then_some(KdTree { points, axis })
+    }
+
     /// The at most `k` nearest points to `q` within squared distance `r2_max` for which
     /// `accept(index)` holds, written to `out` (cleared first) in no particular order.
     pub fn nearest(

@@ -52,9 +52,15 @@
 //! | `seed` | keys every photon's random numbers |
 //! | `radiance_photons` | fraction f of the stored photons that become radiance photons (every round(1/f)-th, f in (0, 1]); 0 = none |
 //!
-//! Not yet here (issue 4, later steps): caustic map, cone/Epanechnikov kernels, save/load.
+//! The caustic map (light → delta bounces → non-delta surface, in its own sampler domain,
+//! cone-filtered) is [`caustic`]; caustic photons are ALSO kept in this global map (see
+//! [`caustic`] for why, and how the integrator avoids counting them twice).
+//!
+//! Not yet here (issue 4, later steps): Epanechnikov kernel for the global map. Save/load: [`io`].
 
+pub mod caustic;
 pub mod emit;
+pub mod io;
 pub mod kdtree;
 
 use std::f32::consts::PI;
@@ -407,7 +413,7 @@ fn trace_photon(
 
 /// Undoes the radiance scaling (η_wo/η_wi)² of refraction for a photon going from the
 /// side of `wo_z` to the side of `wi_z` (1 for reflection and thin sheets).
-fn importance_scale(bsdf: &Bsdf, wo_z: f32, wi_z: f32) -> f32 {
+pub(crate) fn importance_scale(bsdf: &Bsdf, wo_z: f32, wi_z: f32) -> f32 {
     let eta = match bsdf {
         Bsdf::Dielectric(b) => b.eta,
         Bsdf::RoughDielectric(b) => b.eta,

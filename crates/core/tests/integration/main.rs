@@ -2,10 +2,12 @@
 
 mod accel;
 mod bsdfs;
+mod caustic;
 mod chi2;
 mod common;
 mod determinism;
 mod furnace;
 mod lights;
 mod photon;
+mod photon_io;
 mod sunsky;

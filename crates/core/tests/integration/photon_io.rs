@@ -1,0 +1,158 @@
+//! Saving and loading photon maps (`photon::io`): a bitwise round trip that renders the
+//! same image, and clear errors for a stale, damaged, truncated or foreign file.
+
+use std::path::PathBuf;
+
+use parallax_core::accel::AccelKind;
+use parallax_core::integrator::photon::PhotonIntegrator;
+use parallax_core::integrator::Integrator;
+use parallax_core::photon::io::{self, PhotonFileError};
+use parallax_core::photon::{PhotonMap, PhotonSettings};
+use parallax_core::render::{Cancel, NoProgress, RenderSettings};
+use parallax_core::scene::Scene;
+
+use crate::common::{furnace_box, little_room};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("parallax-photon-io-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn map_bits(m: &PhotonMap) -> (Vec<u32>, Vec<u32>) {
+    let photons = m
+        .photons()
+        .iter()
+        .flat_map(|ph| [ph.p, ph.wi, ph.power, ph.n])
+        .flat_map(|v| v.to_array().map(f32::to_bits))
+        .collect();
+    let radiance = m
+        .radiance_photons()
+        .iter()
+        .flat_map(|rp| [rp.p, rp.n, rp.e])
+        .flat_map(|v| v.to_array().map(f32::to_bits))
+        .collect();
+    (photons, radiance)
+}
+
+fn render_bits(scene: &Scene, integrator: &PhotonIntegrator) -> Vec<u32> {
+    let settings = RenderSettings { spp: 2, seed: 4, ..Default::default() };
+    let outcome = integrator.render(scene, &settings, &NoProgress, &Cancel::new());
+    outcome.film.develop().beauty.pixels.iter().flat_map(|p| p.to_array().map(f32::to_bits)).collect()
+}
+
+/// A small saved map of the little room and its file.
+fn saved(name: &str) -> (Scene, PhotonIntegrator, PhotonMap, PathBuf) {
+    let scene = little_room(12, 12, AccelKind::Obvhs);
+    let integrator = PhotonIntegrator { photons: 6_000, fg_samples: 4, ..Default::default() };
+    let settings = integrator.photon_settings(&scene, 4);
+    let (map, _) = PhotonMap::build(&scene, &settings);
+    let path = scratch(name);
+    io::save(&path, &scene, &map, &settings).unwrap();
+    (scene, integrator, map, path)
+}
+
+#[test]
+fn a_saved_map_loads_bit_for_bit_and_renders_the_same_image() {
+    let (scene, integrator, map, path) = saved("roundtrip.pxpm");
+    let (loaded, settings) = io::load(&path, &scene).unwrap();
+    assert!(map.len() > 1000 && !map.radiance_photons().is_empty());
+    assert_eq!(map_bits(&map), map_bits(&loaded));
+    assert_eq!((settings.photons, settings.seed, settings.lookup), (6_000, 4, integrator.lookup));
+    assert_eq!(settings.radiance_photons, integrator.radiance_photons);
+    // Rendering with the map as built and with the map as loaded gives the same image.
+    let built = render_bits(&scene, &integrator.clone().with_map(map));
+    let reused = render_bits(&scene, &integrator.clone().with_map(loaded));
+    assert_eq!(built, reused);
+    // Saving the loaded map again gives the same file.
+    let again = scratch("roundtrip-again.pxpm");
+    let (reloaded, _) = io::load(&path, &scene).unwrap();
+    io::save(&again, &scene, &reloaded, &settings).unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&again).unwrap());
+}
+
+#[test]
+fn a_map_without_radiance_photons_round_trips() {
+    let scene = furnace_box(0.5, 0.5, 4, 4, AccelKind::Obvhs);
+    let settings = PhotonSettings { photons: 2_000, lookup: 10, radius: 0.5, seed: 1, radiance_photons: 0.0 };
+    let (map, _) = PhotonMap::build(&scene, &settings);
+    let path = scratch("furnace.pxpm");
+    io::save(&path, &scene, &map, &settings).unwrap();
+    let (loaded, _) = io::load(&path, &scene).unwrap();
+    assert!(loaded.radiance_photons().is_empty());
+    assert_eq!(map_bits(&map), map_bits(&loaded));
+}
+
+#[test]
+fn a_map_of_another_scene_is_a_clear_error() {
+    let (_, _, _, path) = saved("stale.pxpm");
+    // Another scene (the furnace box); the camera alone would not matter.
+    let other = furnace_box(0.5, 0.5, 12, 12, AccelKind::Obvhs);
+    let err = io::load(&path, &other).unwrap_err();
+    assert!(matches!(err, PhotonFileError::SceneMismatch { .. }), "{err}");
+    let msg = err.to_string();
+    assert!(msg.contains("photon map was built for another scene (hash"), "{msg}");
+    assert!(msg.contains("this scene"), "{msg}");
+    // Another camera resolution is the same scene for the map.
+    let same = little_room(20, 8, AccelKind::Obvhs);
+    assert!(io::load(&path, &same).is_ok());
+    assert_eq!(io::scene_hash(&same), io::scene_hash(&little_room(12, 12, AccelKind::Obvhs)));
+    assert_ne!(io::scene_hash(&same), io::scene_hash(&other));
+}
+
+#[test]
+fn damaged_truncated_and_foreign_files_are_errors() {
+    let (scene, _, _, path) = saved("damaged.pxpm");
+    let good = std::fs::read(&path).unwrap();
+    let hash = io::scene_hash(&scene);
+    let decode = |bytes: &[u8]| io::decode(&path, bytes, hash);
+    assert!(decode(&good).is_ok());
+
+    // A flipped bit anywhere after the magic and version: the checksum catches it.
+    for at in [20, 40, good.len() / 2, good.len() - 20, good.len() - 1] {
+        let mut bad = good.clone();
+        bad[at] ^= 0x10;
+        let err = decode(&bad).unwrap_err();
+        assert!(matches!(err, PhotonFileError::Checksum { .. }), "byte {at}: {err}");
+        assert!(err.to_string().contains("checksum"), "{err}");
+    }
+    // Truncated at every kind of place, and trailing bytes.
+    for len in [0, 5, 8, 20, 40, good.len() / 2, good.len() - 1] {
+        let err = decode(&good[..len]).unwrap_err();
+        assert!(matches!(err, PhotonFileError::Truncated { .. }), "length {len}: {err}");
+        assert!(err.to_string().contains("truncated"), "{err}");
+    }
+    let mut long = good.clone();
+    long.push(0);
+    assert!(matches!(decode(&long).unwrap_err(), PhotonFileError::TrailingBytes { .. }));
+    // Wrong magic (e.g. an image) and a future version.
+    let mut foreign = good.clone();
+    foreign[..8].copy_from_slice(b"\x89PNG\r\n\x1a\n");
+    let err = decode(&foreign).unwrap_err();
+    assert!(matches!(err, PhotonFileError::BadMagic { .. }), "{err}");
+    assert!(err.to_string().contains("not a photon map file"), "{err}");
+    assert!(matches!(decode(b"hello").unwrap_err(), PhotonFileError::BadMagic { .. }));
+    let mut future = good.clone();
+    future[8] = 2;
+    assert!(matches!(decode(&future).unwrap_err(), PhotonFileError::Version { found: 2, .. }));
+    // A huge payload length does not allocate: it is a truncation.
+    let mut huge = good.clone();
+    huge[24..32].copy_from_slice(&u64::MAX.to_le_bytes());
+    assert!(matches!(decode(&huge).unwrap_err(), PhotonFileError::Truncated { .. }));
+    // Through the file system: a missing file names the path.
+    let err = io::load(&scratch("missing.pxpm"), &scene).unwrap_err();
+    assert!(err.to_string().contains("missing.pxpm"), "{err}");
+}
+
+#[test]
+fn a_huge_photon_count_with_a_valid_checksum_is_malformed_not_an_allocation() {
+    let (scene, _, _, path) = saved("counts.pxpm");
+    let mut bytes = std::fs::read(&path).unwrap();
+    // Photon count sits after the 32-byte header and the 32 bytes of settings.
+    bytes[64..72].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
+    let n = bytes.len() - 8;
+    let sum = io::fnv1a64(&bytes[..n]);
+    bytes[n..].copy_from_slice(&sum.to_le_bytes());
+    let err = io::decode(&path, &bytes, io::scene_hash(&scene)).unwrap_err();
+    assert!(matches!(err, PhotonFileError::Malformed { .. }), "{err}");
+}
