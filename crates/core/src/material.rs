@@ -137,7 +137,6 @@ impl Material {
         )
     }
 
-
     pub fn new(model: MaterialModel, two_sided: bool) -> Self {
         Material { model, two_sided, opacity: None }
     }

@@ -49,11 +49,10 @@ use std::f32::consts::PI;
 use std::time::Instant;
 
 use glam::Vec3;
-use rayon::prelude::*;
 
 use super::emit::{emit, BoundingSphere};
 use super::kdtree::{KdTree, Neighbour};
-use super::{importance_scale, Photon, BATCH, MAX_BOUNCES, NORMAL_COS};
+use super::{importance_scale, Photon, MAX_BOUNCES, NORMAL_COS};
 use crate::bsdf::{Bsdf, SurfaceBsdf};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
@@ -203,29 +202,7 @@ thread_local! {
 /// Traces caustic photons 0..count in parallel batches; returns the stored photons in
 /// index order and the number of rays traced.
 pub fn shoot_caustic(scene: &Scene, count: u64, seed: u64) -> (Vec<Photon>, u64) {
-    let bounds = BoundingSphere::of_scene(scene);
-    let inv_count = if count > 0 { 1.0 / count as f64 } else { 0.0 } as f32;
-    let batches = count.div_ceil(BATCH);
-    let results: Vec<(Vec<Photon>, u64)> = (0..batches)
-        .into_par_iter()
-        .map(|b| {
-            let mut out = Vec::new();
-            let mut rays = 0;
-            for i in b * BATCH..((b + 1) * BATCH).min(count) {
-                let mut sampler = Sampler::for_domain(CAUSTIC_DOMAIN, i, seed);
-                rays += trace_caustic_photon(scene, &bounds, &mut sampler, inv_count, &mut out);
-            }
-            (out, rays)
-        })
-        .collect();
-    let total = results.iter().map(|r| r.0.len()).sum();
-    let mut photons = Vec::with_capacity(total);
-    let mut rays = 0;
-    for (batch, r) in results {
-        photons.extend(batch);
-        rays += r;
-    }
-    (photons, rays)
+    super::shoot_with(scene, count, seed, CAUSTIC_DOMAIN, trace_caustic_photon)
 }
 
 /// Traces one caustic photon, appending what it deposits; returns the rays traced.

@@ -323,6 +323,16 @@ thread_local! {
 /// Traces photons 0..count in parallel batches; returns the stored photons in index order
 /// and the number of rays traced.
 pub fn shoot(scene: &Scene, count: u64, seed: u64) -> (Vec<Photon>, u64) {
+    shoot_with(scene, count, seed, PHOTON_DOMAIN, trace_photon)
+}
+
+/// The batch driver shared by every map: photon i is traced by `trace` with the sampler
+/// keyed by (`domain`, i, seed); batches of `BATCH` run in parallel and are concatenated
+/// in order, so the result does not depend on the thread count.
+pub(crate) fn shoot_with<F>(scene: &Scene, count: u64, seed: u64, domain: u64, trace: F) -> (Vec<Photon>, u64)
+where
+    F: Fn(&Scene, &BoundingSphere, &mut Sampler, f32, &mut Vec<Photon>) -> u64 + Sync,
+{
     let bounds = BoundingSphere::of_scene(scene);
     let inv_count = if count > 0 { 1.0 / count as f64 } else { 0.0 } as f32;
     let batches = count.div_ceil(BATCH);
@@ -332,8 +342,8 @@ pub fn shoot(scene: &Scene, count: u64, seed: u64) -> (Vec<Photon>, u64) {
             let mut out = Vec::new();
             let mut rays = 0;
             for i in b * BATCH..((b + 1) * BATCH).min(count) {
-                let mut sampler = Sampler::for_domain(PHOTON_DOMAIN, i, seed);
-                rays += trace_photon(scene, &bounds, &mut sampler, inv_count, &mut out);
+                let mut sampler = Sampler::for_domain(domain, i, seed);
+                rays += trace(scene, &bounds, &mut sampler, inv_count, &mut out);
             }
             (out, rays)
         })
