@@ -34,11 +34,13 @@ pub struct PathIntegrator {
     pub max_depth: i32,
     pub rr_depth: u32,
     pub hide_emitters: bool,
+    /// The name it was created under (`path`, or `direct` for the depth-2 variant).
+    pub name: &'static str,
 }
 
 impl Default for PathIntegrator {
     fn default() -> Self {
-        PathIntegrator { max_depth: -1, rr_depth: 5, hide_emitters: false }
+        PathIntegrator { max_depth: -1, rr_depth: 5, hide_emitters: false, name: "path" }
     }
 }
 
@@ -62,7 +64,12 @@ impl PathIntegrator {
                 "path: strict_normals = false is not supported; normals are always treated strictly"
             );
         }
-        Ok(PathIntegrator { max_depth: max_depth as i32, rr_depth: rr_depth as u32, hide_emitters })
+        Ok(PathIntegrator {
+            max_depth: max_depth as i32,
+            rr_depth: rr_depth as u32,
+            hide_emitters,
+            name: "path",
+        })
     }
 }
 
@@ -80,13 +87,13 @@ impl PathIntegrator {
         }
         let hide_emitters = params.boolean("hide_emitters", false)?;
         let _strict = params.boolean("strict_normals", true)?;
-        Ok(PathIntegrator { max_depth: 2, rr_depth: u32::MAX, hide_emitters })
+        Ok(PathIntegrator { max_depth: 2, rr_depth: u32::MAX, hide_emitters, name: "direct" })
     }
 }
 
 impl Integrator for PathIntegrator {
     fn name(&self) -> &'static str {
-        "path"
+        self.name
     }
 
     fn render(
