@@ -52,7 +52,7 @@ use glam::Vec3;
 
 use super::emit::{emit, BoundingSphere};
 use super::kdtree::{KdTree, Neighbour};
-use super::{importance_scale, Photon, MAX_BOUNCES, NORMAL_COS};
+use super::{importance_scale, nearest_front, with_neighbours, Photon, MAX_BOUNCES};
 use crate::bsdf::{Bsdf, SurfaceBsdf};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
@@ -134,11 +134,7 @@ impl CausticMap {
     /// The front-side photons nearest `p` and the squared radius of the disc they cover.
     fn gather(&self, p: Vec3, n: Vec3, out: &mut Vec<Neighbour>) -> f32 {
         let r2_max = self.radius * self.radius;
-        let accept = |i: usize| {
-            let ph = &self.photons[i];
-            ph.n.dot(n) > NORMAL_COS && ph.wi.dot(n) > 0.0
-        };
-        self.tree.nearest(p, self.lookup, r2_max, accept, out);
+        nearest_front(&self.photons, &self.tree, p, n, self.lookup, r2_max, out);
         if out.len() >= self.lookup {
             out.iter().map(|nb| nb.d2).fold(0.0, f32::max)
         } else {
@@ -151,20 +147,18 @@ impl CausticMap {
         if self.photons.is_empty() {
             return Color::ZERO;
         }
-        NEIGHBOURS.with(|cell| {
-            let mut out = cell.take();
-            let r2 = self.gather(p, n, &mut out);
+        with_neighbours(|out| {
+            let r2 = self.gather(p, n, out);
             let mut sum = Color::ZERO;
             if r2 > 0.0 {
                 let inv_r = 1.0 / (CONE_K * r2.sqrt());
-                for nb in &out {
+                for nb in out.iter() {
                     let w = (1.0 - nb.d2.sqrt() * inv_r).max(0.0);
                     if w > 0.0 {
                         sum += weight(&self.photons[nb.index as usize]) * w;
                     }
                 }
             }
-            cell.set(out);
             if r2 > 0.0 {
                 sum / ((1.0 - 2.0 / (3.0 * CONE_K)) * PI * r2)
             } else {
@@ -192,11 +186,6 @@ impl CausticMap {
             }
         })
     }
-}
-
-thread_local! {
-    /// Per-thread neighbour buffer, so lookups do not allocate.
-    static NEIGHBOURS: std::cell::Cell<Vec<Neighbour>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// Traces caustic photons 0..count in parallel batches; returns the stored photons in

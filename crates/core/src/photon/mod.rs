@@ -251,11 +251,7 @@ impl PhotonMap {
     /// The front-side photons nearest `p` and the squared radius of the disc they cover.
     fn gather(&self, p: Vec3, n: Vec3, out: &mut Vec<Neighbour>) -> f32 {
         let r2_max = self.radius * self.radius;
-        let accept = |i: usize| {
-            let ph = &self.photons[i];
-            ph.n.dot(n) > NORMAL_COS && ph.wi.dot(n) > 0.0
-        };
-        self.tree.nearest(p, self.lookup, r2_max, accept, out);
+        nearest_front(&self.photons, &self.tree, p, n, self.lookup, r2_max, out);
         if out.len() >= self.lookup {
             let far = (0..out.len()).max_by(|&a, &b| out[a].cmp(&out[b])).unwrap_or(0);
             let r2 = out[far].d2;
@@ -271,11 +267,9 @@ impl PhotonMap {
 
     /// Irradiance E(p, n) on the side `n` faces (n unit).
     pub fn irradiance(&self, p: Vec3, n: Vec3) -> Color {
-        NEIGHBOURS.with(|cell| {
-            let mut out = cell.take();
-            let r2 = self.gather(p, n, &mut out);
+        with_neighbours(|out| {
+            let r2 = self.gather(p, n, out);
             let sum: Color = out.iter().map(|nb| self.photons[nb.index as usize].power).sum();
-            cell.set(out);
             if r2 > 0.0 {
                 sum / (PI * r2)
             } else {
@@ -294,18 +288,16 @@ impl PhotonMap {
     pub fn radiance(&self, p: Vec3, ng: Vec3, frame: &Frame, bsdf: &SurfaceBsdf, wo: Vec3) -> Color {
         let n = if ng.dot(wo) >= 0.0 { ng } else { -ng };
         let wo_local = frame.to_local(wo);
-        NEIGHBOURS.with(|cell| {
-            let mut out = cell.take();
-            let r2 = self.gather(p, n, &mut out);
+        with_neighbours(|out| {
+            let r2 = self.gather(p, n, out);
             let mut sum = Color::ZERO;
-            for nb in &out {
+            for nb in out.iter() {
                 let ph = &self.photons[nb.index as usize];
                 let wi_local = frame.to_local(ph.wi);
                 if wi_local.z * wo_local.z > 0.0 {
                     sum += bsdf.eval(wo_local, wi_local) * ph.power;
                 }
             }
-            cell.set(out);
             if r2 > 0.0 {
                 sum / (PI * r2)
             } else {
@@ -318,6 +310,34 @@ impl PhotonMap {
 thread_local! {
     /// Per-thread neighbour buffer, so lookups do not allocate.
     static NEIGHBOURS: std::cell::Cell<Vec<Neighbour>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// Runs `f` with this thread's reusable neighbour buffer (shared by every photon map).
+pub(crate) fn with_neighbours<R>(f: impl FnOnce(&mut Vec<Neighbour>) -> R) -> R {
+    NEIGHBOURS.with(|cell| {
+        let mut out = cell.take();
+        let r = f(&mut out);
+        cell.set(out);
+        r
+    })
+}
+
+/// The up to `k` photons nearest `p` within `r2_max` that lie on the side `n` faces and
+/// arrived from it: the front-side filter of every photon estimate.
+pub(crate) fn nearest_front(
+    photons: &[Photon],
+    tree: &KdTree,
+    p: Vec3,
+    n: Vec3,
+    k: usize,
+    r2_max: f32,
+    out: &mut Vec<Neighbour>,
+) {
+    let accept = |i: usize| {
+        let ph = &photons[i];
+        ph.n.dot(n) > NORMAL_COS && ph.wi.dot(n) > 0.0
+    };
+    tree.nearest(p, k, r2_max, accept, out);
 }
 
 /// Traces photons 0..count in parallel batches; returns the stored photons in index order
