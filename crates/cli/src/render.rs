@@ -129,8 +129,8 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         params.push(k.trim(), ParamValue::parse_cli(v.trim()), "--set");
     }
     let photon_file = args.save_photons.is_some() || args.load_photons.is_some();
-    if photon_file && name != "photon" {
-        bail!("--save-photons and --load-photons need --integrator photon (this render uses `{name}`)");
+    if photon_file && name != "photon" && name != "decomp" {
+        bail!("--save-photons and --load-photons need --integrator photon or decomp (this render uses `{name}`)");
     }
     let spp = args.spp.or(built.file_spp).unwrap_or(DEFAULT_SPP).max(1);
     // With a photon map file the CLI builds or loads the map and hands it to the integrator.
@@ -138,7 +138,16 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
     let mut photon_rays = 0;
     let mut photon_map_json = serde_json::Value::Null;
     let integrator: Box<dyn integrator::Integrator> = if photon_file {
-        let p = integrator::photon::PhotonIntegrator::from_params(&mut params)?;
+        // Both methods read the same global map; `decomp` keeps its own parameters beside it.
+        let decomp = if name == "decomp" {
+            Some(integrator::decomp::DecompIntegrator::from_params(&mut params)?)
+        } else {
+            None
+        };
+        let p = match &decomp {
+            Some(d) => d.photon.clone(),
+            None => integrator::photon::PhotonIntegrator::from_params(&mut params)?,
+        };
         params.finish()?;
         let wanted = p.photon_settings(scene, args.seed);
         let t = Instant::now();
@@ -181,7 +190,10 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         }
         photon_map_json["photons"] = serde_json::json!(map.len());
         photon_map_json["radiance_photons"] = serde_json::json!(map.radiance_photons().len());
-        Box::new(p.with_map(map))
+        match decomp {
+            Some(d) => Box::new(d.with_map(map)),
+            None => Box::new(p.with_map(map)),
+        }
     } else {
         integrator::create(&name, &mut params)?
     };
@@ -226,11 +238,15 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
     let render_seconds: f64 = outcome.phases.iter().map(|(_, s)| s).sum();
 
     let images = outcome.film.develop();
+    let mut named: Vec<(&str, &parallax_core::image::Image)> =
+        vec![("albedo", &images.albedo), ("normal", &images.normal)];
+    named.extend(outcome.aux_names.iter().zip(&images.aux).map(|(n, img)| (n.as_str(), img)));
+    named.extend(outcome.extra_layers.iter().map(|(n, img)| (n.as_str(), img)));
     image::write(
         output,
         &images.beauty,
         &Layers {
-            named: vec![("albedo", &images.albedo), ("normal", &images.normal)],
+            named,
             tonemap: desc
                 .camera
                 .as_ref()
@@ -274,6 +290,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             "rays_per_second": rays as f64 / render_seconds.max(1e-9),
             "peak_memory_bytes": peak_memory_bytes(),
             "photon_map": photon_map_json,
+            "counts": outcome.counts.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<String, serde_json::Value>>(),
         });
         let text = serde_json::to_string_pretty(&v)?;
         image::atomic_write(stats_path, |tmp| {

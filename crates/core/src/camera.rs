@@ -107,6 +107,21 @@ impl Camera {
         self.origin
     }
 
+    /// The film position (pixels) a world point projects to, the inverse of
+    /// `generate_ray`; `None` behind the camera or outside the film.
+    pub fn project(&self, p: Vec3) -> Option<Vec2> {
+        let local = self.to_world.inverse().transform_point3(p);
+        if !(local.z > 0.0) {
+            return None;
+        }
+        let u = 0.5 * (1.0 - local.x / (local.z * self.tan_half.x));
+        let v = 0.5 * (1.0 - local.y / (local.z * self.tan_half.y));
+        let film = Vec2::new(u * self.width as f32, v * self.height as f32);
+        let inside =
+            (0.0..self.width as f32).contains(&film.x) && (0.0..self.height as f32).contains(&film.y);
+        inside.then_some(film)
+    }
+
     /// A camera that looks at a bounding box from outside (for files without a camera):
     /// from the box's centre, back along -z by enough to fit the box in a 40° view.
     pub fn framing(lo: Vec3, hi: Vec3, width: u32, height: u32) -> Result<Self, CameraError> {
@@ -149,6 +164,18 @@ mod tests {
         let top = cam.generate_ray(Vec2::new(100.0, 0.0));
         assert!(top.d.y > 0.0, "top of the image looks up");
         assert!((top.d.y / top.d.z - 0.5).abs() < 1e-5);
+    }
+
+    #[test]
+    fn project_inverts_generate_ray() {
+        let m = look_at(Vec3::new(1.0, 2.0, -5.0), Vec3::new(0.2, 0.0, 0.0), Vec3::Y);
+        let cam = Camera::new(m, 60.0, FovAxis::Y, 160, 90, 0.1, 100.0).unwrap();
+        for film in [Vec2::new(3.5, 7.25), Vec2::new(80.0, 45.0), Vec2::new(150.0, 88.0)] {
+            let r = cam.generate_ray(film);
+            let back = cam.project(r.at(3.7)).unwrap();
+            assert!((back - film).length() < 1e-3, "{film} -> {back}");
+        }
+        assert!(cam.project(cam.origin() - (cam.generate_ray(Vec2::new(80.0, 45.0)).d)).is_none());
     }
 
     #[test]

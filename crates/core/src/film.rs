@@ -15,7 +15,13 @@ pub struct PixelSample {
     pub albedo: Color,
     /// Shading normal of the first visible surface, world space (zero on a miss).
     pub normal: Vec3,
+    /// Method-specific layers (`RenderOutcome::aux_names` names them; e.g. `decomp`'s far
+    /// and near irradiance).
+    pub aux: [Color; AUX_LAYERS],
 }
+
+/// How many method-specific layers a film carries.
+pub const AUX_LAYERS: usize = 2;
 
 /// Running sums for one pixel.
 #[derive(Clone, Copy, Debug, Default)]
@@ -23,6 +29,7 @@ pub struct PixelSums {
     pub radiance: Vec3,
     pub albedo: Vec3,
     pub normal: Vec3,
+    pub aux: [Vec3; AUX_LAYERS],
     pub count: u32,
 }
 
@@ -32,6 +39,9 @@ impl PixelSums {
         self.radiance += s.radiance;
         self.albedo += s.albedo;
         self.normal += s.normal;
+        for (a, b) in self.aux.iter_mut().zip(&s.aux) {
+            *a += *b;
+        }
         self.count += 1;
     }
 
@@ -40,6 +50,9 @@ impl PixelSums {
         self.radiance += other.radiance;
         self.albedo += other.albedo;
         self.normal += other.normal;
+        for (a, b) in self.aux.iter_mut().zip(&other.aux) {
+            *a += *b;
+        }
         self.count += other.count;
     }
 }
@@ -57,6 +70,8 @@ pub struct FilmImages {
     pub beauty: Image,
     pub albedo: Image,
     pub normal: Image,
+    /// Means of the method-specific layers.
+    pub aux: [Image; AUX_LAYERS],
 }
 
 impl Film {
@@ -75,7 +90,7 @@ impl Film {
 
     /// Means per pixel; pixels without samples are black.
     pub fn develop(&self) -> FilmImages {
-        let mean = |f: fn(&PixelSums) -> Vec3| {
+        let mean = |f: &dyn Fn(&PixelSums) -> Vec3| {
             let data = self
                 .pixels
                 .iter()
@@ -87,6 +102,11 @@ impl Film {
             let data = self.pixels.iter().map(|p| p.normal.normalize_or_zero()).collect();
             Image::from_pixels(self.width, self.height, data)
         };
-        FilmImages { beauty: mean(|p| p.radiance), albedo: mean(|p| p.albedo), normal }
+        FilmImages {
+            beauty: mean(&|p| p.radiance),
+            albedo: mean(&|p| p.albedo),
+            normal,
+            aux: std::array::from_fn(|k| mean(&|p| p.aux[k])),
+        }
     }
 }

@@ -16,6 +16,7 @@
 pub mod accel;
 pub mod bsdf;
 pub mod camera;
+pub mod decomp;
 pub mod film;
 pub mod filter;
 pub mod geometry;

@@ -5,7 +5,10 @@
 //! |---|---|---|
 //! | `path` | unidirectional path tracing with NEE and MIS (the ground truth) | `path.rs` |
 //! | `direct` | direct illumination only: `path` with `max_depth` = 2 | `path.rs` |
+//! | `photon` | photon mapping with final gathering (YafaRay's method) | `photon.rs` |
+//! | `decomp` | irradiance decomposition (Arikan et al. 2005), the method | `decomp.rs` |
 
+pub mod decomp;
 pub mod direct;
 pub mod params;
 pub mod path;
@@ -19,11 +22,27 @@ use crate::render::{Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 
-/// Counts of traced rays, kept per tile and summed in tile order.
+/// Counts of traced rays (and of near-field sums, for `decomp`), kept per tile and
+/// summed in tile order.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct TraceCounters {
     pub rays: u64,
     pub shadow_rays: u64,
+    /// Near-field sums evaluated, the pieces that passed every test, and the points their
+    /// range queries examined.
+    pub near_sums: u64,
+    pub near_viable: u64,
+    pub near_examined: u64,
+}
+
+impl TraceCounters {
+    pub fn merge(&mut self, other: &TraceCounters) {
+        self.rays += other.rays;
+        self.shadow_rays += other.shadow_rays;
+        self.near_sums += other.near_sums;
+        self.near_viable += other.near_viable;
+        self.near_examined += other.near_examined;
+    }
 }
 
 /// Radiance along one camera ray.
@@ -50,7 +69,7 @@ pub trait Integrator: Sync {
 }
 
 /// The integrators this build knows, by name.
-pub const INTEGRATORS: &[&str] = &["path", "direct", "photon"];
+pub const INTEGRATORS: &[&str] = &["path", "direct", "photon", "decomp"];
 
 /// Builds an integrator by name; `params` must all be consumed (an unknown name is an
 /// error, as is a value of the wrong type).
@@ -59,6 +78,7 @@ pub fn create(name: &str, params: &mut Params) -> Result<Box<dyn Integrator>, Pa
         "path" => Box::new(path::PathIntegrator::from_params(params)?),
         "direct" => Box::new(path::PathIntegrator::direct_from_params(params)?),
         "photon" => Box::new(photon::PhotonIntegrator::from_params(params)?),
+        "decomp" => Box::new(decomp::DecompIntegrator::from_params(params)?),
         other => return Err(ParamError::UnknownIntegrator(other.to_string(), INTEGRATORS.join(", "))),
     };
     params.finish()?;

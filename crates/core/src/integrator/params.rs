@@ -136,6 +136,27 @@ impl Params {
         }
     }
 
+    /// One of `options` (a string parameter with a fixed set of values).
+    pub fn choice(
+        &mut self,
+        name: &'static str,
+        options: &[&'static str],
+        default: &'static str,
+    ) -> Result<&'static str, ParamError> {
+        match self.lookup(name) {
+            None => Ok(default),
+            Some(Entry { value: ParamValue::String(v), .. }) if options.contains(&v.as_str()) => {
+                Ok(options.iter().find(|o| **o == v.as_str()).copied().unwrap_or(default))
+            }
+            Some(e) => Err(ParamError::WrongType {
+                origin: e.origin.clone(),
+                name: name.into(),
+                expected: "one of the listed values",
+                got: format!("{} (expected one of: {})", e.value, options.join(", ")),
+            }),
+        }
+    }
+
     /// An error for a value that has the right type but is out of range.
     pub fn out_of_range(&self, name: &'static str, why: impl Into<String>) -> ParamError {
         let e = self.entries.iter().rev().find(|e| e.name == name);
@@ -184,5 +205,16 @@ mod tests {
         let mut p = Params::new();
         p.push("x", ParamValue::parse_cli("2"), "--set");
         assert_eq!(p.float("x", 0.0).unwrap(), 2.0);
+    }
+
+    #[test]
+    fn choices_accept_only_their_options() {
+        let mut p = Params::new();
+        p.push("far_rays", ParamValue::parse_cli("skip"), "--set");
+        assert_eq!(p.choice("far_rays", &["discard", "skip"], "discard").unwrap(), "skip");
+        let mut p = Params::new();
+        p.push("far_rays", ParamValue::parse_cli("sikp"), "--set");
+        let err = p.choice("far_rays", &["discard", "skip"], "discard").unwrap_err().to_string();
+        assert!(err.contains("sikp") && err.contains("discard, skip"), "{err}");
     }
 }

@@ -113,6 +113,34 @@ impl Default for PhotonIntegrator {
 impl PhotonIntegrator {
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("photon");
+        let map = Self::map_from_params(params)?;
+        let d = Self::default();
+        let fg_samples = params.integer("fg_samples", d.fg_samples as i64)?;
+        if !(1..=65_536).contains(&fg_samples) {
+            return Err(params.out_of_range("fg_samples", "must be between 1 and 65536"));
+        }
+        let show_map = params.boolean("show_map", d.show_map)?;
+        let caustic_photons = params.integer("caustic_photons", d.caustic_photons as i64)?;
+        if !(0..=1_000_000_000).contains(&caustic_photons) {
+            return Err(params.out_of_range("caustic_photons", "must be between 0 and 10^9"));
+        }
+        let caustic_lookup = params.integer("caustic_lookup", d.caustic_lookup as i64)?;
+        if !(2..=10_000).contains(&caustic_lookup) {
+            return Err(params.out_of_range("caustic_lookup", "must be between 2 and 10000"));
+        }
+        Ok(PhotonIntegrator {
+            fg_samples: fg_samples as u32,
+            show_map,
+            caustic_photons: caustic_photons as u64,
+            caustic_lookup: caustic_lookup as usize,
+            ..map
+        })
+    }
+
+    /// Only the global map's parameters (`photons`, `lookup`, `radius`,
+    /// `radiance_lookup`, `radiance_photons`, validated as for `photon`), the rest at
+    /// their defaults: for methods that read the map without gathering from it.
+    pub fn map_from_params(params: &mut Params) -> Result<Self, ParamError> {
         let d = Self::default();
         let photons = params.integer("photons", d.photons as i64)?;
         if !(1..=1_000_000_000).contains(&photons) {
@@ -126,35 +154,18 @@ impl PhotonIntegrator {
         if !(radius >= 0.0 && radius < f32::MAX as f64) {
             return Err(params.out_of_range("radius", "must be non-negative (0 = automatic)"));
         }
-        let fg_samples = params.integer("fg_samples", d.fg_samples as i64)?;
-        if !(1..=65_536).contains(&fg_samples) {
-            return Err(params.out_of_range("fg_samples", "must be between 1 and 65536"));
-        }
-        let show_map = params.boolean("show_map", d.show_map)?;
         let radiance_lookup = params.boolean("radiance_lookup", d.radiance_lookup)?;
         let radiance_photons = params.float("radiance_photons", d.radiance_photons as f64)?;
         if !(radiance_photons > 0.0 && radiance_photons <= 1.0) {
             return Err(params.out_of_range("radiance_photons", "must be in (0, 1]"));
         }
-        let caustic_photons = params.integer("caustic_photons", d.caustic_photons as i64)?;
-        if !(0..=1_000_000_000).contains(&caustic_photons) {
-            return Err(params.out_of_range("caustic_photons", "must be between 0 and 10^9"));
-        }
-        let caustic_lookup = params.integer("caustic_lookup", d.caustic_lookup as i64)?;
-        if !(2..=10_000).contains(&caustic_lookup) {
-            return Err(params.out_of_range("caustic_lookup", "must be between 2 and 10000"));
-        }
         Ok(PhotonIntegrator {
             photons: photons as u64,
             lookup: lookup as usize,
             radius: radius as f32,
-            fg_samples: fg_samples as u32,
-            show_map,
             radiance_lookup,
             radiance_photons: radiance_photons as f32,
-            caustic_photons: caustic_photons as u64,
-            caustic_lookup: caustic_lookup as usize,
-            preloaded: None,
+            ..d
         })
     }
 
@@ -393,17 +404,42 @@ impl PhotonEstimator<'_> {
     fn gather_ray(
         &self,
         scene: &Scene,
-        mut ray: Ray,
+        ray: Ray,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
     ) -> Color {
+        counters.rays += 1;
+        match scene.intersect(&ray) {
+            Some(hit) => self.incident(scene, &ray, hit, sampler, counters),
+            None => Color::ZERO,
+        }
+    }
+
+    /// Radiance arriving along `ray` whose first hit `hit` is already known: the
+    /// coarse solution's "outgoing radiance at a ray hit" (see [`Self::gather_ray`]).
+    pub fn incident(
+        &self,
+        scene: &Scene,
+        ray: &Ray,
+        hit: crate::geometry::Hit,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> Color {
+        let mut ray = *ray;
+        let mut first = Some(hit);
         let mut throughput = Color::ONE;
         let mut acc = Color::ZERO;
         let mut bounces = 0u32;
         let mut pass_throughs = 0u32;
         loop {
-            counters.rays += 1;
-            let Some(hit) = scene.intersect(&ray) else {
+            let found = match first.take() {
+                Some(h) => Some(h),
+                None => {
+                    counters.rays += 1;
+                    scene.intersect(&ray)
+                }
+            };
+            let Some(hit) = found else {
                 // Light seen through delta bounces is a caustic: the caustic map's if any.
                 if bounces > 0 && self.caustic.is_none() {
                     acc += throughput * escaped_radiance(scene, ray.d, 0.0, true);

@@ -105,6 +105,47 @@ impl KdTree {
         best
     }
 
+    /// Calls `visit(index, d2)` for every point within squared distance `r2` of `q` (in
+    /// tree order of traversal, which is deterministic) and returns how many points the
+    /// traversal examined (the query's cost, for tests and statistics).
+    pub fn for_each_within(&self, q: Vec3, r2: f32, mut visit: impl FnMut(usize, f32)) -> usize {
+        if self.points.is_empty() || !(r2 > 0.0) {
+            return 0;
+        }
+        let mut examined = 0;
+        let mut stack: [(u32, u32); 64] = [(0, 0); 64];
+        let mut top = 1;
+        stack[0] = (0, self.points.len() as u32);
+        while top > 0 {
+            top -= 1;
+            let (lo, hi) = (stack[top].0 as usize, stack[top].1 as usize);
+            if lo >= hi {
+                continue;
+            }
+            let mid = (lo + hi) / 2;
+            let p = self.points[mid];
+            examined += 1;
+            let d2 = (p - q).length_squared();
+            if d2 < r2 {
+                visit(mid, d2);
+            }
+            if hi - lo > 1 {
+                let a = self.axis[mid] as usize;
+                let d = q[a] - p[a];
+                // The median split makes the depth at most log2(n) + 1 < 64.
+                if d < 0.0 || d * d < r2 {
+                    stack[top] = (lo as u32, mid as u32);
+                    top += 1;
+                }
+                if d >= 0.0 || d * d < r2 {
+                    stack[top] = (mid as u32 + 1, hi as u32);
+                    top += 1;
+                }
+            }
+        }
+        examined
+    }
+
     fn visit_one(
         &self,
         lo: usize,
@@ -249,6 +290,33 @@ mod tests {
             out.sort();
             assert_eq!(out, brute, "query {j}");
             assert_eq!(tree.nearest_one(q, r2, accept), brute.first().copied(), "query {j}, k = 1");
+        }
+    }
+
+    #[test]
+    fn range_query_matches_brute_force_and_prunes() {
+        let mut pts: Vec<Vec3> = (0..20_000)
+            .map(|i| {
+                let mut s = Sampler::for_domain(3, i, 7);
+                Vec3::new(s.next_1d(), s.next_1d(), s.next_1d())
+            })
+            .collect();
+        let tree = KdTree::build(&mut pts, |p| *p);
+        for j in 0..20 {
+            let mut s = Sampler::for_domain(4, j, 7);
+            let q = Vec3::new(s.next_1d(), s.next_1d(), s.next_1d());
+            let r2 = 0.0004 + 0.0005 * j as f32;
+            let mut found = Vec::new();
+            let examined = tree.for_each_within(q, r2, |i, d2| found.push((i, d2)));
+            found.sort_by_key(|f| f.0);
+            let brute: Vec<(usize, f32)> = pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i, (*p - q).length_squared()))
+                .filter(|f| f.1 < r2)
+                .collect();
+            assert_eq!(found, brute, "query {j}");
+            assert!(examined < pts.len() / 10, "query {j} examined {examined} points");
         }
     }
 

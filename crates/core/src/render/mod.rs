@@ -77,6 +77,13 @@ pub struct RenderOutcome {
     pub counters: TraceCounters,
     /// Seconds per named phase, in order.
     pub phases: Vec<(String, f64)>,
+    /// Names of the film's method-specific layers in use (`PixelSample::aux`), in order;
+    /// empty when the method writes none.
+    pub aux_names: Vec<String>,
+    /// Further whole-image layers the method made (e.g. where its cache samples are).
+    pub extra_layers: Vec<(String, crate::image::Image)>,
+    /// Method-specific counts for statistics (photons stored, cache samples, …).
+    pub counts: Vec<(String, f64)>,
 }
 
 struct Tile {
@@ -179,8 +186,7 @@ pub fn render_tiles<E: PixelEstimator>(
         }
         for (tile, result) in tile_list.iter().zip(results) {
             let (sums, c) = result.expect("checked above");
-            counters.rays += c.rays;
-            counters.shadow_rays += c.shadow_rays;
+            counters.merge(&c);
             let mut k = 0;
             for y in tile.y0..tile.y1 {
                 for x in tile.x0..tile.x1 {
@@ -198,6 +204,9 @@ pub fn render_tiles<E: PixelEstimator>(
         stopped_early,
         counters,
         phases: vec![("render".to_string(), start.elapsed().as_secs_f64())],
+        aux_names: Vec::new(),
+        extra_layers: Vec::new(),
+        counts: Vec::new(),
     }
 }
 

@@ -5,6 +5,7 @@ mod bsdfs;
 mod caustic;
 mod chi2;
 mod common;
+mod decomp;
 mod determinism;
 mod furnace;
 mod lights;

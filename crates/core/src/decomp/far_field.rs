@@ -1,0 +1,382 @@
+//! The far field (`method.md` §2): a sparse cache of spherical-harmonic radiance samples
+//! built from the shading points the image needs, and its interpolation.
+//!
+//! **Sets** ([`FarField::build`]): all shading points start as one set. For a set S with
+//! centroid c, radius r = max |p − c| and mean normal n̄, `rays` rays are traced, each
+//! from a member point (stratified over S, or round-robin when S has fewer points) in a
+//! direction uniform over that point's hemisphere (a Hammersley pattern rotated per set).
+//! S is split, at the median of its widest coordinate among (x, y, z, x·n_x, x·n_y,
+//! x·n_z) (position and normal in one metric, as Pixie's 2-means distance
+//! |ΔP| + x(1 − n·n')), and both halves recurse when
+//!
+//! * r > x and some ray hits a surface inside the bounding sphere (the seed's rule), or
+//! * `normal_split` is on and some member normal is more than 60° from n̄ (Pixie's rule,
+//!   here also for small sets, so a sample never mixes a floor and a wall).
+//!
+//! Otherwise S becomes one sample at c with normal n̄ and radius max(r, x/4) (the floor
+//! keeps one-point sets usable). Its coefficients are the Monte Carlo projection of the
+//! rays' radiances read from the coarse solution, L_lm = (2π/N) Σ L_i Y_lm(ω_i)
+//! (hemisphere-uniform pdf 1/2π). A hit closer than x is, per `far_rays`: `discard`ed
+//! (not counted in N: the far field is extrapolated into those directions, which the near
+//! field then subtracts), or `skip`ped (the ray is traced again from t = x on: the literal
+//! definition of L_far, the radiance of the first surface beyond x). A ray that escapes
+//! brings 0: the environment is direct light. Each set's random numbers are keyed by its
+//! range in the (deterministically reordered) point array and the seed, and halves are
+//! built with `rayon::join` and concatenated left before right: the cache does not depend
+//! on the thread count.
+//!
+//! **Interpolation** ([`FarField::lookup`]): the samples whose influence sphere (radius
+//! R = `falloff` × radius) contains P blend with Pixie's weight
+//! w = exp(−3 d² / (R · max(n·n_s, 0.01))²); when none does (Σw below 1e-6) the nearest
+//! sample facing the same way (or else the nearest) serves alone. Samples are indexed in
+//! kd-trees by radius class (influence radii within a factor 2), each queried with its own
+//! largest radius, so one huge sample does not slow every lookup.
+
+use std::f32::consts::PI;
+use std::time::Instant;
+
+use glam::{Vec2, Vec3};
+
+use super::sh::Sh9;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::{Hit, Ray};
+use crate::integrator::TraceCounters;
+use crate::math::Frame;
+use crate::photon::kdtree::KdTree;
+use crate::sampling::warp::square_to_uniform_hemisphere;
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::Color;
+
+/// Domain tag of the far-field sets' random streams.
+pub const FAR_DOMAIN: u64 = 0x4641_5246; // "FARF"
+/// cos 60°: the normal spread beyond which `normal_split` splits a set.
+pub const NORMAL_SPREAD_COS: f32 = 0.5;
+/// A sample's radius is at least this fraction of the threshold.
+pub const MIN_RADIUS_FRACTION: f32 = 0.25;
+/// Sets at least this large are built on two threads.
+const PARALLEL_SET: usize = 2048;
+
+/// A point the far field must serve: a camera path's first diffuse vertex.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FarPoint {
+    pub p: Vec3,
+    /// Unit shading normal on the side being shaded.
+    pub n: Vec3,
+    /// Unit geometric normal on the same side (rays leave along it).
+    pub ng: Vec3,
+}
+
+/// One far-field cache sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FarSample {
+    pub p: Vec3,
+    pub n: Vec3,
+    /// The set's radius (at least x/4).
+    pub radius: f32,
+    /// Radiance of the far field, world axes.
+    pub sh: Sh9,
+}
+
+/// How far-field rays treat hits closer than the threshold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FarRays {
+    Discard,
+    Skip,
+}
+
+#[derive(Clone, Debug)]
+pub struct FarSettings {
+    pub threshold: f32,
+    pub rays: u32,
+    pub far_rays: FarRays,
+    pub normal_split: bool,
+    /// Influence radius / set radius.
+    pub falloff: f32,
+    pub seed: u64,
+}
+
+/// What building the cache did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FarStats {
+    pub points: u64,
+    /// Sets examined (split or not).
+    pub sets: u64,
+    pub samples: u64,
+    /// Rays traced by sets that then split (the split test's cost).
+    pub probe_rays: u64,
+    /// Rays that went into samples (including re-traced `skip` rays).
+    pub sample_rays: u64,
+    /// Rays dropped (`discard`) or re-traced (`skip`) for hitting closer than x.
+    pub near_hits: u64,
+    pub seconds: f64,
+}
+
+impl FarStats {
+    fn merge(&mut self, o: &FarStats) {
+        self.sets += o.sets;
+        self.samples += o.samples;
+        self.probe_rays += o.probe_rays;
+        self.sample_rays += o.sample_rays;
+        self.near_hits += o.near_hits;
+    }
+}
+
+/// The radiance the coarse solution sends back along a ray whose first hit is known.
+pub trait CoarseRadiance: Sync {
+    fn incident(
+        &self,
+        scene: &Scene,
+        ray: &Ray,
+        hit: Hit,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> Color;
+}
+
+/// Samples of one radius class in their own kd-tree.
+#[derive(Clone, Debug, Default)]
+struct RadiusClass {
+    samples: Vec<FarSample>,
+    tree: KdTree,
+    /// Largest influence radius in the class.
+    reach: f32,
+}
+
+/// The far-field cache.
+#[derive(Clone, Debug, Default)]
+pub struct FarField {
+    samples: Vec<FarSample>,
+    all: KdTree,
+    classes: Vec<RadiusClass>,
+    falloff: f32,
+}
+
+struct Builder<'a> {
+    scene: &'a Scene,
+    settings: &'a FarSettings,
+    coarse: &'a dyn CoarseRadiance,
+}
+
+impl FarField {
+    /// Builds the cache over `points` (reordered in place).
+    pub fn build(
+        scene: &Scene,
+        points: &mut [FarPoint],
+        settings: &FarSettings,
+        coarse: &dyn CoarseRadiance,
+    ) -> (FarField, FarStats) {
+        let start = Instant::now();
+        let builder = Builder { scene, settings, coarse };
+        let (samples, mut stats) =
+            if points.is_empty() { (Vec::new(), FarStats::default()) } else { builder.set(points, 0) };
+        stats.points = points.len() as u64;
+        let field = FarField::from_samples(samples, settings.falloff);
+        stats.seconds = start.elapsed().as_secs_f64();
+        (field, stats)
+    }
+
+    /// A cache over given samples, indexed.
+    pub fn from_samples(mut samples: Vec<FarSample>, falloff: f32) -> FarField {
+        let mut by_class: Vec<(i32, Vec<FarSample>)> = Vec::new();
+        for s in &samples {
+            let class = (s.radius * falloff).max(1e-30).log2().floor() as i32;
+            match by_class.iter_mut().find(|(c, _)| *c == class) {
+                Some((_, v)) => v.push(*s),
+                None => by_class.push((class, vec![*s])),
+            }
+        }
+        by_class.sort_by_key(|(c, _)| *c);
+        let classes = by_class
+            .into_iter()
+            .map(|(_, mut samples)| {
+                let reach = samples.iter().map(|s| s.radius * falloff).fold(0.0f32, f32::max);
+                let tree = KdTree::build(&mut samples, |s| s.p);
+                RadiusClass { samples, tree, reach }
+            })
+            .collect();
+        let all = KdTree::build(&mut samples, |s| s.p);
+        FarField { samples, all, classes, falloff }
+    }
+
+    pub fn samples(&self) -> &[FarSample] {
+        &self.samples
+    }
+
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// The interpolated far-field radiance at `p` with unit normal `n`; zero without
+    /// samples.
+    pub fn lookup(&self, p: Vec3, n: Vec3) -> Sh9 {
+        let mut acc = Sh9::ZERO;
+        let mut total = 0.0f32;
+        for class in &self.classes {
+            class.tree.for_each_within(p, class.reach * class.reach, |i, d2| {
+                let s = &class.samples[i];
+                let r = s.radius * self.falloff;
+                if d2 > r * r {
+                    return;
+                }
+                let t = r * n.dot(s.n).max(0.01);
+                let w = (-3.0 * d2 / (t * t)).exp();
+                if w > 0.0 {
+                    acc.add_scaled(&s.sh, w);
+                    total += w;
+                }
+            });
+        }
+        if total > 1e-6 {
+            return acc.scaled(1.0 / total);
+        }
+        let nearest = self
+            .all
+            .nearest_one(p, f32::INFINITY, |i| self.samples[i].n.dot(n) > 0.0)
+            .or_else(|| self.all.nearest_one(p, f32::INFINITY, |_| true));
+        nearest.map_or(Sh9::ZERO, |nb| self.samples[nb.index as usize].sh)
+    }
+}
+
+/// Radical inverse in base 2 of `i` (the Hammersley second coordinate).
+fn radical_inverse_2(i: u32) -> f32 {
+    (i.reverse_bits() as f64 / 4_294_967_296.0) as f32
+}
+
+impl Builder<'_> {
+    /// Builds the samples of the set `points` (at `offset` in the whole array).
+    fn set(&self, points: &mut [FarPoint], offset: usize) -> (Vec<FarSample>, FarStats) {
+        let x = self.settings.threshold;
+        let len = points.len();
+        let inv = 1.0 / len as f32;
+        let c = points.iter().map(|q| q.p).sum::<Vec3>() * inv;
+        let n_sum: Vec3 = points.iter().map(|q| q.n).sum();
+        let n_mean = n_sum.try_normalize().unwrap_or(points[0].n);
+        let r = points.iter().map(|q| (q.p - c).length()).fold(0.0f32, f32::max);
+        let spread = points.iter().map(|q| q.n.dot(n_mean)).fold(1.0f32, f32::min);
+        let mut stats = FarStats { sets: 1, ..Default::default() };
+
+        let mut split = len > 1 && self.settings.normal_split && spread < NORMAL_SPREAD_COS;
+        let mut rays: Vec<(Ray, Option<Hit>)> = Vec::new();
+        let mut sampler =
+            Sampler::for_domain(FAR_DOMAIN, ((offset as u64) << 32) | len as u64, self.settings.seed);
+        let mut counters = TraceCounters::default();
+        if !split {
+            let n_rays = self.settings.rays as usize;
+            let rotation = sampler.next_2d();
+            let jitter = sampler.next_1d();
+            let test_inside = len > 1 && r > x;
+            for j in 0..n_rays {
+                let member = if len >= n_rays {
+                    (((j as f32 + jitter) * len as f32 / n_rays as f32) as usize).min(len - 1)
+                } else {
+                    j % len
+                };
+                let q = &points[member];
+                let u = Vec2::new(
+                    ((j as f32 + 0.5) / n_rays as f32 + rotation.x).fract(),
+                    (radical_inverse_2(j as u32) + rotation.y).fract(),
+                );
+                let d = Frame::from_normal(q.ng).to_world(square_to_uniform_hemisphere(u));
+                let ray = Ray::new(offset_origin(q.p, q.ng, d), d);
+                let hit = self.scene.intersect(&ray);
+                counters.rays += 1;
+                if test_inside {
+                    if let Some(h) = &hit {
+                        if (ray.at(h.t) - c).length_squared() < r * r {
+                            split = true;
+                            break;
+                        }
+                    }
+                }
+                rays.push((ray, hit));
+            }
+        }
+        if split && len > 1 {
+            stats.probe_rays += counters.rays;
+            let axis = widest_axis(points, x);
+            let mid = len / 2;
+            points.select_nth_unstable_by(mid, |a, b| {
+                coordinate(a, axis, x).total_cmp(&coordinate(b, axis, x))
+            });
+            let (left, right) = points.split_at_mut(mid);
+            let ((mut samples, left_stats), (right_samples, right_stats)) = if len >= PARALLEL_SET {
+                rayon::join(|| self.set(left, offset), || self.set(right, offset + mid))
+            } else {
+                (self.set(left, offset), self.set(right, offset + mid))
+            };
+            samples.extend(right_samples);
+            stats.merge(&left_stats);
+            stats.merge(&right_stats);
+            return (samples, stats);
+        }
+
+        // One sample from the rays.
+        let mut sh = Sh9::ZERO;
+        let mut kept = 0u32;
+        for (ray, hit) in rays {
+            let Some(h) = hit else {
+                kept += 1;
+                continue;
+            };
+            let (ray, hit) = if h.t < x {
+                stats.near_hits += 1;
+                match self.settings.far_rays {
+                    FarRays::Discard => continue,
+                    FarRays::Skip => {
+                        let far = Ray { t_min: x, ..ray };
+                        counters.rays += 1;
+                        match self.scene.intersect(&far) {
+                            Some(h2) => (far, h2),
+                            None => {
+                                kept += 1;
+                                continue;
+                            }
+                        }
+                    }
+                }
+            } else {
+                (ray, h)
+            };
+            kept += 1;
+            let l = self.coarse.incident(self.scene, &ray, hit, &mut sampler, &mut counters);
+            if l.is_finite() {
+                sh.add_sample(ray.d, l, 1.0);
+            }
+        }
+        stats.sample_rays += counters.rays;
+        if kept > 0 {
+            sh = sh.scaled(2.0 * PI / kept as f32);
+        }
+        stats.samples = 1;
+        let sample = FarSample { p: c, n: n_mean, radius: r.max(x * MIN_RADIUS_FRACTION), sh };
+        (vec![sample], stats)
+    }
+}
+
+/// Coordinate `axis` of a point in the split metric: position, then normal × x.
+#[inline]
+fn coordinate(q: &FarPoint, axis: usize, x: f32) -> f32 {
+    if axis < 3 {
+        q.p[axis]
+    } else {
+        q.n[axis - 3] * x
+    }
+}
+
+fn widest_axis(points: &[FarPoint], x: f32) -> usize {
+    let mut lo = [f32::INFINITY; 6];
+    let mut hi = [f32::NEG_INFINITY; 6];
+    for q in points {
+        for a in 0..6 {
+            let v = coordinate(q, a, x);
+            lo[a] = lo[a].min(v);
+            hi[a] = hi[a].max(v);
+        }
+    }
+    (0..6).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0)
+}

@@ -1,0 +1,567 @@
+//! Integrator `decomp`: irradiance decomposition (Arikan, Forsyth & O'Brien 2005; the
+//! method of `method.md`, pieces in `crate::decomp`).
+//!
+//! **Preprocess**, each phase timed and shown in the progress display:
+//! 1. `photons`: the global photon map, the coarse solution (as for `photon`; its
+//!    parameters pass through).
+//! 2. `near_field`: the scene's triangles split to x/2 and each piece's radiosity
+//!    B = ρ E_photon at its centroid (`decomp::near_field`).
+//! 3. `shading_points`: `points_per_pixel` camera paths per pixel, each followed through
+//!    delta and glossy vertices (by BSDF sampling) to its first diffuse vertex: the
+//!    points the far field must serve.
+//! 4. `far_field`: the seed's recursive bounding-sphere splitting and one SH sample per
+//!    final set (`decomp::far_field`).
+//!
+//! **Render**: camera paths as in the path tracer (next-event estimation with MIS at
+//! every vertex, delta and glossy vertices continue by BSDF sampling, Russian roulette);
+//! at the first *diffuse* vertex (a `diffuse` BSDF, one- or two-sided) the path stops and
+//! adds (ρ/π)·E_indirect, E_indirect = `combine`(E_far, near sums) with E_far the
+//! Ramamoorthi–Hanrahan irradiance of the interpolated SH for the shading normal, plus the
+//! MIS-weighted emission its BSDF sample finds (the other half of direct light). Paths
+//! that meet no diffuse surface within `MAX_DEPTH` vertices end there.
+//!
+//! | parameter | default | meaning |
+//! |---|---|---|
+//! | `threshold` | 0 | near/far distance x, world units; 0 = `DEFAULT_THRESHOLD_FRACTION` of the scene's bounding-box diagonal (printed) |
+//! | `rays` | 128 | rays per far-field sample |
+//! | `far_rays` | `discard` | hits closer than x: `discard` (drop the ray) or `skip` (trace on from t = x) |
+//! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)); `scale`: ΣFB + max(0, 1 − ΣF)E_far |
+//! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
+//! | `falloff` | 3 | far-field influence radius / set radius (Pixie's 3) |
+//! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
+//! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
+//! | `photons`, `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the coarse solution |
+//!
+//! Output layers: `far` and `near` (E_far and the net near term E_indirect − E_far at
+//! the first diffuse vertex, W/m², signed), and `samples` (1 where a far-field sample
+//! centre is visible from the camera, splatted 3×3, like the paper's figure).
+//!
+//! Scene snippet: `<integrator type="decomp"><float name="threshold" value="0.3"/>
+//! <integer name="rays" value="128"/></integrator>` or `--integrator decomp --set rays=64`.
+//!
+//! Not yet: `--save-cache`/`--load-cache` of the far field.
+
+use std::f32::consts::PI;
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::photon::{PhotonEstimator, PhotonIntegrator};
+use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
+use crate::bsdf::Bsdf;
+use crate::decomp::{
+    combine, CoarseRadiance, FarField, FarPoint, FarRays, FarSettings, NearCombine, NearField, Sh9,
+};
+use crate::film::PixelSample;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::{Hit, Ray};
+use crate::image::Image;
+use crate::math::Frame;
+use crate::photon::PhotonMap;
+use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::Color;
+
+/// The default threshold as a fraction of the scene's bounding-box diagonal.
+pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.1;
+/// Most vertices of a camera path before its first diffuse vertex.
+const MAX_DEPTH: u32 = 16;
+/// Vertex from which Russian roulette may end glossy chains.
+const RR_DEPTH: u32 = 5;
+/// Most opacity pass-throughs along one path.
+const MAX_PASS_THROUGHS: u32 = 64;
+/// Domain tag of the shading-point pass's random streams.
+const POINTS_DOMAIN: u64 = 0x5350_5453; // "SPTS"
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DecompMode {
+    Full,
+    Near,
+    Far,
+}
+
+#[derive(Clone, Debug)]
+pub struct DecompIntegrator {
+    /// The coarse solution's parameters (only the global map's are used).
+    pub photon: PhotonIntegrator,
+    /// 0: automatic.
+    pub threshold: f32,
+    pub rays: u32,
+    pub far_rays: FarRays,
+    pub near_combine: NearCombine,
+    pub normal_split: bool,
+    pub falloff: f32,
+    pub points_per_pixel: u32,
+    pub mode: DecompMode,
+}
+
+impl Default for DecompIntegrator {
+    fn default() -> Self {
+        DecompIntegrator {
+            photon: PhotonIntegrator::default(),
+            threshold: 0.0,
+            rays: 128,
+            far_rays: FarRays::Discard,
+            near_combine: NearCombine::Subtract,
+            normal_split: true,
+            falloff: 3.0,
+            points_per_pixel: 1,
+            mode: DecompMode::Full,
+        }
+    }
+}
+
+impl DecompIntegrator {
+    pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
+        params.set_integrator("decomp");
+        let d = Self::default();
+        let photon = PhotonIntegrator::map_from_params(params)?;
+        let threshold = params.float("threshold", d.threshold as f64)?;
+        if !(threshold >= 0.0 && threshold < f32::MAX as f64) {
+            return Err(params.out_of_range("threshold", "must be positive (or 0 = automatic)"));
+        }
+        // An explicit 0 is the automatic value; a negative or NaN one was refused above.
+        let rays = params.integer("rays", d.rays as i64)?;
+        if !(1..=1_000_000).contains(&rays) {
+            return Err(params.out_of_range("rays", "must be between 1 and 10^6"));
+        }
+        let far_rays = match params.choice("far_rays", &["discard", "skip"], "discard")? {
+            "skip" => FarRays::Skip,
+            _ => FarRays::Discard,
+        };
+        let near_combine = match params.choice("near_combine", &["subtract", "scale"], "subtract")? {
+            "scale" => NearCombine::Scale,
+            _ => NearCombine::Subtract,
+        };
+        let normal_split = params.boolean("normal_split", d.normal_split)?;
+        let falloff = params.float("falloff", d.falloff as f64)?;
+        if !(0.5..=100.0).contains(&falloff) {
+            return Err(params.out_of_range("falloff", "must be between 0.5 and 100"));
+        }
+        let points_per_pixel = params.integer("points_per_pixel", d.points_per_pixel as i64)?;
+        if !(1..=64).contains(&points_per_pixel) {
+            return Err(params.out_of_range("points_per_pixel", "must be between 1 and 64"));
+        }
+        let mode = match params.choice("mode", &["full", "near", "far"], "full")? {
+            "near" => DecompMode::Near,
+            "far" => DecompMode::Far,
+            _ => DecompMode::Full,
+        };
+        Ok(DecompIntegrator {
+            photon,
+            threshold: threshold as f32,
+            rays: rays as u32,
+            far_rays,
+            near_combine,
+            normal_split,
+            falloff: falloff as f32,
+            points_per_pixel: points_per_pixel as u32,
+            mode,
+        })
+    }
+
+    /// The threshold for `scene` (resolving the automatic value).
+    pub fn threshold_for(&self, scene: &Scene) -> f32 {
+        if self.threshold > 0.0 {
+            return self.threshold;
+        }
+        let (lo, hi) = scene.bounds();
+        let diagonal = (hi - lo).length();
+        if diagonal.is_finite() && diagonal > 0.0 {
+            diagonal * DEFAULT_THRESHOLD_FRACTION
+        } else {
+            1.0
+        }
+    }
+
+    /// Renders with `map` (built or loaded beforehand) instead of shooting photons.
+    pub fn with_map(mut self, map: PhotonMap) -> Self {
+        self.photon.preloaded = Some(Arc::new(map));
+        self
+    }
+}
+
+/// The photon map as the far field's coarse solution.
+impl CoarseRadiance for PhotonEstimator<'_> {
+    fn incident(
+        &self,
+        scene: &Scene,
+        ray: &Ray,
+        hit: Hit,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> Color {
+        PhotonEstimator::incident(self, scene, ray, hit, sampler, counters)
+    }
+}
+
+/// Records a phase's time and shows it as a one-step progress phase.
+fn phase<R>(
+    progress: &dyn ProgressSink,
+    phases: &mut Vec<(String, f64)>,
+    name: &str,
+    f: impl FnOnce() -> R,
+) -> R {
+    let start = Instant::now();
+    progress.begin(name, 1);
+    let r = f();
+    progress.advance(1);
+    progress.end();
+    phases.push((name.to_string(), start.elapsed().as_secs_f64()));
+    r
+}
+
+impl Integrator for DecompIntegrator {
+    fn name(&self) -> &'static str {
+        "decomp"
+    }
+
+    fn render(
+        &self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        progress: &dyn ProgressSink,
+        cancel: &Cancel,
+    ) -> RenderOutcome {
+        let mut phases = Vec::new();
+        let mut counts: Vec<(String, f64)> = Vec::new();
+        let mut rays = 0u64;
+        let x = self.threshold_for(scene);
+        let (lo, hi) = scene.bounds();
+        tracing::info!(
+            "decomp: threshold x = {x:.4} ({:.1}% of the scene diagonal {:.4}), {} rays per far-field sample",
+            100.0 * x / (hi - lo).length().max(1e-30),
+            (hi - lo).length(),
+            self.rays
+        );
+
+        let owned_map;
+        let map: &PhotonMap = match &self.photon.preloaded {
+            Some(map) => map,
+            None => {
+                let (map, stats) = phase(progress, &mut phases, "photons", || {
+                    PhotonMap::build(scene, &self.photon.photon_settings(scene, settings.seed))
+                });
+                tracing::info!(
+                    "photon map: {} emitted, {} stored, {} radiance photons",
+                    stats.emitted,
+                    stats.stored,
+                    stats.radiance_photons
+                );
+                counts.push(("photons_emitted".into(), stats.emitted as f64));
+                rays += stats.rays;
+                owned_map = map;
+                &owned_map
+            }
+        };
+        counts.push(("photons_stored".into(), map.len() as f64));
+        let coarse = PhotonEstimator { params: &self.photon, map, caustic: None };
+
+        let near = if self.mode == DecompMode::Far {
+            NearField::default()
+        } else {
+            let (near, near_stats) = phase(progress, &mut phases, "near_field", || {
+                NearField::build(scene, x, &|p, n| map.irradiance(p, n))
+            });
+            tracing::info!(
+                "near field: {} triangles from {} scene triangles",
+                near_stats.triangles,
+                near_stats.source_triangles
+            );
+            counts.push(("near_triangles".into(), near_stats.triangles as f64));
+            near
+        };
+
+        let far = if self.mode != DecompMode::Near {
+            let mut points = phase(progress, &mut phases, "shading_points", || {
+                shading_points(scene, self.points_per_pixel, settings.seed)
+            });
+            rays += points.len() as u64;
+            let far_settings = FarSettings {
+                threshold: x,
+                rays: self.rays,
+                far_rays: self.far_rays,
+                normal_split: self.normal_split,
+                falloff: self.falloff,
+                seed: settings.seed,
+            };
+            let (far, stats) = phase(progress, &mut phases, "far_field", || {
+                FarField::build(scene, &mut points, &far_settings, &coarse)
+            });
+            tracing::info!(
+                "far field: {} shading points, {} sets, {} samples, {} probe + {} sample rays ({} near hits)",
+                stats.points,
+                stats.sets,
+                stats.samples,
+                stats.probe_rays,
+                stats.sample_rays,
+                stats.near_hits
+            );
+            counts.push(("shading_points".into(), stats.points as f64));
+            counts.push(("far_sets".into(), stats.sets as f64));
+            counts.push(("far_samples".into(), stats.samples as f64));
+            counts.push(("far_probe_rays".into(), stats.probe_rays as f64));
+            counts.push(("far_sample_rays".into(), stats.sample_rays as f64));
+            rays += stats.probe_rays + stats.sample_rays;
+            far
+        } else {
+            FarField::default()
+        };
+
+        let estimator = DecompEstimator { params: self, near: &near, far: &far };
+        let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+        outcome.counters.rays += rays;
+        let c = outcome.counters;
+        counts.push(("near_sums".into(), c.near_sums as f64));
+        counts.push(("mean_viable_triangles".into(), c.near_viable as f64 / c.near_sums.max(1) as f64));
+        counts.push(("mean_examined_points".into(), c.near_examined as f64 / c.near_sums.max(1) as f64));
+        phases.append(&mut outcome.phases);
+        outcome.phases = phases;
+        outcome.aux_names = vec!["far".into(), "near".into()];
+        outcome.extra_layers.push(("samples".into(), samples_layer(scene, &far)));
+        outcome.counts = counts;
+        outcome
+    }
+}
+
+/// 1 around every far-field sample centre visible from the camera (3×3 pixels).
+fn samples_layer(scene: &Scene, far: &FarField) -> Image {
+    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
+        x: 0,
+        y: 0,
+        width: scene.camera.width,
+        height: scene.camera.height,
+    });
+    let mut data = vec![Vec3::ZERO; crop.width as usize * crop.height as usize];
+    let eye = scene.camera.origin();
+    for s in far.samples() {
+        let Some(film) = scene.camera.project(s.p) else { continue };
+        let to = s.p - eye;
+        let dist = to.length();
+        // Visible: nothing between the eye and a point just in front of the sample.
+        let ray = Ray::segment(eye, to / dist, dist * 0.98);
+        if scene.occluded(&ray) {
+            continue;
+        }
+        let (cx, cy) = (film.x as i64 - crop.x as i64, film.y as i64 - crop.y as i64);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let (px, py) = (cx + dx, cy + dy);
+                if px >= 0 && py >= 0 && px < crop.width as i64 && py < crop.height as i64 {
+                    data[py as usize * crop.width as usize + px as usize] = Vec3::ONE;
+                }
+            }
+        }
+    }
+    Image::from_pixels(crop.width, crop.height, data)
+}
+
+/// The first diffuse vertex of `per_pixel` camera paths through every pixel of the film
+/// (or its crop), in pixel order: deterministic and independent of the thread count.
+pub fn shading_points(scene: &Scene, per_pixel: u32, seed: u64) -> Vec<FarPoint> {
+    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
+        x: 0,
+        y: 0,
+        width: scene.camera.width,
+        height: scene.camera.height,
+    });
+    let width = scene.camera.width as u64;
+    (crop.y..crop.y + crop.height)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            let mut row = Vec::new();
+            for x in crop.x..crop.x + crop.width {
+                for s in 0..per_pixel {
+                    let pixel = y as u64 * width + x as u64;
+                    let mut sampler =
+                        Sampler::for_domain(POINTS_DOMAIN, pixel * per_pixel as u64 + s as u64, seed);
+                    let offset = scene.film.filter.sample_offset(sampler.next_2d());
+                    let ray = scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset);
+                    if let Some(point) = first_diffuse_vertex(scene, ray, &mut sampler) {
+                        row.push(point);
+                    }
+                }
+            }
+            row
+        })
+        .collect()
+}
+
+/// Follows a camera ray through non-diffuse vertices (sampling their BSDFs) to its first
+/// diffuse vertex, seen from a side it scatters on.
+fn first_diffuse_vertex(scene: &Scene, mut ray: Ray, sampler: &mut Sampler) -> Option<FarPoint> {
+    let mut pass_throughs = 0;
+    for _ in 0..MAX_DEPTH {
+        let hit = scene.intersect(&ray)?;
+        let si = scene.geometry.surface(&hit);
+        let material = scene.material(si.prim);
+        if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
+            pass_throughs += 1;
+            if sampler.next_1d() >= material.opacity_at(si.uv) {
+                ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
+                continue;
+            }
+        }
+        let wo = -ray.d;
+        let bsdf = material.at(si.uv);
+        let frame = Frame::from_normal(si.ns);
+        let wo_local = frame.to_local(wo);
+        if wo.dot(si.ng) * wo_local.z <= 0.0 {
+            return None;
+        }
+        if let Bsdf::Diffuse(_) = bsdf.bsdf {
+            if wo_local.z < 0.0 && !bsdf.two_sided {
+                return None;
+            }
+            let side = wo_local.z.signum();
+            return Some(FarPoint { p: si.p, n: si.ns * side, ng: si.ng * side });
+        }
+        let bs = bsdf.sample(wo_local, sampler.next_1d(), sampler.next_2d())?;
+        let wi = frame.to_world(bs.wi);
+        if wi.dot(si.ng) * bs.wi.z <= 0.0 {
+            return None;
+        }
+        ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
+    }
+    None
+}
+
+/// The per-ray estimator over a built decomposition.
+struct DecompEstimator<'a> {
+    params: &'a DecompIntegrator,
+    near: &'a NearField,
+    far: &'a FarField,
+}
+
+impl DecompEstimator<'_> {
+    /// (E_far, E_indirect) at `p` with unit shading normal `n` on triangle `prim`.
+    fn indirect(&self, p: Vec3, n: Vec3, prim: u32, counters: &mut TraceCounters) -> (Color, Color) {
+        let sh = if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(p, n) };
+        let e_far = sh.irradiance(n);
+        let near = self.near.gather(p, n, prim, &|w| sh.radiance(w));
+        counters.near_sums += 1;
+        counters.near_viable += near.viable as u64;
+        counters.near_examined += near.examined as u64;
+        (e_far, combine(self.params.near_combine, e_far, &near))
+    }
+}
+
+impl PixelEstimator for DecompEstimator<'_> {
+    fn estimate(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> PixelSample {
+        let mut out = PixelSample::default();
+        let mut radiance = Color::ZERO;
+        let mut throughput = Color::ONE;
+        let mut depth = 0u32;
+        let mut prev_p = ray.o;
+        let mut prev_pdf = 0.0f32;
+        let mut prev_delta = true;
+        let mut pass_throughs = 0u32;
+        let mut layers_done = false;
+        while depth < MAX_DEPTH {
+            counters.rays += 1;
+            let Some(hit) = scene.intersect(&ray) else {
+                radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
+                break;
+            };
+            let si = scene.geometry.surface(&hit);
+            let wo = -ray.d;
+            if let Some((light, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
+                let w = if prev_delta {
+                    1.0
+                } else {
+                    emission_mis_weight(scene, light, prev_p, prev_pdf, si.p, si.ng)
+                };
+                radiance += throughput * le * w;
+            }
+            let material = scene.material(si.prim);
+            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
+                pass_throughs += 1;
+                if sampler.next_1d() >= material.opacity_at(si.uv) {
+                    prev_delta = true;
+                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
+                    continue;
+                }
+            }
+            let bsdf = material.at(si.uv);
+            if depth == 0 {
+                out.albedo = bsdf.bsdf.albedo();
+                out.normal = si.ns;
+            }
+            depth += 1;
+            let frame = Frame::from_normal(si.ns);
+            let wo_local = frame.to_local(wo);
+            let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
+            if !sp.sides_agree(wo, wo_local) {
+                break;
+            }
+            radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+            let diffuse = match &bsdf.bsdf {
+                Bsdf::Diffuse(d) => Some(d.reflectance),
+                _ => None,
+            };
+            if let Some(rho) = diffuse {
+                if wo_local.z > 0.0 || bsdf.two_sided {
+                    let n = si.ns * wo_local.z.signum();
+                    let (e_far, e) = self.indirect(si.p, n, si.prim, counters);
+                    radiance += throughput * rho * (1.0 / PI) * e;
+                    if !layers_done {
+                        out.aux = [e_far, e - e_far];
+                        layers_done = true;
+                    }
+                }
+            }
+            let u_lobe = sampler.next_1d();
+            let u = sampler.next_2d();
+            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
+                break;
+            };
+            let wi = frame.to_world(bs.wi);
+            if !sp.sides_agree(wi, bs.wi) {
+                break;
+            }
+            let weight = bs.f * (bs.wi.z.abs() / bs.pdf);
+            let next = Ray::new(offset_origin(si.p, si.ng, wi), wi);
+            if diffuse.is_some() {
+                // Indirect light came from the decomposition; this sample only supplies the
+                // BSDF-sampled half of the MIS direct light.
+                counters.rays += 1;
+                match scene.intersect(&next) {
+                    None => radiance += throughput * weight * escaped_radiance(scene, wi, bs.pdf, false),
+                    Some(h) => {
+                        let s = scene.geometry.surface(&h);
+                        if let Some((light, le)) = scene.emitted(s.prim, s.ng, -wi, s.uv) {
+                            let w = emission_mis_weight(scene, light, si.p, bs.pdf, s.p, s.ng);
+                            radiance += throughput * weight * le * w;
+                        }
+                    }
+                }
+                break;
+            }
+            throughput *= weight;
+            prev_p = si.p;
+            prev_pdf = bs.pdf;
+            prev_delta = bs.is_delta;
+            ray = next;
+            let u_rr = sampler.next_1d();
+            if depth >= RR_DEPTH {
+                let q = throughput.max_element().min(0.95);
+                if !(u_rr < q) {
+                    break;
+                }
+                throughput /= q;
+            }
+        }
+        out.radiance = radiance;
+        out
+    }
+}

@@ -1,0 +1,300 @@
+//! Irradiance decomposition (`method.md` §6): the near field against a brute-force
+//! gather, the near sum served by its spatial index, the far field approaching the photon
+//! final gather as the threshold shrinks, and the whole method on a furnace and a small
+//! Cornell-like room against the path tracer, independent of the thread count.
+
+use parallax_core::accel::AccelKind;
+use parallax_core::camera::{Camera, FovAxis};
+use parallax_core::decomp::NearField;
+use parallax_core::geometry::ray::offset_origin;
+use parallax_core::geometry::Ray;
+use parallax_core::image::metrics::rel_mse;
+use parallax_core::image::Image;
+use parallax_core::integrator::decomp::{DecompIntegrator, DecompMode};
+use parallax_core::integrator::path::PathIntegrator;
+use parallax_core::integrator::photon::PhotonIntegrator;
+use parallax_core::integrator::{create, Integrator, ParamValue, Params};
+use parallax_core::material::Material;
+use parallax_core::math::Frame;
+use parallax_core::render::{Cancel, NoProgress, RenderSettings};
+use parallax_core::sampling::warp::square_to_cosine_hemisphere;
+use parallax_core::sampling::Sampler;
+use parallax_core::scene::{MeshInput, Scene, SceneBuilder};
+use parallax_core::{Color, Vec3};
+
+use crate::common::{furnace_box, little_room, look_at};
+
+fn render(integrator: &dyn Integrator, scene: &Scene, spp: u32, seed: u64) -> Image {
+    integrator
+        .render(scene, &RenderSettings { spp, seed, ..Default::default() }, &NoProgress, &Cancel::new())
+        .film
+        .develop()
+        .beauty
+}
+
+fn mean(image: &Image) -> Vec3 {
+    image.pixels.iter().copied().sum::<Vec3>() / image.pixels.len() as f32
+}
+
+/// Winds `t` so that its front faces `p`.
+fn facing(p: Vec3, t: [Vec3; 3]) -> [Vec3; 3] {
+    let n = (t[1] - t[0]).cross(t[2] - t[0]);
+    if (p - t[0]).dot(n) > 0.0 {
+        t
+    } else {
+        [t[0], t[2], t[1]]
+    }
+}
+
+/// A floor with a receiver point P on it, and a few triangles around P that do not hide
+/// one another from P: a wall, a slab above, one straddling P's horizon, one turned away.
+fn near_scene(p: Vec3) -> (Scene, Vec<f32>) {
+    let mut b = SceneBuilder::new();
+    let floor = [
+        [Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(1.0, 0.0, -1.0)],
+        [Vec3::new(-1.0, 0.0, -1.0), Vec3::new(-1.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0)],
+    ];
+    let wall = [
+        [Vec3::new(0.6, 0.0, -0.5), Vec3::new(0.6, 0.0, 0.5), Vec3::new(0.6, 0.8, 0.5)],
+        [Vec3::new(0.6, 0.0, -0.5), Vec3::new(0.6, 0.8, 0.5), Vec3::new(0.6, 0.8, -0.5)],
+    ];
+    let slab =
+        [facing(p, [Vec3::new(-0.5, 0.6, -0.3), Vec3::new(-0.2, 0.7, 0.4), Vec3::new(-0.7, 0.5, 0.3)])];
+    let straddling =
+        [facing(p, [Vec3::new(-0.3, -0.2, -0.6), Vec3::new(0.3, 0.4, -0.6), Vec3::new(-0.1, 0.3, -0.75)])];
+    let turned = facing(p, [Vec3::new(0.0, 0.3, 0.7), Vec3::new(0.3, 0.6, 0.7), Vec3::new(-0.3, 0.6, 0.75)]);
+    let away = [[turned[0], turned[2], turned[1]]];
+    let mut albedos = Vec::new();
+    for (tris, rho) in
+        [(&floor[..], 0.5), (&wall[..], 0.8), (&slab[..], 0.6), (&straddling[..], 0.3), (&away[..], 0.9)]
+    {
+        let m = b.add_material(Material::diffuse(Color::splat(rho)));
+        let positions: Vec<Vec3> = tris.iter().flatten().copied().collect();
+        let triangles: Vec<[u32; 3]> =
+            (0..tris.len() as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+        b.add_mesh(&MeshInput {
+            name: "near",
+            positions: &positions,
+            normals: &[],
+            uvs: &[],
+            triangles: &triangles,
+            material: m,
+            emission: None,
+            sphere: None,
+            emission_texture: None,
+        })
+        .unwrap();
+        albedos.extend(std::iter::repeat_n(rho, tris.len()));
+    }
+    let camera = Camera::new(
+        look_at(Vec3::new(0.0, 2.0, -3.0), Vec3::ZERO, Vec3::Y),
+        40.0,
+        FovAxis::X,
+        4,
+        4,
+        1e-3,
+        100.0,
+    )
+    .unwrap();
+    (b.build(camera, AccelKind::Brute).unwrap(), albedos)
+}
+
+#[test]
+fn near_field_matches_a_brute_force_gather_of_the_near_triangles() {
+    let p = Vec3::new(0.1, 0.0, 0.05);
+    let n = Vec3::Y;
+    let (scene, albedos) = near_scene(p);
+    // Unit irradiance everywhere: B = ρ on the front of each triangle. x = 1.5 covers every
+    // triangle and splits the larger ones (pieces below 0.75 from centroid to corner).
+    let (near, stats) = NearField::build(&scene, 1.5, &|_, _| Color::ONE);
+    assert!(stats.triangles > stats.source_triangles, "the wall and floor must be split");
+    let sum = near.gather(p, n, 0, &|_| Color::ZERO);
+    assert!(sum.viable >= 4, "{sum:?}");
+    // Brute force: cosine-weighted rays from P; a ray that hits the front of a triangle
+    // sees L = B/π, so E = π · mean(L) = mean(B).
+    let frame = Frame::from_normal(n);
+    let rays = 400_000u64;
+    let mut total = 0.0f64;
+    for i in 0..rays {
+        let mut s = Sampler::for_domain(77, i, 1);
+        let d = frame.to_world(square_to_cosine_hemisphere(s.next_2d()));
+        if let Some(hit) = scene.intersect(&Ray::new(offset_origin(p, n, d), d)) {
+            let si = scene.geometry.surface(&hit);
+            if si.ng.dot(-d) > 0.0 {
+                total += albedos[si.prim as usize] as f64;
+            }
+        }
+    }
+    let brute = total / rays as f64;
+    let ours = sum.fb.x as f64;
+    eprintln!(
+        "near field at P: Σ F B = {ours:.5}, brute-force gather {brute:.5} ({} viable pieces)",
+        sum.viable
+    );
+    // The gather's standard error is below 0.001 here.
+    assert!((ours - brute).abs() < 0.004, "near {ours} vs brute force {brute}");
+    // And the far field enters only through the subtraction: Σ F π L_far with L_far = 1.
+    let with_far = near.gather(p, n, 0, &|_| Color::ONE);
+    assert!((with_far.f_far.x - std::f32::consts::PI * with_far.f).abs() < 1e-4);
+}
+
+#[test]
+fn the_near_sum_is_served_by_the_spatial_index() {
+    // A floor of 2·300² triangles; x small: a query must look at a tiny part of them.
+    let (nx, size) = (300usize, 3.0f32);
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for j in 0..=nx {
+        for i in 0..=nx {
+            positions.push(Vec3::new(i as f32 / nx as f32 * size, 0.0, j as f32 / nx as f32 * size));
+        }
+    }
+    let idx = |i: usize, j: usize| (j * (nx + 1) + i) as u32;
+    for j in 0..nx {
+        for i in 0..nx {
+            triangles.push([idx(i, j), idx(i + 1, j + 1), idx(i + 1, j)]);
+            triangles.push([idx(i, j), idx(i, j + 1), idx(i + 1, j + 1)]);
+        }
+    }
+    // A second, tilted copy above so that queries find viable pieces.
+    let lift: Vec<Vec3> = positions.iter().map(|p| Vec3::new(p.x, 0.1 + 0.05 * p.x, p.z)).collect();
+    let mut b = SceneBuilder::new();
+    let m = b.add_material(Material::diffuse(Color::splat(0.5)));
+    let flipped: Vec<[u32; 3]> = triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    for (pos, tris) in [(&positions, &triangles), (&lift, &flipped)] {
+        b.add_mesh(&MeshInput {
+            name: "floor",
+            positions: pos,
+            normals: &[],
+            uvs: &[],
+            triangles: tris,
+            material: m,
+            emission: None,
+            sphere: None,
+            emission_texture: None,
+        })
+        .unwrap();
+    }
+    let camera = Camera::new(
+        look_at(Vec3::new(1.5, 3.0, -3.0), Vec3::new(1.5, 0.0, 1.5), Vec3::Y),
+        40.0,
+        FovAxis::X,
+        4,
+        4,
+        1e-3,
+        100.0,
+    )
+    .unwrap();
+    let scene = b.build(camera, AccelKind::Bvh).unwrap();
+    let x = 0.25;
+    let (near, stats) = NearField::build(&scene, x, &|_, _| Color::ONE);
+    assert_eq!(stats.triangles, 4 * nx as u64 * nx as u64, "pieces are already small: none split");
+    let q = Vec3::new(1.51, 0.0, 1.49);
+    let sum = near.gather(q, Vec3::Y, u32::MAX, &|_| Color::ZERO);
+    let in_range = near.triangles().iter().filter(|t| (t.centre - q).length() < x).count();
+    eprintln!(
+        "near sum over {} pieces: {} within x, {} examined, {} used",
+        stats.triangles, in_range, sum.examined, sum.viable
+    );
+    assert!(sum.viable > 100);
+    // Cost proportional to what lies within x, not to the mesh.
+    assert!((sum.examined as usize) < 3 * in_range, "examined {} for {in_range} in range", sum.examined);
+    assert!((sum.examined as u64) < stats.triangles / 20, "examined {} of {}", sum.examined, stats.triangles);
+}
+
+#[test]
+fn far_field_approaches_the_photon_final_gather_as_the_threshold_shrinks() {
+    let scene = little_room(24, 24, AccelKind::Bvh);
+    let photon = PhotonIntegrator {
+        photons: 60_000,
+        caustic_photons: 0,
+        fg_samples: 256,
+        radiance_lookup: false,
+        ..Default::default()
+    };
+    let reference = render(&photon, &scene, 16, 3);
+    let mut errors = Vec::new();
+    for x in [0.3f32, 0.1, 0.03] {
+        let far_only = DecompIntegrator {
+            photon: photon.clone(),
+            threshold: x,
+            rays: 256,
+            points_per_pixel: 4,
+            mode: DecompMode::Far,
+            ..Default::default()
+        };
+        let image = render(&far_only, &scene, 16, 3);
+        let err = rel_mse(&image, &reference).unwrap();
+        eprintln!("far field only, x = {x}: relMSE vs photon final gather {err:.5}");
+        errors.push(err);
+    }
+    assert!(errors[2] < errors[0], "{errors:?}");
+    assert!(errors[2] < 0.01, "{errors:?}");
+}
+
+#[test]
+fn furnace_image_is_exact_within_the_photon_map_error() {
+    // ρ = 0.5, Le = 0.5: L = 1 everywhere inside; the near and far fields share it.
+    let scene = furnace_box(0.5, 0.5, 16, 16, AccelKind::Bvh);
+    let decomp = DecompIntegrator {
+        photon: PhotonIntegrator { photons: 100_000, lookup: 100, ..Default::default() },
+        threshold: 0.5,
+        rays: 128,
+        ..Default::default()
+    };
+    let image = render(&decomp, &scene, 4, 1);
+    let m = mean(&image);
+    let worst = image.pixels.iter().map(|p| (p.x - 1.0).abs()).fold(0.0f32, f32::max);
+    eprintln!("furnace: decomp mean {m}, worst pixel error {worst:.4}");
+    assert!((m.x - 1.0).abs() < 0.03, "mean {m}");
+    assert!(worst < 0.15, "worst pixel error {worst}");
+}
+
+#[test]
+fn little_room_is_close_to_the_path_tracer_and_independent_of_threads() {
+    let scene = little_room(32, 32, AccelKind::Bvh);
+    let reference = render(&PathIntegrator::default(), &scene, 512, 1);
+    let decomp = DecompIntegrator {
+        photon: PhotonIntegrator { photons: 60_000, ..Default::default() },
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| render(&decomp, &scene, 16, 2))
+    };
+    let (one, two) = (run(1), run(2));
+    let bits =
+        |img: &Image| img.pixels.iter().flat_map(|p| p.to_array().map(f32::to_bits)).collect::<Vec<u32>>();
+    assert!(bits(&one) == bits(&two), "the image depends on the thread count");
+    let err = rel_mse(&one, &reference).unwrap();
+    let ratio = mean(&one).dot(Vec3::ONE) / mean(&reference).dot(Vec3::ONE);
+    eprintln!("little room: decomp 16 spp vs path 512 spp: relMSE {err:.5}, mean ratio {ratio:.4}");
+    assert!(one.pixels.iter().all(|p| p.is_finite()));
+    assert!(err < 0.03, "relMSE {err}");
+    assert!((ratio - 1.0).abs() < 0.05, "mean ratio {ratio}");
+}
+
+#[test]
+fn bad_parameters_are_typed_errors() {
+    for (name, value) in [
+        ("threshold", ParamValue::Float(-1.0)),
+        ("threshold", ParamValue::Float(f64::NAN)),
+        ("rays", ParamValue::Integer(0)),
+        ("far_rays", ParamValue::String("sometimes".into())),
+        ("near_combine", ParamValue::String("add".into())),
+        ("mode", ParamValue::String("both".into())),
+        ("falloff", ParamValue::Float(0.0)),
+        ("points_per_pixel", ParamValue::Integer(0)),
+        ("fg_samples", ParamValue::Integer(8)),
+    ] {
+        let mut params = Params::new();
+        params.push(name, value.clone(), "--set");
+        let err = create("decomp", &mut params).err().map(|e| e.to_string());
+        assert!(err.as_deref().is_some_and(|e| e.contains(name)), "{name} = {value}: {err:?}");
+    }
+    let mut params = Params::new();
+    params.push("threshold", ParamValue::Float(0.25), "--set");
+    params.push("far_rays", ParamValue::String("discard".into()), "--set");
+    params.push("photons", ParamValue::Integer(1000), "--set");
+    assert_eq!(create("decomp", &mut params).unwrap().name(), "decomp");
+}
