@@ -9,15 +9,18 @@
 //! edge midpoints. Pure-delta triangles (mirror, smooth glass) are left out: their light is
 //! a caustic, not diffuse radiosity. Each piece stores its corners, centroid, front normal
 //! (the winding's, which is the side a one-sided material scatters on), its source triangle,
-//! the opacity at its centroid, and its radiosity on each side
+//! the opacity and the BSDF's albedo ρ at its centroid. Its radiosity on each side,
 //!
 //! ```text
 //! B = ρ(uv_c) · E_photon(c, ±n)    (W/m², reflected exitance; emission excluded),
 //! ```
 //!
-//! from the coarse solution at the centroid (`ρ` = the BSDF's albedo; the back side is
-//! black unless the material is two-sided). Pieces are made and their radiosities read in
-//! parallel, collected in source order: deterministic.
+//! from the coarse solution at the centroid (the back side is black unless the material
+//! is two-sided), is read the first time a sum needs the piece and kept (Pixie does the
+//! same): most pieces of a large scene are never near a shading point, and a photon
+//! lookup costs far more than a form factor. The value is a pure function of the piece,
+//! so the order in which threads fill the cache does not matter. Pieces are made in
+//! parallel and collected in source order: deterministic.
 //!
 //! **Sum** ([`NearField::gather`]) at P with unit normal n (on the side being shaded):
 //! the pieces whose centroid lies within x of P (a kd-tree range query, never a scan) that
@@ -32,6 +35,7 @@
 //! with ω_t toward the clipped piece's centre; the integrator combines them
 //! (`near_combine`).
 
+use std::sync::OnceLock;
 use std::time::Instant;
 
 use glam::Vec3;
@@ -58,9 +62,8 @@ pub struct NearTriangle {
     pub centre: Vec3,
     /// Unit front normal (the winding's).
     pub n: Vec3,
-    /// Radiosity leaving the front and the back side.
-    pub b_front: Color,
-    pub b_back: Color,
+    /// The BSDF's albedo at the centroid.
+    pub albedo: Color,
     pub two_sided: bool,
     /// Mitsuba `mask` opacity at the centroid (1 without a mask).
     pub opacity: f32,
@@ -91,21 +94,21 @@ pub struct NearStats {
 }
 
 /// The near-field mesh with its spatial index.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub struct NearField {
     triangles: Vec<NearTriangle>,
+    /// Radiosity leaving the front and the back of each piece, once read.
+    radiosity: Vec<OnceLock<[Color; 2]>>,
     tree: KdTree,
     threshold: f32,
 }
 
+/// The coarse solution's irradiance E(p, n) on the side `n` faces.
+pub type Irradiance<'a> = &'a (dyn Fn(Vec3, Vec3) -> Color + Sync);
+
 impl NearField {
-    /// Splits the scene's triangles to `threshold` and reads each piece's radiosity from
-    /// `irradiance(centre, normal)` (the coarse solution's E on that side).
-    pub fn build(
-        scene: &Scene,
-        threshold: f32,
-        irradiance: &(dyn Fn(Vec3, Vec3) -> Color + Sync),
-    ) -> (NearField, NearStats) {
+    /// Splits the scene's triangles to `threshold`.
+    pub fn build(scene: &Scene, threshold: f32) -> (NearField, NearStats) {
         let start = Instant::now();
         let geometry = &scene.geometry;
         let max_corner = threshold * SPLIT_FRACTION;
@@ -131,16 +134,11 @@ impl NearField {
                     .map(|v| {
                         let centre = (v[0] + v[1] + v[2]) / 3.0;
                         let uv_c = uv(centre);
-                        let albedo = material.at(uv_c).bsdf.albedo();
-                        let b_front = albedo * irradiance(centre, n);
-                        let b_back =
-                            if material.two_sided { albedo * irradiance(centre, -n) } else { Color::ZERO };
                         NearTriangle {
                             v,
                             centre,
                             n,
-                            b_front,
-                            b_back,
+                            albedo: material.at(uv_c).bsdf.albedo(),
                             two_sided: material.two_sided,
                             opacity: material.opacity_at(uv_c),
                             source: prim,
@@ -164,7 +162,8 @@ impl NearField {
             triangles: triangles.len() as u64,
             seconds: start.elapsed().as_secs_f64(),
         };
-        (NearField { triangles, tree, threshold }, stats)
+        let radiosity = (0..triangles.len()).map(|_| OnceLock::new()).collect();
+        (NearField { triangles, radiosity, tree, threshold }, stats)
     }
 
     /// A near field over given pieces (for tests and tools).
@@ -180,10 +179,32 @@ impl NearField {
         self.threshold
     }
 
+    /// Radiosity [front, back] of piece `i`, read from `irradiance` on first use.
+    pub fn radiosity(&self, i: usize, irradiance: Irradiance<'_>) -> [Color; 2] {
+        *self.radiosity[i].get_or_init(|| {
+            let t = &self.triangles[i];
+            let front = t.albedo * irradiance(t.centre, t.n);
+            let back = if t.two_sided { t.albedo * irradiance(t.centre, -t.n) } else { Color::ZERO };
+            [front, back]
+        })
+    }
+
+    /// Pieces whose radiosity has been read so far.
+    pub fn radiosities_read(&self) -> usize {
+        self.radiosity.iter().filter(|r| r.get().is_some()).count()
+    }
+
     /// The near sums at `p` with unit normal `n` on scene triangle `prim` (whose pieces
     /// are skipped); `far_radiance(ω)` is the far field's radiance toward ω (zero for the
-    /// near-only mode).
-    pub fn gather(&self, p: Vec3, n: Vec3, prim: u32, far_radiance: &dyn Fn(Vec3) -> Color) -> NearSum {
+    /// near-only mode); radiosities come from `irradiance` (see the module docs).
+    pub fn gather(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        prim: u32,
+        far_radiance: &dyn Fn(Vec3) -> Color,
+        irradiance: Irradiance<'_>,
+    ) -> NearSum {
         let mut sum = NearSum::default();
         let x = self.threshold;
         let plane_eps = PLANE_EPSILON * x;
@@ -193,13 +214,10 @@ impl NearField {
                 return;
             }
             let side = (p - t.centre).dot(t.n);
-            let b = if side > plane_eps {
-                t.b_front
-            } else if side < -plane_eps && t.two_sided {
-                t.b_back
-            } else {
+            let front = side > plane_eps;
+            if !(front || (side < -plane_eps && t.two_sided)) {
                 return;
-            };
+            }
             let clipped = clip_above(&t.v, p, n);
             if clipped.len == 0 {
                 return;
@@ -208,6 +226,7 @@ impl NearField {
             if !(f > 0.0) {
                 return;
             }
+            let b = self.radiosity(i, irradiance)[if front { 0 } else { 1 }];
             let w = (clipped.centre() - p).normalize_or_zero();
             sum.fb += b * f;
             sum.f += f;

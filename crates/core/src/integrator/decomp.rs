@@ -52,6 +52,7 @@ use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, Shad
 use super::photon::{PhotonEstimator, PhotonIntegrator};
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
 use crate::bsdf::Bsdf;
+use crate::decomp::near_field::Irradiance;
 use crate::decomp::{
     combine, CoarseRadiance, FarField, FarPoint, FarRays, FarSettings, NearCombine, NearField, Sh9,
 };
@@ -264,9 +265,8 @@ impl Integrator for DecompIntegrator {
         let near = if self.mode == DecompMode::Far {
             NearField::default()
         } else {
-            let (near, near_stats) = phase(progress, &mut phases, "near_field", || {
-                NearField::build(scene, x, &|p, n| map.irradiance(p, n))
-            });
+            let (near, near_stats) =
+                phase(progress, &mut phases, "near_field", || NearField::build(scene, x));
             tracing::info!(
                 "near field: {} triangles from {} scene triangles",
                 near_stats.triangles,
@@ -312,8 +312,10 @@ impl Integrator for DecompIntegrator {
             FarField::default()
         };
 
-        let estimator = DecompEstimator { params: self, near: &near, far: &far };
+        let irradiance = |p: Vec3, n: Vec3| map.irradiance(p, n);
+        let estimator = DecompEstimator { params: self, near: &near, far: &far, irradiance: &irradiance };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+        counts.push(("near_radiosities_read".into(), near.radiosities_read() as f64));
         outcome.counters.rays += rays;
         let c = outcome.counters;
         counts.push(("near_sums".into(), c.near_sums as f64));
@@ -435,6 +437,8 @@ struct DecompEstimator<'a> {
     params: &'a DecompIntegrator,
     near: &'a NearField,
     far: &'a FarField,
+    /// The coarse solution's irradiance, for the near pieces' radiosities.
+    irradiance: Irradiance<'a>,
 }
 
 impl DecompEstimator<'_> {
@@ -442,7 +446,7 @@ impl DecompEstimator<'_> {
     fn indirect(&self, p: Vec3, n: Vec3, prim: u32, counters: &mut TraceCounters) -> (Color, Color) {
         let sh = if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(p, n) };
         let e_far = sh.irradiance(n);
-        let near = self.near.gather(p, n, prim, &|w| sh.radiance(w));
+        let near = self.near.gather(p, n, prim, &|w| sh.radiance(w), self.irradiance);
         counters.near_sums += 1;
         counters.near_viable += near.viable as u64;
         counters.near_examined += near.examined as u64;

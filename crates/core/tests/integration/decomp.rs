@@ -106,9 +106,9 @@ fn near_field_matches_a_brute_force_gather_of_the_near_triangles() {
     let (scene, albedos) = near_scene(p);
     // Unit irradiance everywhere: B = ρ on the front of each triangle. x = 1.5 covers every
     // triangle and splits the larger ones (pieces below 0.75 from centroid to corner).
-    let (near, stats) = NearField::build(&scene, 1.5, &|_, _| Color::ONE);
+    let (near, stats) = NearField::build(&scene, 1.5);
     assert!(stats.triangles > stats.source_triangles, "the wall and floor must be split");
-    let sum = near.gather(p, n, 0, &|_| Color::ZERO);
+    let sum = near.gather(p, n, 0, &|_| Color::ZERO, &|_, _| Color::ONE);
     assert!(sum.viable >= 4, "{sum:?}");
     // Brute force: cosine-weighted rays from P; a ray that hits the front of a triangle
     // sees L = B/π, so E = π · mean(L) = mean(B).
@@ -134,7 +134,7 @@ fn near_field_matches_a_brute_force_gather_of_the_near_triangles() {
     // The gather's standard error is below 0.001 here.
     assert!((ours - brute).abs() < 0.004, "near {ours} vs brute force {brute}");
     // And the far field enters only through the subtraction: Σ F π L_far with L_far = 1.
-    let with_far = near.gather(p, n, 0, &|_| Color::ONE);
+    let with_far = near.gather(p, n, 0, &|_| Color::ONE, &|_, _| Color::ONE);
     assert!((with_far.f_far.x - std::f32::consts::PI * with_far.f).abs() < 1e-4);
 }
 
@@ -187,10 +187,10 @@ fn the_near_sum_is_served_by_the_spatial_index() {
     .unwrap();
     let scene = b.build(camera, AccelKind::Bvh).unwrap();
     let x = 0.25;
-    let (near, stats) = NearField::build(&scene, x, &|_, _| Color::ONE);
+    let (near, stats) = NearField::build(&scene, x);
     assert_eq!(stats.triangles, 4 * nx as u64 * nx as u64, "pieces are already small: none split");
     let q = Vec3::new(1.51, 0.0, 1.49);
-    let sum = near.gather(q, Vec3::Y, u32::MAX, &|_| Color::ZERO);
+    let sum = near.gather(q, Vec3::Y, u32::MAX, &|_| Color::ZERO, &|_, _| Color::ONE);
     let in_range = near.triangles().iter().filter(|t| (t.centre - q).length() < x).count();
     eprintln!(
         "near sum over {} pieces: {} within x, {} examined, {} used",
