@@ -15,6 +15,7 @@
 
 pub mod accel;
 pub mod bsdf;
+pub mod cache_file;
 pub mod camera;
 pub mod decomp;
 pub mod film;
