@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use clap::Args;
+use parallax_core::decomp::io as far_io;
 use parallax_core::image::{self, Layers, ToneMap};
 use parallax_core::integrator::{self, ParamValue, Params};
 use parallax_core::photon::{io as photon_io, PhotonMap};
@@ -43,13 +44,20 @@ pub struct RenderArgs {
     /// Write timings and counters as JSON.
     #[arg(long, value_name = "FILE.json")]
     pub stats: Option<PathBuf>,
-    /// Save the photon map to FILE (`--integrator photon` only).
+    /// Save the photon map to FILE (`--integrator photon` or `decomp`).
     #[arg(long, value_name = "FILE")]
     pub save_photons: Option<PathBuf>,
-    /// Render with the photon map in FILE instead of shooting photons (`--integrator photon`
-    /// only; the file must have been saved for the same scene).
+    /// Render with the photon map in FILE instead of shooting photons (`photon` or `decomp`;
+    /// the file must have been saved for the same scene).
     #[arg(long, value_name = "FILE")]
     pub load_photons: Option<PathBuf>,
+    /// Save the far-field cache to FILE (`--integrator decomp`); it is view-independent.
+    #[arg(long, value_name = "FILE")]
+    pub save_cache: Option<PathBuf>,
+    /// Render with the far-field cache in FILE instead of building one (`--integrator
+    /// decomp`; saved for the same scene; its threshold is used).
+    #[arg(long, value_name = "FILE")]
+    pub load_cache: Option<PathBuf>,
 }
 
 fn peak_memory_bytes() -> Option<u64> {
@@ -128,10 +136,19 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         let (k, v) = s.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {s}: expected NAME=VALUE"))?;
         params.push(k.trim(), ParamValue::parse_cli(v.trim()), "--set");
     }
-    let photon_file = args.save_photons.is_some() || args.load_photons.is_some();
+    let cache_file = args.save_cache.is_some() || args.load_cache.is_some();
+    if cache_file && name != "decomp" {
+        bail!("--save-cache and --load-cache need --integrator decomp (this render uses `{name}`)");
+    }
+    if args.save_cache.is_some() && args.load_cache.is_some() {
+        bail!("--save-cache and --load-cache cannot be used together");
+    }
+    let photon_file = args.save_photons.is_some() || args.load_photons.is_some() || cache_file;
     if photon_file && name != "photon" && name != "decomp" {
         bail!("--save-photons and --load-photons need --integrator photon or decomp (this render uses `{name}`)");
     }
+    let progress = Progress::for_stderr();
+    let mut cache_json = serde_json::Value::Null;
     let spp = args.spp.or(built.file_spp).unwrap_or(DEFAULT_SPP).max(1);
     // With a photon map file the CLI builds or loads the map and hands it to the integrator.
     let mut photon_phases = Vec::new();
@@ -191,7 +208,35 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         photon_map_json["photons"] = serde_json::json!(map.len());
         photon_map_json["radiance_photons"] = serde_json::json!(map.radiance_photons().len());
         match decomp {
-            Some(d) => Box::new(d.with_map(map)),
+            Some(mut d) => {
+                if let Some(path) = &args.load_cache {
+                    let t = Instant::now();
+                    let far = far_io::load(path, scene)?;
+                    photon_phases.push(("cache_load".to_string(), t.elapsed().as_secs_f64()));
+                    tracing::info!(
+                        "loaded far-field cache {} ({} samples), shading-point and far-field phases skipped",
+                        path.display(),
+                        far.len()
+                    );
+                    cache_json =
+                        serde_json::json!({ "source": "loaded", "file": path, "samples": far.len() });
+                    d = d.with_far_field(far);
+                } else if let Some(path) = &args.save_cache {
+                    let mut report = integrator::decomp::PhaseReport::default();
+                    let far = d.build_far_field(scene, &map, args.seed, &progress, &mut report);
+                    photon_phases.extend(report.phases);
+                    photon_rays += report.rays;
+                    let t = Instant::now();
+                    far_io::save(path, scene, &far)?;
+                    photon_phases.push(("cache_save".to_string(), t.elapsed().as_secs_f64()));
+                    tracing::info!("saved far-field cache {} ({} samples)", path.display(), far.len());
+                    let counts: serde_json::Map<String, serde_json::Value> =
+                        report.counts.into_iter().map(|(k, v)| (k, serde_json::json!(v))).collect();
+                    cache_json = serde_json::json!({ "source": "built", "saved": path, "counts": counts });
+                    d = d.with_far_field(far);
+                }
+                Box::new(d.with_map(map))
+            }
             None => Box::new(p.with_map(map)),
         }
     } else {
@@ -228,7 +273,6 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             c.cancel();
         });
     }
-    let progress = Progress::for_stderr();
     let mut outcome = integrator.render(scene, &settings, &progress, &cancel);
     outcome.phases.splice(0..0, photon_phases);
     outcome.counters.rays += photon_rays;
@@ -290,6 +334,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             "rays_per_second": rays as f64 / render_seconds.max(1e-9),
             "peak_memory_bytes": peak_memory_bytes(),
             "photon_map": photon_map_json,
+            "far_field_cache": cache_json,
             "counts": outcome.counts.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<String, serde_json::Value>>(),
         });
         let text = serde_json::to_string_pretty(&v)?;

@@ -163,3 +163,67 @@ fn bad_input_gives_clear_errors() {
     fails_with(&["render", bad.to_str().unwrap()], "bad.xml:3:");
     fails_with(&["compare", "/nonexistent/a.exr", "/nonexistent/b.exr"], "/nonexistent/a.exr");
 }
+
+#[test]
+fn decomp_writes_its_layers_and_counts_and_reuses_its_cache() {
+    let scene = workspace_root().join("scenes/cornell-box.xml");
+    let s = scene.to_str().unwrap();
+    let cache = scratch("cornell.pxfar");
+    let (built, loaded) = (scratch("dc-built.exr"), scratch("dc-loaded.exr"));
+    let (stats_built, stats_loaded) = (scratch("dc-built.json"), scratch("dc-loaded.json"));
+    let common =
+        ["render", s, "-D", "res=24", "--spp", "2", "--integrator", "decomp", "--set", "photons=5000"];
+    let run = |extra: &[&str]| {
+        let args: Vec<&str> = common.iter().chain(extra).copied().collect();
+        let o = parallax(&args);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (c, b, sb) = (cache.to_str().unwrap(), built.to_str().unwrap(), stats_built.to_str().unwrap());
+    run(&["--save-cache", c, "-o", b, "--stats", sb]);
+    let (l, sl) = (loaded.to_str().unwrap(), stats_loaded.to_str().unwrap());
+    run(&["--load-cache", c, "-o", l, "--stats", sl]);
+    let beauty = |p: &std::path::Path| Image::read(p).unwrap().pixels;
+    assert_eq!(beauty(&built), beauty(&loaded), "the loaded cache renders the same image");
+    for layer in ["far", "near", "samples", "albedo"] {
+        let img = parallax_core::image::exr_io::read_layer(&built, layer).unwrap();
+        assert_eq!((img.width, img.height), (24, 24), "layer {layer}");
+        assert!(img.pixels.iter().all(|p| p.is_finite()), "layer {layer}");
+    }
+    let far = parallax_core::image::exr_io::read_layer(&built, "far").unwrap();
+    assert!(far.mean().min_element() > 0.0, "the far field lights the box: {}", far.mean());
+    let samples = parallax_core::image::exr_io::read_layer(&built, "samples").unwrap();
+    assert!(samples.pixels.iter().any(|p| p.x == 1.0), "some far-field sample is visible");
+
+    let read_json = |p: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let jb = read_json(&stats_built);
+    for phase in ["photons", "shading_points", "far_field", "near_field", "cache_save", "render"] {
+        assert!(jb["seconds"][phase].as_f64().is_some(), "phase {phase} in {jb}");
+    }
+    assert!(jb["far_field_cache"]["counts"]["far_samples"].as_f64().unwrap() > 0.0, "{jb}");
+    for count in ["near_triangles", "mean_viable_triangles", "near_sums", "photons_stored"] {
+        assert!(jb["counts"][count].as_f64().is_some(), "count {count} in {jb}");
+    }
+    let jl = read_json(&stats_loaded);
+    assert_eq!(jl["far_field_cache"]["source"], "loaded", "{jl}");
+    assert!(jl["seconds"].get("far_field").is_none(), "the far-field phase is skipped: {jl}");
+
+    let o = scratch("dc-x.pfm");
+    let o = o.to_str().unwrap();
+    fails_with(&["render", s, "-D", "res=8", "--load-cache", c, "-o", o], "--integrator decomp");
+    let mut bytes = std::fs::read(&cache).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 4;
+    let damaged = scratch("damaged.pxfar");
+    std::fs::write(&damaged, bytes).unwrap();
+    let d = damaged.to_str().unwrap();
+    fails_with(
+        &["render", s, "-D", "res=8", "--integrator", "decomp", "--load-cache", d, "-o", o],
+        "checksum",
+    );
+    fails_with(
+        &["render", s, "-D", "res=8", "--integrator", "decomp", "--set", "threshold=-1", "-o", o],
+        "threshold",
+    );
+}

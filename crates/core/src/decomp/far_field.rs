@@ -85,7 +85,7 @@ pub enum FarRays {
     Skip,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FarSettings {
     pub threshold: f32,
     pub rays: u32,
@@ -147,9 +147,12 @@ struct RadiusClass {
 #[derive(Clone, Debug, Default)]
 pub struct FarField {
     samples: Vec<FarSample>,
+    /// The samples in `all`'s tree order.
+    all_samples: Vec<FarSample>,
     all: KdTree,
     classes: Vec<RadiusClass>,
-    falloff: f32,
+    /// What built it (the threshold and falloff also govern its use).
+    settings: Option<FarSettings>,
 }
 
 struct Builder<'a> {
@@ -171,13 +174,15 @@ impl FarField {
         let (samples, mut stats) =
             if points.is_empty() { (Vec::new(), FarStats::default()) } else { builder.set(points, 0) };
         stats.points = points.len() as u64;
-        let field = FarField::from_samples(samples, settings.falloff);
+        let field = FarField::from_samples(samples, settings.clone());
         stats.seconds = start.elapsed().as_secs_f64();
         (field, stats)
     }
 
-    /// A cache over given samples, indexed.
-    pub fn from_samples(mut samples: Vec<FarSample>, falloff: f32) -> FarField {
+    /// A cache over given samples (in the order `build` made them), indexed; the same
+    /// samples give the same cache.
+    pub fn from_samples(mut samples: Vec<FarSample>, settings: FarSettings) -> FarField {
+        let falloff = settings.falloff;
         let mut by_class: Vec<(i32, Vec<FarSample>)> = Vec::new();
         for s in &samples {
             let class = (s.radius * falloff).max(1e-30).log2().floor() as i32;
@@ -195,12 +200,19 @@ impl FarField {
                 RadiusClass { samples, tree, reach }
             })
             .collect();
+        let ordered = samples.clone();
         let all = KdTree::build(&mut samples, |s| s.p);
-        FarField { samples, all, classes, falloff }
+        FarField { samples: ordered, all_samples: samples, all, classes, settings: Some(settings) }
     }
 
+    /// The samples in the order they were made.
     pub fn samples(&self) -> &[FarSample] {
         &self.samples
+    }
+
+    /// The settings that built the cache (`None` for the empty default).
+    pub fn settings(&self) -> Option<&FarSettings> {
+        self.settings.as_ref()
     }
 
     pub fn len(&self) -> usize {
@@ -214,12 +226,15 @@ impl FarField {
     /// The interpolated far-field radiance at `p` with unit normal `n`; zero without
     /// samples.
     pub fn lookup(&self, p: Vec3, n: Vec3) -> Sh9 {
+        let Some(falloff) = self.settings.as_ref().map(|s| s.falloff) else {
+            return Sh9::ZERO;
+        };
         let mut acc = Sh9::ZERO;
         let mut total = 0.0f32;
         for class in &self.classes {
             class.tree.for_each_within(p, class.reach * class.reach, |i, d2| {
                 let s = &class.samples[i];
-                let r = s.radius * self.falloff;
+                let r = s.radius * falloff;
                 if d2 > r * r {
                     return;
                 }
@@ -236,9 +251,9 @@ impl FarField {
         }
         let nearest = self
             .all
-            .nearest_one(p, f32::INFINITY, |i| self.samples[i].n.dot(n) > 0.0)
+            .nearest_one(p, f32::INFINITY, |i| self.all_samples[i].n.dot(n) > 0.0)
             .or_else(|| self.all.nearest_one(p, f32::INFINITY, |_| true));
-        nearest.map_or(Sh9::ZERO, |nb| self.samples[nb.index as usize].sh)
+        nearest.map_or(Sh9::ZERO, |nb| self.all_samples[nb.index as usize].sh)
     }
 }
 

@@ -40,13 +40,20 @@ pub fn write(path: &Path, beauty: &Image, layers: &Layers<'_>) -> Result<(), Ima
 }
 
 pub fn read(path: &Path) -> Result<Image, ImageError> {
+    read_layer(path, "")
+}
+
+/// The layer `name` (channels `name.R`, `name.G`, `name.B`; "" for the beauty `R`, `G`, `B`).
+pub fn read_layer(path: &Path, name: &str) -> Result<Image, ImageError> {
     let image = exr::prelude::read_first_flat_layer_from_file(path).map_err(|e| ImageError::io(path, e))?;
     let layer = &image.layer_data;
     let (w, h) = (layer.size.0, layer.size.1);
     let find = |name: &str| layer.channel_data.list.iter().find(|c| c.name.to_string() == name);
     let mut pixels = vec![Vec3::ZERO; w * h];
-    for (k, name) in ["R", "G", "B"].iter().enumerate() {
-        let ch = find(name).ok_or_else(|| ImageError::io(path, format!("no channel {name}")))?;
+    let prefix = if name.is_empty() { String::new() } else { format!("{name}.") };
+    for (k, c) in ["R", "G", "B"].iter().enumerate() {
+        let channel = format!("{prefix}{c}");
+        let ch = find(&channel).ok_or_else(|| ImageError::io(path, format!("no channel {channel}")))?;
         for (i, v) in ch.sample_data.values_as_f32().enumerate().take(w * h) {
             pixels[i][k] = v;
         }

@@ -39,7 +39,8 @@
 //! Scene snippet: `<integrator type="decomp"><float name="threshold" value="0.3"/>
 //! <integer name="rays" value="128"/></integrator>` or `--integrator decomp --set rays=64`.
 //!
-//! Not yet: `--save-cache`/`--load-cache` of the far field.
+//! The far-field cache can be saved and loaded (`decomp::io`, `--save-cache` /
+//! `--load-cache`); a loaded cache's threshold overrides `threshold`.
 
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -98,6 +99,8 @@ pub struct DecompIntegrator {
     pub falloff: f32,
     pub points_per_pixel: u32,
     pub mode: DecompMode,
+    /// A far-field cache to render with instead of building one (`with_far_field`).
+    pub preloaded_far: Option<Arc<FarField>>,
 }
 
 impl Default for DecompIntegrator {
@@ -112,6 +115,7 @@ impl Default for DecompIntegrator {
             falloff: 3.0,
             points_per_pixel: 1,
             mode: DecompMode::Full,
+            preloaded_far: None,
         }
     }
 }
@@ -162,6 +166,7 @@ impl DecompIntegrator {
             falloff: falloff as f32,
             points_per_pixel: points_per_pixel as u32,
             mode,
+            preloaded_far: None,
         })
     }
 
@@ -200,20 +205,80 @@ impl CoarseRadiance for PhotonEstimator<'_> {
     }
 }
 
-/// Records a phase's time and shows it as a one-step progress phase.
-fn phase<R>(
-    progress: &dyn ProgressSink,
-    phases: &mut Vec<(String, f64)>,
-    name: &str,
-    f: impl FnOnce() -> R,
-) -> R {
-    let start = Instant::now();
-    progress.begin(name, 1);
-    let r = f();
-    progress.advance(1);
-    progress.end();
-    phases.push((name.to_string(), start.elapsed().as_secs_f64()));
-    r
+/// What preprocessing phases did: their times, counts for statistics, rays traced.
+#[derive(Clone, Debug, Default)]
+pub struct PhaseReport {
+    pub phases: Vec<(String, f64)>,
+    pub counts: Vec<(String, f64)>,
+    pub rays: u64,
+}
+
+impl PhaseReport {
+    /// Runs `f` as the phase `name`: timed and shown as a one-step progress phase.
+    fn phase<R>(&mut self, progress: &dyn ProgressSink, name: &str, f: impl FnOnce() -> R) -> R {
+        let start = Instant::now();
+        progress.begin(name, 1);
+        let r = f();
+        progress.advance(1);
+        progress.end();
+        self.phases.push((name.to_string(), start.elapsed().as_secs_f64()));
+        r
+    }
+
+    fn count(&mut self, name: &str, value: f64) {
+        self.counts.push((name.to_string(), value));
+    }
+}
+
+impl DecompIntegrator {
+    /// The far-field cache for `scene` over `map`: the shading-point pass and the set
+    /// splitting, each a timed phase in `report`.
+    pub fn build_far_field(
+        &self,
+        scene: &Scene,
+        map: &PhotonMap,
+        seed: u64,
+        progress: &dyn ProgressSink,
+        report: &mut PhaseReport,
+    ) -> FarField {
+        let x = self.threshold_for(scene);
+        let coarse = PhotonEstimator { params: &self.photon, map, caustic: None };
+        let mut points =
+            report.phase(progress, "shading_points", || shading_points(scene, self.points_per_pixel, seed));
+        report.rays += points.len() as u64;
+        let far_settings = FarSettings {
+            threshold: x,
+            rays: self.rays,
+            far_rays: self.far_rays,
+            normal_split: self.normal_split,
+            falloff: self.falloff,
+            seed,
+        };
+        let (far, stats) = report
+            .phase(progress, "far_field", || FarField::build(scene, &mut points, &far_settings, &coarse));
+        tracing::info!(
+            "far field: {} shading points, {} sets, {} samples, {} probe + {} sample rays ({} near hits)",
+            stats.points,
+            stats.sets,
+            stats.samples,
+            stats.probe_rays,
+            stats.sample_rays,
+            stats.near_hits
+        );
+        report.count("shading_points", stats.points as f64);
+        report.count("far_sets", stats.sets as f64);
+        report.count("far_samples", stats.samples as f64);
+        report.count("far_probe_rays", stats.probe_rays as f64);
+        report.count("far_sample_rays", stats.sample_rays as f64);
+        report.rays += stats.probe_rays + stats.sample_rays;
+        far
+    }
+
+    /// Renders with a far-field cache built or loaded beforehand (its threshold wins).
+    pub fn with_far_field(mut self, far: FarField) -> Self {
+        self.preloaded_far = Some(Arc::new(far));
+        self
+    }
 }
 
 impl Integrator for DecompIntegrator {
@@ -228,23 +293,12 @@ impl Integrator for DecompIntegrator {
         progress: &dyn ProgressSink,
         cancel: &Cancel,
     ) -> RenderOutcome {
-        let mut phases = Vec::new();
-        let mut counts: Vec<(String, f64)> = Vec::new();
-        let mut rays = 0u64;
-        let x = self.threshold_for(scene);
-        let (lo, hi) = scene.bounds();
-        tracing::info!(
-            "decomp: threshold x = {x:.4} ({:.1}% of the scene diagonal {:.4}), {} rays per far-field sample",
-            100.0 * x / (hi - lo).length().max(1e-30),
-            (hi - lo).length(),
-            self.rays
-        );
-
+        let mut report = PhaseReport::default();
         let owned_map;
         let map: &PhotonMap = match &self.photon.preloaded {
             Some(map) => map,
             None => {
-                let (map, stats) = phase(progress, &mut phases, "photons", || {
+                let (map, stats) = report.phase(progress, "photons", || {
                     PhotonMap::build(scene, &self.photon.photon_settings(scene, settings.seed))
                 });
                 tracing::info!(
@@ -253,79 +307,72 @@ impl Integrator for DecompIntegrator {
                     stats.stored,
                     stats.radiance_photons
                 );
-                counts.push(("photons_emitted".into(), stats.emitted as f64));
-                rays += stats.rays;
+                report.count("photons_emitted", stats.emitted as f64);
+                report.rays += stats.rays;
                 owned_map = map;
                 &owned_map
             }
         };
-        counts.push(("photons_stored".into(), map.len() as f64));
-        let coarse = PhotonEstimator { params: &self.photon, map, caustic: None };
+        report.count("photons_stored", map.len() as f64);
+
+        let owned_far;
+        let far: &FarField = match (&self.preloaded_far, self.mode) {
+            (Some(far), _) => {
+                report.count("far_samples", far.len() as f64);
+                far
+            }
+            (None, DecompMode::Near) => {
+                owned_far = FarField::default();
+                &owned_far
+            }
+            (None, _) => {
+                owned_far = self.build_far_field(scene, map, settings.seed, progress, &mut report);
+                &owned_far
+            }
+        };
+        // A loaded cache was built for its own threshold; the near field must use the same.
+        let x = far.settings().map_or_else(|| self.threshold_for(scene), |s| s.threshold);
+        if self.threshold > 0.0 && self.threshold != x {
+            tracing::warn!(
+                "decomp: the far-field cache was built with threshold {x}, not {}; using {x}",
+                self.threshold
+            );
+        }
+        let (lo, hi) = scene.bounds();
+        tracing::info!(
+            "decomp: threshold x = {x:.4} ({:.2}% of the scene diagonal {:.4}), {} rays per far-field sample",
+            100.0 * x / (hi - lo).length().max(1e-30),
+            (hi - lo).length(),
+            self.rays
+        );
 
         let near = if self.mode == DecompMode::Far {
             NearField::default()
         } else {
-            let (near, near_stats) =
-                phase(progress, &mut phases, "near_field", || NearField::build(scene, x));
+            let (near, near_stats) = report.phase(progress, "near_field", || NearField::build(scene, x));
             tracing::info!(
                 "near field: {} triangles from {} scene triangles",
                 near_stats.triangles,
                 near_stats.source_triangles
             );
-            counts.push(("near_triangles".into(), near_stats.triangles as f64));
+            report.count("near_triangles", near_stats.triangles as f64);
             near
         };
 
-        let far = if self.mode != DecompMode::Near {
-            let mut points = phase(progress, &mut phases, "shading_points", || {
-                shading_points(scene, self.points_per_pixel, settings.seed)
-            });
-            rays += points.len() as u64;
-            let far_settings = FarSettings {
-                threshold: x,
-                rays: self.rays,
-                far_rays: self.far_rays,
-                normal_split: self.normal_split,
-                falloff: self.falloff,
-                seed: settings.seed,
-            };
-            let (far, stats) = phase(progress, &mut phases, "far_field", || {
-                FarField::build(scene, &mut points, &far_settings, &coarse)
-            });
-            tracing::info!(
-                "far field: {} shading points, {} sets, {} samples, {} probe + {} sample rays ({} near hits)",
-                stats.points,
-                stats.sets,
-                stats.samples,
-                stats.probe_rays,
-                stats.sample_rays,
-                stats.near_hits
-            );
-            counts.push(("shading_points".into(), stats.points as f64));
-            counts.push(("far_sets".into(), stats.sets as f64));
-            counts.push(("far_samples".into(), stats.samples as f64));
-            counts.push(("far_probe_rays".into(), stats.probe_rays as f64));
-            counts.push(("far_sample_rays".into(), stats.sample_rays as f64));
-            rays += stats.probe_rays + stats.sample_rays;
-            far
-        } else {
-            FarField::default()
-        };
-
         let irradiance = |p: Vec3, n: Vec3| map.irradiance(p, n);
-        let estimator = DecompEstimator { params: self, near: &near, far: &far, irradiance: &irradiance };
+        let estimator = DecompEstimator { params: self, near: &near, far, irradiance: &irradiance };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
-        counts.push(("near_radiosities_read".into(), near.radiosities_read() as f64));
-        outcome.counters.rays += rays;
+        report.count("near_radiosities_read", near.radiosities_read() as f64);
+        outcome.counters.rays += report.rays;
         let c = outcome.counters;
-        counts.push(("near_sums".into(), c.near_sums as f64));
-        counts.push(("mean_viable_triangles".into(), c.near_viable as f64 / c.near_sums.max(1) as f64));
-        counts.push(("mean_examined_points".into(), c.near_examined as f64 / c.near_sums.max(1) as f64));
-        phases.append(&mut outcome.phases);
-        outcome.phases = phases;
+        report.count("near_sums", c.near_sums as f64);
+        report.count("mean_viable_triangles", c.near_viable as f64 / c.near_sums.max(1) as f64);
+        report.count("mean_examined_points", c.near_examined as f64 / c.near_sums.max(1) as f64);
+        report.phases.append(&mut outcome.phases);
+        outcome.phases = report.phases;
         outcome.aux_names = vec!["far".into(), "near".into()];
-        outcome.extra_layers.push(("samples".into(), samples_layer(scene, &far)));
-        outcome.counts = counts;
+        outcome.extra_layers.push(("samples".into(), samples_layer(scene, far)));
+        outcome.counts = report.counts;
         outcome
     }
 }

@@ -298,3 +298,52 @@ fn bad_parameters_are_typed_errors() {
     params.push("photons", ParamValue::Integer(1000), "--set");
     assert_eq!(create("decomp", &mut params).unwrap().name(), "decomp");
 }
+
+#[test]
+fn far_field_cache_round_trips_and_rejects_stale_or_damaged_files() {
+    use parallax_core::cache_file::{scene_hash, CacheFileError};
+    use parallax_core::decomp::io;
+    use parallax_core::integrator::decomp::PhaseReport;
+    use parallax_core::photon::PhotonMap;
+    let scene = little_room(16, 16, AccelKind::Bvh);
+    let decomp = DecompIntegrator {
+        photon: PhotonIntegrator { photons: 20_000, ..Default::default() },
+        rays: 32,
+        ..Default::default()
+    };
+    let (map, _) = PhotonMap::build(&scene, &decomp.photon.photon_settings(&scene, 1));
+    let mut report = PhaseReport::default();
+    let far = decomp.build_far_field(&scene, &map, 1, &NoProgress, &mut report);
+    assert!(far.len() > 4, "{} samples", far.len());
+    let hash = scene_hash(&scene);
+    let bytes = io::encode(hash, &far).unwrap();
+    let path = std::path::Path::new("far.pxfar");
+    let loaded = io::decode(path, &bytes, hash).unwrap();
+    assert_eq!(loaded.samples(), far.samples());
+    assert_eq!(loaded.settings(), far.settings());
+    for i in 0..50u64 {
+        let mut s = Sampler::for_domain(5, i, 2);
+        let p = Vec3::new(s.next_1d(), s.next_1d() * 0.01, s.next_1d());
+        assert_eq!(loaded.lookup(p, Vec3::Y), far.lookup(p, Vec3::Y), "lookup {i}");
+    }
+    // The same render from the loaded cache.
+    let a = render(&decomp.clone().with_far_field(far), &scene, 2, 4);
+    let b = render(&decomp.clone().with_far_field(loaded), &scene, 2, 4);
+    assert_eq!(a.pixels, b.pixels);
+
+    let other = furnace_box(0.5, 0.5, 4, 4, AccelKind::Bvh);
+    let err = io::decode(path, &bytes, scene_hash(&other)).unwrap_err();
+    assert!(matches!(err, CacheFileError::SceneMismatch { .. }), "{err}");
+    assert!(err.to_string().contains("far-field cache was built for another scene"), "{err}");
+    let mut damaged = bytes.clone();
+    let mid = damaged.len() / 2;
+    damaged[mid] ^= 0x10;
+    assert!(matches!(io::decode(path, &damaged, hash).unwrap_err(), CacheFileError::Checksum { .. }));
+    for len in [0, 7, 20, bytes.len() - 1] {
+        let err = io::decode(path, &bytes[..len], hash).unwrap_err();
+        assert!(matches!(err, CacheFileError::Truncated { .. }), "length {len}: {err}");
+    }
+    let photon_file =
+        parallax_core::photon::io::encode(hash, &map, &decomp.photon.photon_settings(&scene, 1));
+    assert!(matches!(io::decode(path, &photon_file, hash).unwrap_err(), CacheFileError::BadMagic { .. }));
+}
