@@ -22,15 +22,26 @@
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
-//! | `threshold` | 0 | near/far distance x, world units; 0 = `DEFAULT_THRESHOLD_FRACTION` of the scene's bounding-box diagonal (printed) |
+//! | `threshold` | 0 | near/far distance x, world units; 0 = 1.5% (`DEFAULT_THRESHOLD_FRACTION`) of the scene's bounding-box diagonal (printed) |
 //! | `rays` | 128 | rays per far-field sample |
 //! | `far_rays` | `discard` | hits closer than x: `discard` (drop the ray) or `skip` (trace on from t = x) |
 //! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)); `scale`: ΣFB + max(0, 1 − ΣF)E_far |
 //! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
-//! | `falloff` | 3 | far-field influence radius / set radius (Pixie's 3) |
+//! | `falloff` | 1.5 | far-field influence radius / set radius (Pixie uses 3) |
 //! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
-//! | `photons`, `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the coarse solution |
+//! | `photons` | 1000000 | photons of the coarse solution |
+//! | `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the coarse solution's lookups |
+//!
+//! Defaults were chosen by measurement (relMSE against the Mitsuba references, 64 spp
+//! on the Cornell box, 32–64 spp on veach-ajar; `docs/results/decomp-defaults.md`): the
+//! threshold's best lay at 1–2% of the diagonal on both; `falloff` 1.5 halves the robust
+//! relMSE of Pixie's 3 (the blend over neighbouring samples is the largest error on the
+//! Cornell box); 128 rays are where the far field's noise stops mattering (64: +60%);
+//! one million photons, because on veach-ajar the photon map's bias dominates
+//! (relMSE 0.20 with 200k, 0.048 with 1M); `discard` and `subtract` are the seed's rules
+//! and measured within a few percent of `skip` and `scale` on the Cornell box (`skip` is
+//! better on veach-ajar, worse in the furnace).
 //!
 //! Output layers: `far` and `near` (E_far and the net near term E_indirect − E_far at
 //! the first diffuse vertex, W/m², signed), and `samples` (1 where a far-field sample
@@ -69,7 +80,10 @@ use crate::scene::Scene;
 use crate::Color;
 
 /// The default threshold as a fraction of the scene's bounding-box diagonal.
-pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.1;
+pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.015;
+/// Photons of the coarse solution by default (more than `photon`'s: the near field reads
+/// the map directly, without a final gather to average its noise).
+pub const DEFAULT_PHOTONS: u64 = 1_000_000;
 /// Most vertices of a camera path before its first diffuse vertex.
 const MAX_DEPTH: u32 = 16;
 /// Vertex from which Russian roulette may end glossy chains.
@@ -106,13 +120,13 @@ pub struct DecompIntegrator {
 impl Default for DecompIntegrator {
     fn default() -> Self {
         DecompIntegrator {
-            photon: PhotonIntegrator::default(),
+            photon: PhotonIntegrator { photons: DEFAULT_PHOTONS, ..PhotonIntegrator::default() },
             threshold: 0.0,
             rays: 128,
             far_rays: FarRays::Discard,
             near_combine: NearCombine::Subtract,
             normal_split: true,
-            falloff: 3.0,
+            falloff: 1.5,
             points_per_pixel: 1,
             mode: DecompMode::Full,
             preloaded_far: None,
@@ -124,7 +138,7 @@ impl DecompIntegrator {
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("decomp");
         let d = Self::default();
-        let photon = PhotonIntegrator::map_from_params(params)?;
+        let photon = PhotonIntegrator::map_from_params_with(params, d.photon.photons)?;
         let threshold = params.float("threshold", d.threshold as f64)?;
         if !(threshold >= 0.0 && threshold < f32::MAX as f64) {
             return Err(params.out_of_range("threshold", "must be positive (or 0 = automatic)"));
@@ -442,7 +456,7 @@ pub fn shading_points(scene: &Scene, per_pixel: u32, seed: u64) -> Vec<FarPoint>
 
 /// Follows a camera ray through non-diffuse vertices (sampling their BSDFs) to its first
 /// diffuse vertex, seen from a side it scatters on.
-fn first_diffuse_vertex(scene: &Scene, mut ray: Ray, sampler: &mut Sampler) -> Option<FarPoint> {
+pub(crate) fn first_diffuse_vertex(scene: &Scene, mut ray: Ray, sampler: &mut Sampler) -> Option<FarPoint> {
     let mut pass_throughs = 0;
     for _ in 0..MAX_DEPTH {
         let hit = scene.intersect(&ray)?;
