@@ -23,6 +23,7 @@ pub mod filter;
 pub mod geometry;
 pub mod image;
 pub mod integrator;
+pub mod irrcache;
 pub mod light;
 pub mod material;
 pub mod math;

@@ -7,9 +7,11 @@
 //! | `direct` | direct illumination only: `path` with `max_depth` = 2 | `path.rs` |
 //! | `photon` | photon mapping with final gathering (YafaRay's method) | `photon.rs` |
 //! | `decomp` | irradiance decomposition (Arikan et al. 2005), the method | `decomp.rs` |
+//! | `irrcache` | Ward irradiance caching with gradients (the cache: `crate::irrcache`) | `irrcache.rs` |
 
 pub mod decomp;
 pub mod direct;
+pub mod irrcache;
 pub mod params;
 pub mod path;
 pub mod photon;
@@ -33,6 +35,8 @@ pub struct TraceCounters {
     pub near_sums: u64,
     pub near_viable: u64,
     pub near_examined: u64,
+    /// Final-gather rays (`photon`), counted apart from the rays they are part of.
+    pub gather_rays: u64,
 }
 
 impl TraceCounters {
@@ -42,6 +46,7 @@ impl TraceCounters {
         self.near_sums += other.near_sums;
         self.near_viable += other.near_viable;
         self.near_examined += other.near_examined;
+        self.gather_rays += other.gather_rays;
     }
 }
 
@@ -69,7 +74,7 @@ pub trait Integrator: Sync {
 }
 
 /// The integrators this build knows, by name.
-pub const INTEGRATORS: &[&str] = &["path", "direct", "photon", "decomp"];
+pub const INTEGRATORS: &[&str] = &["path", "direct", "photon", "decomp", "irrcache"];
 
 /// Builds an integrator by name; `params` must all be consumed (an unknown name is an
 /// error, as is a value of the wrong type).
@@ -79,6 +84,7 @@ pub fn create(name: &str, params: &mut Params) -> Result<Box<dyn Integrator>, Pa
         "direct" => Box::new(path::PathIntegrator::direct_from_params(params)?),
         "photon" => Box::new(photon::PhotonIntegrator::from_params(params)?),
         "decomp" => Box::new(decomp::DecompIntegrator::from_params(params)?),
+        "irrcache" => Box::new(irrcache::IrrCacheIntegrator::from_params(params)?),
         other => return Err(ParamError::UnknownIntegrator(other.to_string(), INTEGRATORS.join(", "))),
     };
     params.finish()?;

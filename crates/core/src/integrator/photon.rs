@@ -34,7 +34,7 @@
 //! | `photons` | 200000 | photons emitted for the global map |
 //! | `lookup` | 50 | k, photons per density estimate |
 //! | `radius` | 0 | maximum search radius, world units; 0 = 1/20 of the scene's bounding radius |
-//! | `fg_samples` | 32 | final-gather rays per shading point |
+//! | `fg_samples` | 4 | final-gather rays per shading point (measured: at equal time 4 beats 2, 8 and 32 on the Cornell box and veach-ajar, and beats the path tracer on both) |
 //! | `show_map` | false | show the map's radiance estimate instead of gathering (the same lookup the gather uses) |
 //! | `radiance_lookup` | true | gather hits on diffuse surfaces read the nearest radiance photon |
 //! | `radiance_photons` | 0.125 | fraction of stored photons made radiance photons (every round(1/f)-th); only used with `radiance_lookup` |
@@ -99,7 +99,7 @@ impl Default for PhotonIntegrator {
             photons: 200_000,
             lookup: 50,
             radius: 0.0,
-            fg_samples: 32,
+            fg_samples: 4,
             show_map: false,
             radiance_lookup: true,
             radiance_photons: 0.125,
@@ -213,7 +213,13 @@ impl Integrator for PhotonIntegrator {
                 map.radiance_photons().len()
             );
             let estimator = PhotonEstimator { params: self, map, caustic: None };
-            return render::render_tiles(scene, &estimator, settings, progress, cancel);
+            let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+            outcome.counts = vec![
+                ("photons_stored".to_string(), map.len() as f64),
+                ("radiance_photons".to_string(), map.radiance_photons().len() as f64),
+                ("gather_rays".to_string(), outcome.counters.gather_rays as f64),
+            ];
+            return outcome;
         }
         let start = Instant::now();
         progress.begin("photons", self.photons);
@@ -244,10 +250,21 @@ impl Integrator for PhotonIntegrator {
             (caustic, cstats.rays)
         });
         let photon_seconds = start.elapsed().as_secs_f64();
+        let mut counts = vec![
+            ("photons_emitted".to_string(), stats.emitted as f64),
+            ("photons_stored".to_string(), stats.stored as f64),
+            ("radiance_photons".to_string(), stats.radiance_photons as f64),
+            ("photon_map_build_seconds".to_string(), stats.build_seconds),
+        ];
+        if let Some((c, _)) = &caustic {
+            counts.push(("caustic_photons_stored".to_string(), c.len() as f64));
+        }
         let estimator = PhotonEstimator { params: self, map: &map, caustic: caustic.as_ref().map(|c| &c.0) };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
         outcome.counters.rays += stats.rays + caustic.as_ref().map_or(0, |c| c.1);
         outcome.phases.insert(0, ("photons".to_string(), photon_seconds));
+        counts.push(("gather_rays".to_string(), outcome.counters.gather_rays as f64));
+        outcome.counts = counts;
         outcome
     }
 }
@@ -397,6 +414,7 @@ impl PhotonEstimator<'_> {
                 continue;
             }
             let ray = Ray::new(offset_origin(sp.p, sp.ng, wi), wi);
+            counters.gather_rays += 1;
             sum += f * std::f32::consts::PI * self.gather_ray(scene, ray, sampler, counters);
         }
         sum / n as f32

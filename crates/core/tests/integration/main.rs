@@ -8,6 +8,7 @@ mod common;
 mod decomp;
 mod determinism;
 mod furnace;
+mod irrcache;
 mod lights;
 mod photon;
 mod photon_io;

@@ -1,0 +1,616 @@
+//! Integrator `irrcache`: Ward irradiance caching with gradients (the cache and its
+//! sources are `crate::irrcache`), the second baseline beside `photon`.
+//!
+//! **Preprocess**, each phase timed:
+//! 1. `photons` (only for `gather = photon`): the global photon map, exactly as for
+//!    `decomp` (its parameters pass through).
+//! 2. `points`: one camera path per pixel of the film (or its crop), followed through
+//!    delta and glossy vertices to its first diffuse vertex (`decomp`'s shading-point
+//!    walk), listed coarse to fine (`irrcache::build::coarse_to_fine`).
+//! 3. `records`: the first pass places records over those points in batches, with
+//!    sequential insertion decisions and parallel gathers (`irrcache::build`); the cache
+//!    is then frozen. A cache given by [`IrrCacheIntegrator::with_cache`] skips 2 and 3.
+//!
+//! For cache files (`crate::irrcache::io`), as `decomp` does with its far field: build
+//! the map, run [`IrrCacheIntegrator::build_cache`] (phases 2–3, reported in a
+//! `PhaseReport`), save it, then render with `with_cache(cache).with_map(map)`; or load a
+//! cache and render with `with_cache`. The photon map is still needed with a loaded cache
+//! when `gather = photon`: the render's own gathers (below) read it.
+//!
+//! **Render**: camera paths as in `decomp` (next-event estimation with MIS at every
+//! vertex; delta and glossy vertices continue by BSDF sampling, Russian roulette); at
+//! the first *diffuse* vertex the path stops and adds (ρ/π)·E_indirect with E_indirect
+//! interpolated from the records, plus the MIS-weighted emission its BSDF sample finds.
+//! Where no record may serve (a point the first pass did not foresee, e.g. behind a
+//! glossy bounce), a full gather is made on the spot from the pixel sample's own random
+//! stream and not kept (counted as `final_gathers`): the cache stays frozen, so the
+//! image does not depend on the order in which threads reach pixels.
+//!
+//! | parameter | default | meaning |
+//! |---|---|---|
+//! | `accuracy` | 0.25 | Ward's a (smaller: more accurate, more records) |
+//! | `rays` | 512 | gather rays per record |
+//! | `min_spacing` | 3 | smallest record radius, pixels |
+//! | `max_spacing` | 20 | largest record radius, pixels |
+//! | `gradients` | true | extrapolate by the records' gradients |
+//! | `weight` | `ward` | `ward` or `tabellion` |
+//! | `gather` | `photon` | `photon` (photon-map radiance at the gather hits) or `path` (path tracing from them) |
+//! | `photons`, `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the photon map read by `gather = photon` |
+//!
+//! Meanings and sources in `crate::irrcache`; the defaults are provisional until
+//! measured. A preloaded cache is interpolated with its own weight and accuracy (they
+//! made its radii); `gradients`, `rays` and `gather` of the integrator apply to the
+//! render (the final-pass gathers).
+//!
+//! Output layers: `irradiance` (E_indirect at the first diffuse vertex, W/m²) and
+//! `records` (1 within a pixel of every record visible from the camera).
+//!
+//! Scene snippet: `<integrator type="irrcache"><float name="accuracy" value="0.2"/>
+//! <integer name="rays" value="1024"/></integrator>` or
+//! `--integrator irrcache --set accuracy=0.2 --set weight=tabellion`.
+
+use std::f32::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use super::decomp::{first_diffuse_vertex, PhaseReport};
+use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::path::PathIntegrator;
+use super::photon::{PhotonEstimator, PhotonIntegrator};
+use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
+use crate::bsdf::Bsdf;
+use crate::decomp::CoarseRadiance;
+use crate::film::PixelSample;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::{Hit, Ray};
+use crate::image::Image;
+use crate::irrcache::build::{self, coarse_to_fine, Candidate, PixelFootprint};
+use crate::irrcache::hemisphere::{self, HemisphereLayout};
+use crate::irrcache::{CacheSettings, GatherKind, IrrCache, WeightKind, MAX_RAYS};
+use crate::math::Frame;
+use crate::photon::PhotonMap;
+use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::Color;
+
+/// Most vertices of a camera path before its first diffuse vertex.
+const MAX_DEPTH: u32 = 16;
+/// Vertex from which Russian roulette may end glossy chains.
+const RR_DEPTH: u32 = 5;
+/// Most opacity pass-throughs along one path.
+const MAX_PASS_THROUGHS: u32 = 64;
+/// Domain tag of the first pass's camera paths.
+const POINTS_DOMAIN: u64 = 0x4943_5054; // "ICPT"
+
+#[derive(Clone, Debug)]
+pub struct IrrCacheIntegrator {
+    /// The photon map's parameters (for `gather = photon`; only the global map's are used).
+    pub photon: PhotonIntegrator,
+    pub accuracy: f32,
+    pub rays: u32,
+    pub min_spacing: f32,
+    pub max_spacing: f32,
+    pub gradients: bool,
+    pub weight: WeightKind,
+    pub gather: GatherKind,
+    /// A cache to render with instead of running the first pass.
+    pub preloaded: Option<Arc<IrrCache>>,
+}
+
+impl Default for IrrCacheIntegrator {
+    fn default() -> Self {
+        IrrCacheIntegrator {
+            photon: PhotonIntegrator::default(),
+            accuracy: 0.25,
+            rays: 512,
+            min_spacing: 3.0,
+            max_spacing: 20.0,
+            gradients: true,
+            weight: WeightKind::Ward,
+            gather: GatherKind::Photon,
+            preloaded: None,
+        }
+    }
+}
+
+impl IrrCacheIntegrator {
+    pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
+        params.set_integrator("irrcache");
+        let d = Self::default();
+        let photon = PhotonIntegrator::map_from_params(params)?;
+        let accuracy = params.float("accuracy", d.accuracy as f64)?;
+        if !(accuracy > 0.0 && accuracy <= 10.0) {
+            return Err(params.out_of_range("accuracy", "must be in (0, 10]"));
+        }
+        let rays = params.integer("rays", d.rays as i64)?;
+        if !(1..=MAX_RAYS as i64).contains(&rays) {
+            return Err(params.out_of_range("rays", format!("must be between 1 and {MAX_RAYS}")));
+        }
+        let min_spacing = params.float("min_spacing", d.min_spacing as f64)?;
+        if !(min_spacing > 0.0 && min_spacing < 1e6) {
+            return Err(params.out_of_range("min_spacing", "must be a positive number of pixels"));
+        }
+        let max_spacing = params.float("max_spacing", d.max_spacing as f64)?;
+        if !(max_spacing >= min_spacing && max_spacing < 1e6) {
+            return Err(params.out_of_range("max_spacing", "must be at least min_spacing (pixels)"));
+        }
+        let gradients = params.boolean("gradients", d.gradients)?;
+        let weight = match params.choice("weight", &["ward", "tabellion"], "ward")? {
+            "tabellion" => WeightKind::Tabellion,
+            _ => WeightKind::Ward,
+        };
+        let gather = match params.choice("gather", &["photon", "path"], "photon")? {
+            "path" => GatherKind::Path,
+            _ => GatherKind::Photon,
+        };
+        Ok(IrrCacheIntegrator {
+            photon,
+            accuracy: accuracy as f32,
+            rays: rays as u32,
+            min_spacing: min_spacing as f32,
+            max_spacing: max_spacing as f32,
+            gradients,
+            weight,
+            gather,
+            preloaded: None,
+        })
+    }
+
+    /// Renders with `cache` (built or loaded beforehand) instead of running the first
+    /// pass; its own weight and accuracy are used.
+    pub fn with_cache(mut self, cache: IrrCache) -> Self {
+        self.preloaded = Some(Arc::new(cache));
+        self
+    }
+
+    /// Gathers read `map` instead of a photon map shot for the render.
+    pub fn with_map(mut self, map: PhotonMap) -> Self {
+        self.photon.preloaded = Some(Arc::new(map));
+        self
+    }
+
+    /// The settings a first pass with `seed` builds the cache with.
+    pub fn cache_settings(&self, seed: u64) -> CacheSettings {
+        CacheSettings {
+            weight: self.weight,
+            accuracy: self.accuracy,
+            rays: self.rays,
+            gather: self.gather,
+            min_spacing: self.min_spacing,
+            max_spacing: self.max_spacing,
+            seed,
+        }
+    }
+
+    /// The first pass over `scene`'s camera: the `points` and `records` phases, their
+    /// times, counts and rays added to `report`, and the frozen cache. `map` is what the
+    /// gathers read with `gather = photon` (without one they bring nothing, and a warning
+    /// says so); `gather = path` ignores it.
+    pub fn build_cache(
+        &self,
+        scene: &Scene,
+        map: Option<&PhotonMap>,
+        seed: u64,
+        progress: &dyn ProgressSink,
+        cancel: &Cancel,
+        report: &mut PhaseReport,
+    ) -> IrrCache {
+        if self.gather == GatherKind::Photon && map.is_none() {
+            tracing::warn!("irradiance cache: gather = photon without a photon map; gathers bring no light");
+        }
+        let start = Instant::now();
+        progress.begin("points", 1);
+        let candidates = candidates(scene, seed);
+        progress.advance(1);
+        progress.end();
+        report.phases.push(("points".to_string(), start.elapsed().as_secs_f64()));
+        report.rays += candidates.len() as u64;
+        let footprint = PixelFootprint::from_camera(&scene.camera);
+        let source = Source::new(self, map);
+        let (cache, stats) = build::build(
+            scene,
+            &candidates,
+            &self.cache_settings(seed),
+            &footprint,
+            &source,
+            progress,
+            cancel,
+        );
+        report.phases.push(("records".to_string(), stats.seconds));
+        let layout = HemisphereLayout::for_rays(self.rays);
+        tracing::info!(
+            "irradiance cache: {} records from {} points ({} gathers of {}x{} rays, {} wasted, {} thinned, \
+             {} radii clamped by neighbours) in {:.2} s",
+            stats.records,
+            stats.candidates,
+            stats.gathers,
+            layout.m,
+            layout.n,
+            stats.wasted_gathers,
+            stats.thinned,
+            stats.neighbour_clamped,
+            stats.seconds
+        );
+        let mut count = |name: &str, value: u64| report.counts.push((name.to_string(), value as f64));
+        count("candidates", stats.candidates);
+        count("record_gathers", stats.gathers);
+        count("wasted_gathers", stats.wasted_gathers);
+        count("gather_rays", stats.gather_rays);
+        count("gather_shadow_rays", stats.shadow_rays);
+        count("thinned", stats.thinned);
+        count("neighbour_clamped", stats.neighbour_clamped);
+        report.rays += stats.gather_rays;
+        cache
+    }
+
+    /// Everything before the image: the photon map (`gather = photon`, unless preloaded),
+    /// then the first pass (unless a cache was preloaded).
+    fn preprocess(
+        &self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        progress: &dyn ProgressSink,
+        cancel: &Cancel,
+        report: &mut PhaseReport,
+    ) -> (Option<Arc<PhotonMap>>, Arc<IrrCache>) {
+        let map = match (self.gather, &self.photon.preloaded) {
+            (GatherKind::Path, _) => None,
+            (GatherKind::Photon, Some(map)) => Some(map.clone()),
+            (GatherKind::Photon, None) => {
+                let start = Instant::now();
+                progress.begin("photons", 1);
+                let (map, stats) =
+                    PhotonMap::build(scene, &self.photon.photon_settings(scene, settings.seed));
+                progress.advance(1);
+                progress.end();
+                report.phases.push(("photons".to_string(), start.elapsed().as_secs_f64()));
+                tracing::info!(
+                    "photon map: {} emitted, {} stored, {} radiance photons",
+                    stats.emitted,
+                    stats.stored,
+                    stats.radiance_photons
+                );
+                report.counts.push(("photons_emitted".into(), stats.emitted as f64));
+                report.rays += stats.rays;
+                Some(Arc::new(map))
+            }
+        };
+        if let Some(map) = &map {
+            report.counts.push(("photons_stored".into(), map.len() as f64));
+        }
+        let cache = match &self.preloaded {
+            Some(cache) => {
+                tracing::info!("irradiance cache: {} records preloaded, first pass skipped", cache.len());
+                let s = cache.settings();
+                if (s.weight, s.accuracy) != (self.weight, self.accuracy) {
+                    tracing::warn!(
+                        "irradiance cache: the preloaded cache was built with weight {:?}, accuracy {}; \
+                         those are used, not {:?}, {}",
+                        s.weight,
+                        s.accuracy,
+                        self.weight,
+                        self.accuracy
+                    );
+                }
+                cache.clone()
+            }
+            None => {
+                Arc::new(self.build_cache(scene, map.as_deref(), settings.seed, progress, cancel, report))
+            }
+        };
+        report.counts.push(("records".into(), cache.len() as f64));
+        let footprint = PixelFootprint::from_camera(&scene.camera);
+        let mean_px = cache.records().iter().map(|r| (r.radius / footprint.at(r.p)) as f64).sum::<f64>()
+            / cache.len().max(1) as f64;
+        report.counts.push(("mean_radius_pixels".into(), mean_px));
+        (map, cache)
+    }
+}
+
+impl Integrator for IrrCacheIntegrator {
+    fn name(&self) -> &'static str {
+        "irrcache"
+    }
+
+    fn render(
+        &self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        progress: &dyn ProgressSink,
+        cancel: &Cancel,
+    ) -> RenderOutcome {
+        let mut report = PhaseReport::default();
+        let (map, cache) = self.preprocess(scene, settings, progress, cancel, &mut report);
+        let source = Source::new(self, map.as_deref());
+        let estimator = IrrCacheEstimator {
+            gradients: self.gradients,
+            cache: &cache,
+            source: &source,
+            layout: HemisphereLayout::for_rays(self.rays),
+            lookups: AtomicU64::new(0),
+            final_gathers: AtomicU64::new(0),
+        };
+        let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+        outcome.counters.rays += report.rays;
+        let mut counts = report.counts;
+        counts.push(("lookups".into(), estimator.lookups.load(Ordering::Relaxed) as f64));
+        counts.push(("final_gathers".into(), estimator.final_gathers.load(Ordering::Relaxed) as f64));
+        report.phases.append(&mut outcome.phases);
+        outcome.phases = report.phases;
+        outcome.aux_names = vec!["irradiance".into()];
+        outcome.extra_layers.push(("records".into(), records_layer(scene, &cache)));
+        outcome.counts = counts;
+        outcome
+    }
+}
+
+/// The first diffuse vertex of one camera path through every pixel of the film (or its
+/// crop), in coarse-to-fine order, each keyed by its pixel.
+fn candidates(scene: &Scene, seed: u64) -> Vec<Candidate> {
+    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
+        x: 0,
+        y: 0,
+        width: scene.camera.width,
+        height: scene.camera.height,
+    });
+    let width = scene.camera.width as u64;
+    let pixel = |x: u32, y: u32| (y + crop.y) as u64 * width + (x + crop.x) as u64;
+    let points: Vec<Option<Candidate>> = (0..crop.height)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            (0..crop.width).map(move |x| {
+                let key = pixel(x, y);
+                let mut sampler = Sampler::for_domain(POINTS_DOMAIN, key, seed);
+                let offset = scene.film.filter.sample_offset(sampler.next_2d());
+                let film = Vec2::new((x + crop.x) as f32 + 0.5, (y + crop.y) as f32 + 0.5) + offset;
+                let ray = scene.camera.generate_ray(film);
+                first_diffuse_vertex(scene, ray, &mut sampler).map(|point| Candidate { key, point })
+            })
+        })
+        .collect();
+    coarse_to_fine(crop.width, crop.height)
+        .into_iter()
+        .filter_map(|(x, y)| points[y as usize * crop.width as usize + x as usize])
+        .collect()
+}
+
+/// 1 around every record visible from the camera (3×3 pixels).
+fn records_layer(scene: &Scene, cache: &IrrCache) -> Image {
+    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
+        x: 0,
+        y: 0,
+        width: scene.camera.width,
+        height: scene.camera.height,
+    });
+    let mut data = vec![Vec3::ZERO; crop.width as usize * crop.height as usize];
+    let eye = scene.camera.origin();
+    for r in cache.records() {
+        let Some(film) = scene.camera.project(r.p) else { continue };
+        let to = r.p - eye;
+        let dist = to.length();
+        // Visible: nothing between the eye and a point just in front of the record.
+        if scene.occluded(&Ray::segment(eye, to / dist, dist * 0.98)) {
+            continue;
+        }
+        let (cx, cy) = (film.x as i64 - crop.x as i64, film.y as i64 - crop.y as i64);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let (px, py) = (cx + dx, cy + dy);
+                if px >= 0 && py >= 0 && px < crop.width as i64 && py < crop.height as i64 {
+                    data[py as usize * crop.width as usize + px as usize] = Vec3::ONE;
+                }
+            }
+        }
+    }
+    Image::from_pixels(crop.width, crop.height, data)
+}
+
+/// A path traced on from a gather ray's hit: the radiance leaving it toward the ray's
+/// origin, its own emission excluded (`hide_emitters` hides emission and the escaped
+/// environment at depth 0). The first segment is traced again by the path tracer.
+struct PathGather {
+    path: PathIntegrator,
+}
+
+impl CoarseRadiance for PathGather {
+    fn incident(
+        &self,
+        scene: &Scene,
+        ray: &Ray,
+        _hit: Hit,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> Color {
+        self.path.estimate(scene, *ray, sampler, counters).radiance
+    }
+}
+
+/// What gather rays read: the photon map or a path.
+enum Source<'a> {
+    Photon(PhotonEstimator<'a>),
+    Path(PathGather),
+    /// `gather = photon` without a map (cannot happen through `preprocess`).
+    Nothing,
+}
+
+impl<'a> Source<'a> {
+    fn new(integrator: &'a IrrCacheIntegrator, map: Option<&'a PhotonMap>) -> Self {
+        match (integrator.gather, map) {
+            (GatherKind::Path, _) => Source::Path(PathGather {
+                path: PathIntegrator { hide_emitters: true, ..Default::default() },
+            }),
+            (GatherKind::Photon, Some(map)) => {
+                Source::Photon(PhotonEstimator { params: &integrator.photon, map, caustic: None })
+            }
+            (GatherKind::Photon, None) => Source::Nothing,
+        }
+    }
+}
+
+impl CoarseRadiance for Source<'_> {
+    fn incident(
+        &self,
+        scene: &Scene,
+        ray: &Ray,
+        hit: Hit,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> Color {
+        match self {
+            Source::Photon(p) => p.incident(scene, ray, hit, sampler, counters),
+            Source::Path(p) => p.incident(scene, ray, hit, sampler, counters),
+            Source::Nothing => Color::ZERO,
+        }
+    }
+}
+
+/// The per-ray estimator over a frozen cache.
+struct IrrCacheEstimator<'a> {
+    gradients: bool,
+    cache: &'a IrrCache,
+    source: &'a dyn CoarseRadiance,
+    layout: HemisphereLayout,
+    lookups: AtomicU64,
+    final_gathers: AtomicU64,
+}
+
+impl IrrCacheEstimator<'_> {
+    /// E_indirect at `p` (unit shading normal `n`, geometric normal `ng` on its side).
+    fn indirect(
+        &self,
+        scene: &Scene,
+        p: Vec3,
+        n: Vec3,
+        ng: Vec3,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> Color {
+        self.lookups.fetch_add(1, Ordering::Relaxed);
+        if let Some(e) = self.cache.interpolate(p, n, self.gradients) {
+            return e;
+        }
+        self.final_gathers.fetch_add(1, Ordering::Relaxed);
+        hemisphere::gather(scene, p, n, ng, self.layout, self.source, false, sampler, counters).e
+    }
+}
+
+impl PixelEstimator for IrrCacheEstimator<'_> {
+    fn estimate(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> PixelSample {
+        let mut out = PixelSample::default();
+        let mut radiance = Color::ZERO;
+        let mut throughput = Color::ONE;
+        let mut depth = 0u32;
+        let mut prev_p = ray.o;
+        let mut prev_pdf = 0.0f32;
+        let mut prev_delta = true;
+        let mut pass_throughs = 0u32;
+        let mut layer_done = false;
+        while depth < MAX_DEPTH {
+            counters.rays += 1;
+            let Some(hit) = scene.intersect(&ray) else {
+                radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
+                break;
+            };
+            let si = scene.geometry.surface(&hit);
+            let wo = -ray.d;
+            if let Some((light, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
+                let w = if prev_delta {
+                    1.0
+                } else {
+                    emission_mis_weight(scene, light, prev_p, prev_pdf, si.p, si.ng)
+                };
+                radiance += throughput * le * w;
+            }
+            let material = scene.material(si.prim);
+            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
+                pass_throughs += 1;
+                if sampler.next_1d() >= material.opacity_at(si.uv) {
+                    prev_delta = true;
+                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
+                    continue;
+                }
+            }
+            let bsdf = material.at(si.uv);
+            if depth == 0 {
+                out.albedo = bsdf.bsdf.albedo();
+                out.normal = si.ns;
+            }
+            depth += 1;
+            let frame = Frame::from_normal(si.ns);
+            let wo_local = frame.to_local(wo);
+            let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
+            if !sp.sides_agree(wo, wo_local) {
+                break;
+            }
+            radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+            let diffuse = match &bsdf.bsdf {
+                Bsdf::Diffuse(d) => Some(d.reflectance),
+                _ => None,
+            };
+            if let Some(rho) = diffuse {
+                if wo_local.z > 0.0 || bsdf.two_sided {
+                    let side = wo_local.z.signum();
+                    let e = self.indirect(scene, si.p, si.ns * side, si.ng * side, sampler, counters);
+                    radiance += throughput * rho * (1.0 / PI) * e;
+                    if !layer_done {
+                        out.aux[0] = e;
+                        layer_done = true;
+                    }
+                }
+            }
+            let u_lobe = sampler.next_1d();
+            let u = sampler.next_2d();
+            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
+                break;
+            };
+            let wi = frame.to_world(bs.wi);
+            if !sp.sides_agree(wi, bs.wi) {
+                break;
+            }
+            let weight = bs.f * (bs.wi.z.abs() / bs.pdf);
+            let next = Ray::new(offset_origin(si.p, si.ng, wi), wi);
+            if diffuse.is_some() {
+                // Indirect light came from the cache; this sample only supplies the
+                // BSDF-sampled half of the MIS direct light.
+                counters.rays += 1;
+                match scene.intersect(&next) {
+                    None => radiance += throughput * weight * escaped_radiance(scene, wi, bs.pdf, false),
+                    Some(h) => {
+                        let s = scene.geometry.surface(&h);
+                        if let Some((light, le)) = scene.emitted(s.prim, s.ng, -wi, s.uv) {
+                            let w = emission_mis_weight(scene, light, si.p, bs.pdf, s.p, s.ng);
+                            radiance += throughput * weight * le * w;
+                        }
+                    }
+                }
+                break;
+            }
+            throughput *= weight;
+            prev_p = si.p;
+            prev_pdf = bs.pdf;
+            prev_delta = bs.is_delta;
+            ray = next;
+            let u_rr = sampler.next_1d();
+            if depth >= RR_DEPTH {
+                let q = throughput.max_element().min(0.95);
+                if !(u_rr < q) {
+                    break;
+                }
+                throughput /= q;
+            }
+        }
+        out.radiance = radiance;
+        out
+    }
+}
