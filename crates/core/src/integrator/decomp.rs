@@ -53,22 +53,23 @@
 //! The far-field cache can be saved and loaded (`decomp::io`, `--save-cache` /
 //! `--load-cache`); a loaded cache's threshold overrides `threshold`.
 
-use std::f32::consts::PI;
 use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::cached_indirect::{
+    CachedIndirectPaths, DiffuseVertex, IndirectIrradiance, MAX_DEPTH, MAX_PASS_THROUGHS,
+};
 use super::photon::{PhotonEstimator, PhotonIntegrator};
-use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
+use super::{Integrator, ParamError, Params, TraceCounters};
 use crate::bsdf::Bsdf;
 use crate::decomp::near_field::Irradiance;
 use crate::decomp::{
     combine, CoarseRadiance, FarField, FarPoint, FarRays, FarSettings, NearCombine, NearField, Sh9,
 };
-use crate::film::PixelSample;
+use crate::film::AUX_LAYERS;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::{Hit, Ray};
 use crate::image::Image;
@@ -84,12 +85,6 @@ pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.015;
 /// Photons of the coarse solution by default (more than `photon`'s: the near field reads
 /// the map directly, without a final gather to average its noise).
 pub const DEFAULT_PHOTONS: u64 = 1_000_000;
-/// Most vertices of a camera path before its first diffuse vertex.
-const MAX_DEPTH: u32 = 16;
-/// Vertex from which Russian roulette may end glossy chains.
-const RR_DEPTH: u32 = 5;
-/// Most opacity pass-throughs along one path.
-const MAX_PASS_THROUGHS: u32 = 64;
 /// Domain tag of the shading-point pass's random streams.
 const POINTS_DOMAIN: u64 = 0x5350_5453; // "SPTS"
 
@@ -374,7 +369,8 @@ impl Integrator for DecompIntegrator {
         };
 
         let irradiance = |p: Vec3, n: Vec3| map.irradiance(p, n);
-        let estimator = DecompEstimator { params: self, near: &near, far, irradiance: &irradiance };
+        let indirect = DecompEstimator { params: self, near: &near, far, irradiance: &irradiance };
+        let estimator = CachedIndirectPaths { indirect: &indirect };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
         report.count("near_radiosities_read", near.radiosities_read() as f64);
         outcome.counters.rays += report.rays;
@@ -493,7 +489,7 @@ pub(crate) fn first_diffuse_vertex(scene: &Scene, mut ray: Ray, sampler: &mut Sa
     None
 }
 
-/// The per-ray estimator over a built decomposition.
+/// The decomposition's indirect irradiance at diffuse vertices.
 struct DecompEstimator<'a> {
     params: &'a DecompIntegrator,
     near: &'a NearField,
@@ -502,131 +498,22 @@ struct DecompEstimator<'a> {
     irradiance: Irradiance<'a>,
 }
 
-impl DecompEstimator<'_> {
-    /// (E_far, E_indirect) at `p` with unit shading normal `n` on triangle `prim`.
-    fn indirect(&self, p: Vec3, n: Vec3, prim: u32, counters: &mut TraceCounters) -> (Color, Color) {
-        let sh = if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(p, n) };
-        let e_far = sh.irradiance(n);
-        let near = self.near.gather(p, n, prim, &|w| sh.radiance(w), self.irradiance);
+impl IndirectIrradiance for DecompEstimator<'_> {
+    /// E_far + E_near, with the layers (E_far, E_indirect − E_far).
+    fn indirect(
+        &self,
+        _scene: &Scene,
+        v: &DiffuseVertex,
+        _sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> (Color, [Color; AUX_LAYERS]) {
+        let sh = if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(v.p, v.n) };
+        let e_far = sh.irradiance(v.n);
+        let near = self.near.gather(v.p, v.n, v.prim, &|w| sh.radiance(w), self.irradiance);
         counters.near_sums += 1;
         counters.near_viable += near.viable as u64;
         counters.near_examined += near.examined as u64;
-        (e_far, combine(self.params.near_combine, e_far, &near))
-    }
-}
-
-impl PixelEstimator for DecompEstimator<'_> {
-    fn estimate(
-        &self,
-        scene: &Scene,
-        mut ray: Ray,
-        sampler: &mut Sampler,
-        counters: &mut TraceCounters,
-    ) -> PixelSample {
-        let mut out = PixelSample::default();
-        let mut radiance = Color::ZERO;
-        let mut throughput = Color::ONE;
-        let mut depth = 0u32;
-        let mut prev_p = ray.o;
-        let mut prev_pdf = 0.0f32;
-        let mut prev_delta = true;
-        let mut pass_throughs = 0u32;
-        let mut layers_done = false;
-        while depth < MAX_DEPTH {
-            counters.rays += 1;
-            let Some(hit) = scene.intersect(&ray) else {
-                radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
-                break;
-            };
-            let si = scene.geometry.surface(&hit);
-            let wo = -ray.d;
-            if let Some((light, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
-                let w = if prev_delta {
-                    1.0
-                } else {
-                    emission_mis_weight(scene, light, prev_p, prev_pdf, si.p, si.ng)
-                };
-                radiance += throughput * le * w;
-            }
-            let material = scene.material(si.prim);
-            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
-                pass_throughs += 1;
-                if sampler.next_1d() >= material.opacity_at(si.uv) {
-                    prev_delta = true;
-                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
-                    continue;
-                }
-            }
-            let bsdf = material.at(si.uv);
-            if depth == 0 {
-                out.albedo = bsdf.bsdf.albedo();
-                out.normal = si.ns;
-            }
-            depth += 1;
-            let frame = Frame::from_normal(si.ns);
-            let wo_local = frame.to_local(wo);
-            let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
-            if !sp.sides_agree(wo, wo_local) {
-                break;
-            }
-            radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
-            let diffuse = match &bsdf.bsdf {
-                Bsdf::Diffuse(d) => Some(d.reflectance),
-                _ => None,
-            };
-            if let Some(rho) = diffuse {
-                if wo_local.z > 0.0 || bsdf.two_sided {
-                    let n = si.ns * wo_local.z.signum();
-                    let (e_far, e) = self.indirect(si.p, n, si.prim, counters);
-                    radiance += throughput * rho * (1.0 / PI) * e;
-                    if !layers_done {
-                        out.aux = [e_far, e - e_far];
-                        layers_done = true;
-                    }
-                }
-            }
-            let u_lobe = sampler.next_1d();
-            let u = sampler.next_2d();
-            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
-                break;
-            };
-            let wi = frame.to_world(bs.wi);
-            if !sp.sides_agree(wi, bs.wi) {
-                break;
-            }
-            let weight = bs.f * (bs.wi.z.abs() / bs.pdf);
-            let next = Ray::new(offset_origin(si.p, si.ng, wi), wi);
-            if diffuse.is_some() {
-                // Indirect light came from the decomposition; this sample only supplies the
-                // BSDF-sampled half of the MIS direct light.
-                counters.rays += 1;
-                match scene.intersect(&next) {
-                    None => radiance += throughput * weight * escaped_radiance(scene, wi, bs.pdf, false),
-                    Some(h) => {
-                        let s = scene.geometry.surface(&h);
-                        if let Some((light, le)) = scene.emitted(s.prim, s.ng, -wi, s.uv) {
-                            let w = emission_mis_weight(scene, light, si.p, bs.pdf, s.p, s.ng);
-                            radiance += throughput * weight * le * w;
-                        }
-                    }
-                }
-                break;
-            }
-            throughput *= weight;
-            prev_p = si.p;
-            prev_pdf = bs.pdf;
-            prev_delta = bs.is_delta;
-            ray = next;
-            let u_rr = sampler.next_1d();
-            if depth >= RR_DEPTH {
-                let q = throughput.max_element().min(0.95);
-                if !(u_rr < q) {
-                    break;
-                }
-                throughput /= q;
-            }
-        }
-        out.radiance = radiance;
-        out
+        let e = combine(self.params.near_combine, e_far, &near);
+        (e, [e_far, e - e_far])
     }
 }

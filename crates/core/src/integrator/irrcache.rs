@@ -49,7 +49,6 @@
 //! <integer name="rays" value="1024"/></integrator>` or
 //! `--integrator irrcache --set accuracy=0.2 --set weight=tabellion`.
 
-use std::f32::consts::PI;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -57,33 +56,24 @@ use std::time::Instant;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use super::cached_indirect::{CachedIndirectPaths, DiffuseVertex, IndirectIrradiance};
 use super::decomp::{first_diffuse_vertex, PhaseReport};
-use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
 use super::path::PathIntegrator;
 use super::photon::{PhotonEstimator, PhotonIntegrator};
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
-use crate::bsdf::Bsdf;
 use crate::decomp::CoarseRadiance;
-use crate::film::PixelSample;
-use crate::geometry::ray::offset_origin;
+use crate::film::AUX_LAYERS;
 use crate::geometry::{Hit, Ray};
 use crate::image::Image;
 use crate::irrcache::build::{self, coarse_to_fine, Candidate, PixelFootprint};
 use crate::irrcache::hemisphere::{self, HemisphereLayout};
 use crate::irrcache::{CacheSettings, GatherKind, IrrCache, WeightKind, MAX_RAYS};
-use crate::math::Frame;
 use crate::photon::PhotonMap;
 use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
 
-/// Most vertices of a camera path before its first diffuse vertex.
-const MAX_DEPTH: u32 = 16;
-/// Vertex from which Russian roulette may end glossy chains.
-const RR_DEPTH: u32 = 5;
-/// Most opacity pass-throughs along one path.
-const MAX_PASS_THROUGHS: u32 = 64;
 /// Domain tag of the first pass's camera paths.
 const POINTS_DOMAIN: u64 = 0x4943_5054; // "ICPT"
 
@@ -335,7 +325,8 @@ impl Integrator for IrrCacheIntegrator {
             lookups: AtomicU64::new(0),
             final_gathers: AtomicU64::new(0),
         };
-        let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+        let paths = CachedIndirectPaths { indirect: &estimator };
+        let mut outcome = render::render_tiles(scene, &paths, settings, progress, cancel);
         outcome.counters.rays += report.rays;
         let mut counts = report.counts;
         counts.push(("lookups".into(), estimator.lookups.load(Ordering::Relaxed) as f64));
@@ -469,7 +460,7 @@ impl CoarseRadiance for Source<'_> {
     }
 }
 
-/// The per-ray estimator over a frozen cache.
+/// The frozen cache's indirect irradiance at diffuse vertices.
 struct IrrCacheEstimator<'a> {
     gradients: bool,
     cache: &'a IrrCache,
@@ -479,138 +470,25 @@ struct IrrCacheEstimator<'a> {
     final_gathers: AtomicU64,
 }
 
-impl IrrCacheEstimator<'_> {
-    /// E_indirect at `p` (unit shading normal `n`, geometric normal `ng` on its side).
+impl IndirectIrradiance for IrrCacheEstimator<'_> {
+    /// The interpolated irradiance, or a fresh gather (not kept) where no record serves;
+    /// the first layer is E_indirect.
     fn indirect(
         &self,
         scene: &Scene,
-        p: Vec3,
-        n: Vec3,
-        ng: Vec3,
+        v: &DiffuseVertex,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
-    ) -> Color {
+    ) -> (Color, [Color; AUX_LAYERS]) {
         self.lookups.fetch_add(1, Ordering::Relaxed);
-        if let Some(e) = self.cache.interpolate(p, n, self.gradients) {
-            return e;
-        }
-        self.final_gathers.fetch_add(1, Ordering::Relaxed);
-        hemisphere::gather(scene, p, n, ng, self.layout, self.source, false, sampler, counters).e
-    }
-}
-
-impl PixelEstimator for IrrCacheEstimator<'_> {
-    fn estimate(
-        &self,
-        scene: &Scene,
-        mut ray: Ray,
-        sampler: &mut Sampler,
-        counters: &mut TraceCounters,
-    ) -> PixelSample {
-        let mut out = PixelSample::default();
-        let mut radiance = Color::ZERO;
-        let mut throughput = Color::ONE;
-        let mut depth = 0u32;
-        let mut prev_p = ray.o;
-        let mut prev_pdf = 0.0f32;
-        let mut prev_delta = true;
-        let mut pass_throughs = 0u32;
-        let mut layer_done = false;
-        while depth < MAX_DEPTH {
-            counters.rays += 1;
-            let Some(hit) = scene.intersect(&ray) else {
-                radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
-                break;
-            };
-            let si = scene.geometry.surface(&hit);
-            let wo = -ray.d;
-            if let Some((light, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
-                let w = if prev_delta {
-                    1.0
-                } else {
-                    emission_mis_weight(scene, light, prev_p, prev_pdf, si.p, si.ng)
-                };
-                radiance += throughput * le * w;
+        let e = match self.cache.interpolate(v.p, v.n, self.gradients) {
+            Some(e) => e,
+            None => {
+                self.final_gathers.fetch_add(1, Ordering::Relaxed);
+                hemisphere::gather(scene, v.p, v.n, v.ng, self.layout, self.source, false, sampler, counters)
+                    .e
             }
-            let material = scene.material(si.prim);
-            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
-                pass_throughs += 1;
-                if sampler.next_1d() >= material.opacity_at(si.uv) {
-                    prev_delta = true;
-                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
-                    continue;
-                }
-            }
-            let bsdf = material.at(si.uv);
-            if depth == 0 {
-                out.albedo = bsdf.bsdf.albedo();
-                out.normal = si.ns;
-            }
-            depth += 1;
-            let frame = Frame::from_normal(si.ns);
-            let wo_local = frame.to_local(wo);
-            let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
-            if !sp.sides_agree(wo, wo_local) {
-                break;
-            }
-            radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
-            let diffuse = match &bsdf.bsdf {
-                Bsdf::Diffuse(d) => Some(d.reflectance),
-                _ => None,
-            };
-            if let Some(rho) = diffuse {
-                if wo_local.z > 0.0 || bsdf.two_sided {
-                    let side = wo_local.z.signum();
-                    let e = self.indirect(scene, si.p, si.ns * side, si.ng * side, sampler, counters);
-                    radiance += throughput * rho * (1.0 / PI) * e;
-                    if !layer_done {
-                        out.aux[0] = e;
-                        layer_done = true;
-                    }
-                }
-            }
-            let u_lobe = sampler.next_1d();
-            let u = sampler.next_2d();
-            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
-                break;
-            };
-            let wi = frame.to_world(bs.wi);
-            if !sp.sides_agree(wi, bs.wi) {
-                break;
-            }
-            let weight = bs.f * (bs.wi.z.abs() / bs.pdf);
-            let next = Ray::new(offset_origin(si.p, si.ng, wi), wi);
-            if diffuse.is_some() {
-                // Indirect light came from the cache; this sample only supplies the
-                // BSDF-sampled half of the MIS direct light.
-                counters.rays += 1;
-                match scene.intersect(&next) {
-                    None => radiance += throughput * weight * escaped_radiance(scene, wi, bs.pdf, false),
-                    Some(h) => {
-                        let s = scene.geometry.surface(&h);
-                        if let Some((light, le)) = scene.emitted(s.prim, s.ng, -wi, s.uv) {
-                            let w = emission_mis_weight(scene, light, si.p, bs.pdf, s.p, s.ng);
-                            radiance += throughput * weight * le * w;
-                        }
-                    }
-                }
-                break;
-            }
-            throughput *= weight;
-            prev_p = si.p;
-            prev_pdf = bs.pdf;
-            prev_delta = bs.is_delta;
-            ray = next;
-            let u_rr = sampler.next_1d();
-            if depth >= RR_DEPTH {
-                let q = throughput.max_element().min(0.95);
-                if !(u_rr < q) {
-                    break;
-                }
-                throughput /= q;
-            }
-        }
-        out.radiance = radiance;
-        out
+        };
+        (e, [e, Color::ZERO])
     }
 }

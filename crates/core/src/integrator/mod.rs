@@ -9,6 +9,7 @@
 //! | `decomp` | irradiance decomposition (Arikan et al. 2005), the method | `decomp.rs` |
 //! | `irrcache` | Ward irradiance caching with gradients (the cache: `crate::irrcache`) | `irrcache.rs` |
 
+pub mod cached_indirect;
 pub mod decomp;
 pub mod direct;
 pub mod irrcache;

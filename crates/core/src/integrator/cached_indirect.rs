@@ -1,0 +1,175 @@
+//! Camera paths whose indirect diffuse light comes from a cache, the render pass shared
+//! by `decomp` and `irrcache`: paths as in the path tracer (next-event estimation with
+//! MIS at every vertex, delta and glossy vertices continue by BSDF sampling, Russian
+//! roulette from `RR_DEPTH`); at the first *diffuse* vertex (a `diffuse` BSDF, seen from
+//! a side it scatters on) the path stops and adds (ρ/π)·E_indirect from the method, plus
+//! the MIS-weighted emission its BSDF sample finds (the other half of direct light).
+//! Paths that meet no diffuse surface within `MAX_DEPTH` vertices end there.
+
+use std::f32::consts::PI;
+
+use glam::Vec3;
+
+use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::{PixelEstimator, TraceCounters};
+use crate::bsdf::Bsdf;
+use crate::film::{PixelSample, AUX_LAYERS};
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::math::Frame;
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::Color;
+
+/// Most vertices of a camera path before its first diffuse vertex.
+pub const MAX_DEPTH: u32 = 16;
+/// Vertex from which Russian roulette may end glossy chains.
+pub const RR_DEPTH: u32 = 5;
+/// Most opacity pass-throughs along one path.
+pub const MAX_PASS_THROUGHS: u32 = 64;
+
+/// A diffuse vertex as the cache sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct DiffuseVertex {
+    pub p: Vec3,
+    /// Unit shading normal on the side being shaded.
+    pub n: Vec3,
+    /// Unit geometric normal on the same side.
+    pub ng: Vec3,
+    /// The scene triangle.
+    pub prim: u32,
+}
+
+/// A method's indirect irradiance at diffuse vertices.
+pub trait IndirectIrradiance: Sync {
+    /// E_indirect (W/m²) at `vertex`, and the method's layer values there (`PixelSample::aux`).
+    fn indirect(
+        &self,
+        scene: &Scene,
+        vertex: &DiffuseVertex,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> (Color, [Color; AUX_LAYERS]);
+}
+
+/// The per-ray estimator over a method's cache.
+pub struct CachedIndirectPaths<'a, I: ?Sized> {
+    pub indirect: &'a I,
+}
+
+impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, I> {
+    fn estimate(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+    ) -> PixelSample {
+        let mut out = PixelSample::default();
+        let mut radiance = Color::ZERO;
+        let mut throughput = Color::ONE;
+        let mut depth = 0u32;
+        let mut prev_p = ray.o;
+        let mut prev_pdf = 0.0f32;
+        let mut prev_delta = true;
+        let mut pass_throughs = 0u32;
+        let mut layers_done = false;
+        while depth < MAX_DEPTH {
+            counters.rays += 1;
+            let Some(hit) = scene.intersect(&ray) else {
+                radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
+                break;
+            };
+            let si = scene.geometry.surface(&hit);
+            let wo = -ray.d;
+            if let Some((light, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
+                let w = if prev_delta {
+                    1.0
+                } else {
+                    emission_mis_weight(scene, light, prev_p, prev_pdf, si.p, si.ng)
+                };
+                radiance += throughput * le * w;
+            }
+            let material = scene.material(si.prim);
+            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
+                pass_throughs += 1;
+                if sampler.next_1d() >= material.opacity_at(si.uv) {
+                    prev_delta = true;
+                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
+                    continue;
+                }
+            }
+            let bsdf = material.at(si.uv);
+            if depth == 0 {
+                out.albedo = bsdf.bsdf.albedo();
+                out.normal = si.ns;
+            }
+            depth += 1;
+            let frame = Frame::from_normal(si.ns);
+            let wo_local = frame.to_local(wo);
+            let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
+            if !sp.sides_agree(wo, wo_local) {
+                break;
+            }
+            radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+            let diffuse = match &bsdf.bsdf {
+                Bsdf::Diffuse(d) => Some(d.reflectance),
+                _ => None,
+            };
+            if let Some(rho) = diffuse {
+                if wo_local.z > 0.0 || bsdf.two_sided {
+                    let side = wo_local.z.signum();
+                    let vertex = DiffuseVertex { p: si.p, n: si.ns * side, ng: si.ng * side, prim: si.prim };
+                    let (e, layers) = self.indirect.indirect(scene, &vertex, sampler, counters);
+                    radiance += throughput * rho * (1.0 / PI) * e;
+                    if !layers_done {
+                        out.aux = layers;
+                        layers_done = true;
+                    }
+                }
+            }
+            let u_lobe = sampler.next_1d();
+            let u = sampler.next_2d();
+            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
+                break;
+            };
+            let wi = frame.to_world(bs.wi);
+            if !sp.sides_agree(wi, bs.wi) {
+                break;
+            }
+            let weight = bs.f * (bs.wi.z.abs() / bs.pdf);
+            let next = Ray::new(offset_origin(si.p, si.ng, wi), wi);
+            if diffuse.is_some() {
+                // Indirect light came from the cache; this sample only supplies the
+                // BSDF-sampled half of the MIS direct light.
+                counters.rays += 1;
+                match scene.intersect(&next) {
+                    None => radiance += throughput * weight * escaped_radiance(scene, wi, bs.pdf, false),
+                    Some(h) => {
+                        let s = scene.geometry.surface(&h);
+                        if let Some((light, le)) = scene.emitted(s.prim, s.ng, -wi, s.uv) {
+                            let w = emission_mis_weight(scene, light, si.p, bs.pdf, s.p, s.ng);
+                            radiance += throughput * weight * le * w;
+                        }
+                    }
+                }
+                break;
+            }
+            throughput *= weight;
+            prev_p = si.p;
+            prev_pdf = bs.pdf;
+            prev_delta = bs.is_delta;
+            ray = next;
+            let u_rr = sampler.next_1d();
+            if depth >= RR_DEPTH {
+                let q = throughput.max_element().min(0.95);
+                if !(u_rr < q) {
+                    break;
+                }
+                throughput /= q;
+            }
+        }
+        out.radiance = radiance;
+        out
+    }
+}
