@@ -8,6 +8,7 @@ use clap::Args;
 use parallax_core::decomp::io as far_io;
 use parallax_core::image::{self, Layers, ToneMap};
 use parallax_core::integrator::{self, ParamValue, Params};
+use parallax_core::irrcache::io as irrcache_io;
 use parallax_core::photon::{io as photon_io, PhotonMap};
 use parallax_core::render::{Cancel, RenderSettings};
 
@@ -51,11 +52,12 @@ pub struct RenderArgs {
     /// the file must have been saved for the same scene).
     #[arg(long, value_name = "FILE")]
     pub load_photons: Option<PathBuf>,
-    /// Save the far-field cache to FILE (`--integrator decomp`); it is view-independent.
+    /// Save the method's cache to FILE: the far-field cache (`decomp`, view-independent)
+    /// or the irradiance-cache records (`irrcache`).
     #[arg(long, value_name = "FILE")]
     pub save_cache: Option<PathBuf>,
-    /// Render with the far-field cache in FILE instead of building one (`--integrator
-    /// decomp`; saved for the same scene; its threshold is used).
+    /// Render with the cache in FILE instead of building one (`decomp` or `irrcache`;
+    /// saved for the same scene; a far-field cache's threshold is used).
     #[arg(long, value_name = "FILE")]
     pub load_cache: Option<PathBuf>,
 }
@@ -137,15 +139,19 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         params.push(k.trim(), ParamValue::parse_cli(v.trim()), "--set");
     }
     let cache_file = args.save_cache.is_some() || args.load_cache.is_some();
-    if cache_file && name != "decomp" {
-        bail!("--save-cache and --load-cache need --integrator decomp (this render uses `{name}`)");
+    if cache_file && name != "decomp" && name != "irrcache" {
+        bail!(
+            "--save-cache and --load-cache need --integrator decomp or irrcache (this render uses `{name}`)"
+        );
     }
     if args.save_cache.is_some() && args.load_cache.is_some() {
         bail!("--save-cache and --load-cache cannot be used together");
     }
     let photon_file = args.save_photons.is_some() || args.load_photons.is_some() || cache_file;
-    if photon_file && name != "photon" && name != "decomp" {
-        bail!("--save-photons and --load-photons need --integrator photon or decomp (this render uses `{name}`)");
+    if photon_file && !["photon", "decomp", "irrcache"].contains(&name.as_str()) {
+        bail!(
+            "--save-photons and --load-photons need --integrator photon, decomp or irrcache (this render uses `{name}`)"
+        );
     }
     let progress = Progress::for_stderr();
     let mut cache_json = serde_json::Value::Null;
@@ -155,15 +161,22 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
     let mut photon_rays = 0;
     let mut photon_map_json = serde_json::Value::Null;
     let integrator: Box<dyn integrator::Integrator> = if photon_file {
-        // Both methods read the same global map; `decomp` keeps its own parameters beside it.
+        // Every method reads the same global map; `decomp` and `irrcache` keep their own
+        // parameters beside it.
         let decomp = if name == "decomp" {
             Some(integrator::decomp::DecompIntegrator::from_params(&mut params)?)
         } else {
             None
         };
-        let p = match &decomp {
-            Some(d) => d.photon.clone(),
-            None => integrator::photon::PhotonIntegrator::from_params(&mut params)?,
+        let irrcache = if name == "irrcache" {
+            Some(integrator::irrcache::IrrCacheIntegrator::from_params(&mut params)?)
+        } else {
+            None
+        };
+        let p = match (&decomp, &irrcache) {
+            (Some(d), _) => d.photon.clone(),
+            (_, Some(i)) => i.photon.clone(),
+            _ => integrator::photon::PhotonIntegrator::from_params(&mut params)?,
         };
         params.finish()?;
         let wanted = p.photon_settings(scene, args.seed);
@@ -207,8 +220,38 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         }
         photon_map_json["photons"] = serde_json::json!(map.len());
         photon_map_json["radiance_photons"] = serde_json::json!(map.radiance_photons().len());
-        match decomp {
-            Some(mut d) => {
+        match (decomp, irrcache) {
+            (_, Some(mut ic)) => {
+                if let Some(path) = &args.load_cache {
+                    let t = Instant::now();
+                    let cache = irrcache_io::load(path, scene)?;
+                    photon_phases.push(("cache_load".to_string(), t.elapsed().as_secs_f64()));
+                    tracing::info!(
+                        "loaded irradiance cache {} ({} records), first pass skipped",
+                        path.display(),
+                        cache.len()
+                    );
+                    cache_json =
+                        serde_json::json!({ "source": "loaded", "file": path, "records": cache.len() });
+                    ic = ic.with_cache(cache);
+                } else if let Some(path) = &args.save_cache {
+                    let mut report = integrator::decomp::PhaseReport::default();
+                    let cache =
+                        ic.build_cache(scene, Some(&map), args.seed, &progress, &Cancel::new(), &mut report);
+                    photon_phases.extend(report.phases);
+                    photon_rays += report.rays;
+                    let t = Instant::now();
+                    irrcache_io::save(path, scene, &cache)?;
+                    photon_phases.push(("cache_save".to_string(), t.elapsed().as_secs_f64()));
+                    tracing::info!("saved irradiance cache {} ({} records)", path.display(), cache.len());
+                    let counts: serde_json::Map<String, serde_json::Value> =
+                        report.counts.into_iter().map(|(k, v)| (k, serde_json::json!(v))).collect();
+                    cache_json = serde_json::json!({ "source": "built", "saved": path, "counts": counts });
+                    ic = ic.with_cache(cache);
+                }
+                Box::new(ic.with_map(map))
+            }
+            (Some(mut d), None) => {
                 if let Some(path) = &args.load_cache {
                     let t = Instant::now();
                     let far = far_io::load(path, scene)?;
@@ -237,7 +280,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
                 }
                 Box::new(d.with_map(map))
             }
-            None => Box::new(p.with_map(map)),
+            (None, None) => Box::new(p.with_map(map)),
         }
     } else {
         integrator::create(&name, &mut params)?
@@ -334,7 +377,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             "rays_per_second": rays as f64 / render_seconds.max(1e-9),
             "peak_memory_bytes": peak_memory_bytes(),
             "photon_map": photon_map_json,
-            "far_field_cache": cache_json,
+            "cache": cache_json,
             "counts": outcome.counts.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<String, serde_json::Value>>(),
         });
         let text = serde_json::to_string_pretty(&v)?;

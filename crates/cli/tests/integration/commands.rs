@@ -201,12 +201,12 @@ fn decomp_writes_its_layers_and_counts_and_reuses_its_cache() {
     for phase in ["photons", "shading_points", "far_field", "near_field", "cache_save", "render"] {
         assert!(jb["seconds"][phase].as_f64().is_some(), "phase {phase} in {jb}");
     }
-    assert!(jb["far_field_cache"]["counts"]["far_samples"].as_f64().unwrap() > 0.0, "{jb}");
+    assert!(jb["cache"]["counts"]["far_samples"].as_f64().unwrap() > 0.0, "{jb}");
     for count in ["near_triangles", "mean_viable_triangles", "near_sums", "photons_stored"] {
         assert!(jb["counts"][count].as_f64().is_some(), "count {count} in {jb}");
     }
     let jl = read_json(&stats_loaded);
-    assert_eq!(jl["far_field_cache"]["source"], "loaded", "{jl}");
+    assert_eq!(jl["cache"]["source"], "loaded", "{jl}");
     assert!(jl["seconds"].get("far_field").is_none(), "the far-field phase is skipped: {jl}");
 
     let o = scratch("dc-x.pfm");
@@ -226,4 +226,47 @@ fn decomp_writes_its_layers_and_counts_and_reuses_its_cache() {
         &["render", s, "-D", "res=8", "--integrator", "decomp", "--set", "threshold=-1", "-o", o],
         "threshold",
     );
+}
+
+#[test]
+fn irrcache_records_save_and_load_through_the_cli() {
+    let scene = workspace_root().join("scenes/cornell-box.xml");
+    let s = scene.to_str().unwrap();
+    let cache = scratch("cornell.pxirc");
+    let (built, loaded, stats) =
+        (scratch("ic-built.exr"), scratch("ic-loaded.exr"), scratch("ic-loaded.json"));
+    let common = [
+        "render",
+        s,
+        "-D",
+        "res=24",
+        "--spp",
+        "2",
+        "--integrator",
+        "irrcache",
+        "--set",
+        "photons=5000",
+        "--set",
+        "rays=64",
+    ];
+    let run = |extra: &[&str]| {
+        let args: Vec<&str> = common.iter().chain(extra).copied().collect();
+        let o = parallax(&args);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&["--save-cache", cache.to_str().unwrap(), "-o", built.to_str().unwrap()]);
+    run(&[
+        "--load-cache",
+        cache.to_str().unwrap(),
+        "-o",
+        loaded.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert_eq!(Image::read(&built).unwrap().pixels, Image::read(&loaded).unwrap().pixels);
+    let records = parallax_core::image::exr_io::read_layer(&built, "records").unwrap();
+    assert!(records.pixels.iter().any(|p| p.x == 1.0), "some record is visible");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["cache"]["source"], "loaded", "{json}");
+    assert!(json["cache"]["records"].as_u64().unwrap() > 10, "{json}");
 }
