@@ -9,6 +9,7 @@ use parallax_core::decomp::io as far_io;
 use parallax_core::image::{self, Layers, ToneMap};
 use parallax_core::integrator::{self, ParamValue, Params};
 use parallax_core::irrcache::io as irrcache_io;
+use parallax_core::photon::caustic::CausticMap;
 use parallax_core::photon::{io as photon_io, PhotonMap};
 use parallax_core::render::{Cancel, RenderSettings};
 
@@ -181,8 +182,10 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         params.finish()?;
         let wanted = p.photon_settings(scene, args.seed);
         let t = Instant::now();
-        let (map, made_with) = if let Some(path) = &args.load_photons {
-            let (map, file) = photon_io::load(path, scene)?;
+        // Only `photon` reads a caustic map.
+        let photon_method = decomp.is_none() && irrcache.is_none();
+        let (map, made_with, caustic) = if let Some(path) = &args.load_photons {
+            let photon_io::PhotonFile { map, settings: file, caustic } = photon_io::load(path, scene)?;
             photon_phases.push(("photon_load".to_string(), t.elapsed().as_secs_f64()));
             let differ = wanted.photons != file.photons
                 || wanted.seed != file.seed
@@ -198,28 +201,38 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
                 );
             }
             tracing::info!(
-                "loaded photon map {} ({} photons), photon phase skipped",
+                "loaded photon map {} ({} photons{}), photon phase skipped",
                 path.display(),
-                map.len()
+                map.len(),
+                caustic.as_ref().map_or(String::new(), |(c, _)| format!(", {} caustic photons", c.len()))
             );
             photon_map_json = serde_json::json!({ "source": "loaded", "file": path });
-            (map, file)
+            (map, file, caustic)
         } else {
             let (map, stats) = PhotonMap::build(scene, &wanted);
             photon_phases.push(("photons".to_string(), t.elapsed().as_secs_f64()));
             photon_rays = stats.rays;
             photon_map_json = serde_json::json!({ "source": "built" });
-            (map, wanted)
+            let caustic = (photon_method && p.wants_caustic_map(scene)).then(|| {
+                let t = Instant::now();
+                let settings = p.caustic_settings(scene, args.seed);
+                let (c, cstats) = CausticMap::build(scene, &settings);
+                photon_phases.push(("caustic_photons".to_string(), t.elapsed().as_secs_f64()));
+                photon_rays += cstats.rays;
+                (c, settings)
+            });
+            (map, wanted, caustic)
         };
         if let Some(path) = &args.save_photons {
             let t = Instant::now();
-            photon_io::save(path, scene, &map, &made_with)?;
+            photon_io::save(path, scene, &map, &made_with, caustic.as_ref().map(|(c, s)| (c, s)))?;
             photon_phases.push(("photon_save".to_string(), t.elapsed().as_secs_f64()));
             tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
             photon_map_json["saved"] = serde_json::json!(path);
         }
         photon_map_json["photons"] = serde_json::json!(map.len());
         photon_map_json["radiance_photons"] = serde_json::json!(map.radiance_photons().len());
+        photon_map_json["caustic_photons"] = serde_json::json!(caustic.as_ref().map_or(0, |(c, _)| c.len()));
         match (decomp, irrcache) {
             (_, Some(mut ic)) => {
                 if let Some(path) = &args.load_cache {
@@ -280,7 +293,10 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
                 }
                 Box::new(d.with_map(map))
             }
-            (None, None) => Box::new(p.with_map(map)),
+            (None, None) => match caustic {
+                Some((c, _)) if photon_method => Box::new(p.with_map(map).with_caustic_map(c)),
+                _ => Box::new(p.with_map(map)),
+            },
         }
     } else {
         integrator::create(&name, &mut params)?

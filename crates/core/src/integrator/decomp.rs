@@ -251,7 +251,7 @@ impl DecompIntegrator {
         report: &mut PhaseReport,
     ) -> FarField {
         let x = self.threshold_for(scene);
-        let coarse = PhotonEstimator { params: &self.photon, map, caustic: None };
+        let coarse = PhotonEstimator::at_hits(&self.photon, map);
         let mut points =
             report.phase(progress, "shading_points", || shading_points(scene, self.points_per_pixel, seed));
         report.rays += points.len() as u64;

@@ -436,7 +436,7 @@ impl<'a> Source<'a> {
                 path: PathIntegrator { hide_emitters: true, ..Default::default() },
             }),
             (GatherKind::Photon, Some(map)) => {
-                Source::Photon(PhotonEstimator { params: &integrator.photon, map, caustic: None })
+                Source::Photon(PhotonEstimator::at_hits(&integrator.photon, map))
             }
             (GatherKind::Photon, None) => Source::Nothing,
         }

@@ -34,6 +34,8 @@
 //! | `photons` | 200000 | photons emitted for the global map |
 //! | `lookup` | 50 | k, photons per density estimate |
 //! | `radius` | 0 | maximum search radius, world units; 0 = 1/20 of the scene's bounding radius |
+//! | `fg_bounces` | 2 | gather hits closer than `fg_min_dist` shaded exactly (direct light) and continued, up to this many times, before the map is read (YafaRay's option and default; measured at equal time: robust relMSE 0.145 → 0.021 on veach-ajar, 0.00012 → 0.00009 on the Cornell box) |
+//! | `fg_min_dist` | 0 | the distance below which a gather hit counts as close; 0 = the map's radius |
 //! | `fg_samples` | 4 | final-gather rays per shading point (measured: at equal time 4 beats 2, 8 and 32 on the Cornell box and veach-ajar, and beats the path tracer on both) |
 //! | `show_map` | false | show the map's radiance estimate instead of gathering (the same lookup the gather uses) |
 //! | `radiance_lookup` | true | gather hits on diffuse surfaces read the nearest radiance photon |
@@ -45,7 +47,6 @@
 //! <integer name="fg_samples" value="32"/></integrator>` or
 //! `--integrator photon --set photons=500000 --set lookup=50`.
 //!
-//! Not yet (issue 4, next steps): `fg_bounces`/`fg_min_dist`, save/load of the caustic map.
 
 use std::time::Instant;
 
@@ -79,6 +80,10 @@ pub struct PhotonIntegrator {
     /// 0: automatic (see the module docs).
     pub radius: f32,
     pub fg_samples: u32,
+    /// Close gather hits shaded exactly before the map is read (YafaRay's `fg_bounces`).
+    pub fg_bounces: u32,
+    /// The distance below which a gather hit counts as close; 0 = the map's radius.
+    pub fg_min_dist: f32,
     pub show_map: bool,
     /// Read radiance photons at diffuse gather hits.
     pub radiance_lookup: bool,
@@ -91,6 +96,8 @@ pub struct PhotonIntegrator {
     /// A map to render with instead of shooting one (e.g. loaded by `photon::io`); the
     /// photon phase is skipped. Set by [`PhotonIntegrator::with_map`].
     pub preloaded: Option<std::sync::Arc<PhotonMap>>,
+    /// The caustic map to render with beside a preloaded global map (`with_caustic_map`).
+    pub preloaded_caustic: Option<std::sync::Arc<CausticMap>>,
 }
 
 impl Default for PhotonIntegrator {
@@ -100,12 +107,15 @@ impl Default for PhotonIntegrator {
             lookup: 50,
             radius: 0.0,
             fg_samples: 4,
+            fg_bounces: 2,
+            fg_min_dist: 0.0,
             show_map: false,
             radiance_lookup: true,
             radiance_photons: 0.125,
             caustic_photons: 500_000,
             caustic_lookup: 50,
             preloaded: None,
+            preloaded_caustic: None,
         }
     }
 }
@@ -119,6 +129,14 @@ impl PhotonIntegrator {
         if !(1..=65_536).contains(&fg_samples) {
             return Err(params.out_of_range("fg_samples", "must be between 1 and 65536"));
         }
+        let fg_bounces = params.integer("fg_bounces", d.fg_bounces as i64)?;
+        if !(0..=16).contains(&fg_bounces) {
+            return Err(params.out_of_range("fg_bounces", "must be between 0 and 16"));
+        }
+        let fg_min_dist = params.float("fg_min_dist", d.fg_min_dist as f64)?;
+        if !(fg_min_dist >= 0.0 && fg_min_dist < f32::MAX as f64) {
+            return Err(params.out_of_range("fg_min_dist", "must be non-negative (0 = the map's radius)"));
+        }
         let show_map = params.boolean("show_map", d.show_map)?;
         let caustic_photons = params.integer("caustic_photons", d.caustic_photons as i64)?;
         if !(0..=1_000_000_000).contains(&caustic_photons) {
@@ -130,6 +148,8 @@ impl PhotonIntegrator {
         }
         Ok(PhotonIntegrator {
             fg_samples: fg_samples as u32,
+            fg_bounces: fg_bounces as u32,
+            fg_min_dist: fg_min_dist as f32,
             show_map,
             caustic_photons: caustic_photons as u64,
             caustic_lookup: caustic_lookup as usize,
@@ -180,6 +200,18 @@ impl PhotonIntegrator {
         self
     }
 
+    /// With a preloaded global map, also render with this caustic map (else none).
+    pub fn with_caustic_map(mut self, caustic: CausticMap) -> Self {
+        self.preloaded_caustic = Some(std::sync::Arc::new(caustic));
+        self
+    }
+
+    /// Whether a caustic map is wanted for `scene`: caustic photons asked for, not
+    /// `show_map`, and some material with a delta lobe (else no caustic path exists).
+    pub fn wants_caustic_map(&self, scene: &Scene) -> bool {
+        self.caustic_photons > 0 && !self.show_map && scene.materials.iter().any(|m| m.has_delta_lobe())
+    }
+
     /// The caustic map's settings for `scene` (the same maximum radius as the global map).
     pub fn caustic_settings(&self, scene: &Scene, seed: u64) -> CausticSettings {
         let radius = self.photon_settings(scene, seed).radius;
@@ -212,7 +244,8 @@ impl Integrator for PhotonIntegrator {
                 map.len(),
                 map.radiance_photons().len()
             );
-            let estimator = PhotonEstimator { params: self, map, caustic: None };
+            let caustic = self.preloaded_caustic.as_deref();
+            let estimator = PhotonEstimator { params: self, map, caustic, close_bounces: self.fg_bounces };
             let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
             outcome.counts = vec![
                 ("photons_stored".to_string(), map.len() as f64),
@@ -237,8 +270,7 @@ impl Integrator for PhotonIntegrator {
             stats.radiance_seconds
         );
         // Without delta lobes no caustic path exists: skip shooting for an empty map.
-        let any_delta = scene.materials.iter().any(|m| m.has_delta_lobe());
-        let caustic = (self.caustic_photons > 0 && !self.show_map && any_delta).then(|| {
+        let caustic = self.wants_caustic_map(scene).then(|| {
             let (caustic, cstats) = CausticMap::build(scene, &self.caustic_settings(scene, settings.seed));
             tracing::info!(
                 "caustic map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building",
@@ -259,7 +291,12 @@ impl Integrator for PhotonIntegrator {
         if let Some((c, _)) = &caustic {
             counts.push(("caustic_photons_stored".to_string(), c.len() as f64));
         }
-        let estimator = PhotonEstimator { params: self, map: &map, caustic: caustic.as_ref().map(|c| &c.0) };
+        let estimator = PhotonEstimator {
+            params: self,
+            map: &map,
+            caustic: caustic.as_ref().map(|c| &c.0),
+            close_bounces: self.fg_bounces,
+        };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
         outcome.counters.rays += stats.rays + caustic.as_ref().map_or(0, |c| c.1);
         outcome.phases.insert(0, ("photons".to_string(), photon_seconds));
@@ -276,6 +313,17 @@ pub struct PhotonEstimator<'a> {
     /// The caustic map, read at camera vertices; `None`: gather rays see lights through
     /// delta bounces instead.
     pub caustic: Option<&'a CausticMap>,
+    /// Close hits a gather path shades exactly before reading the map (`fg_bounces` for
+    /// `photon`'s final gather; 0 for methods that read the map at their own rays' hits).
+    pub close_bounces: u32,
+}
+
+impl<'a> PhotonEstimator<'a> {
+    /// The map's radiance at ray hits, as other methods read it: no caustic map, no
+    /// close-hit paths.
+    pub fn at_hits(params: &'a PhotonIntegrator, map: &'a PhotonMap) -> Self {
+        PhotonEstimator { params, map, caustic: None, close_bounces: 0 }
+    }
 }
 
 impl PixelEstimator for PhotonEstimator<'_> {
@@ -454,6 +502,10 @@ impl PhotonEstimator<'_> {
         let mut acc = Color::ZERO;
         let mut bounces = 0u32;
         let mut pass_throughs = 0u32;
+        let mut close_left = self.close_bounces;
+        let min_dist = self.fg_min_dist();
+        // Emission from the gather origin's direction is its next-event estimate's.
+        let mut seen = Seen::Nothing;
         loop {
             let found = match first.take() {
                 Some(h) => Some(h),
@@ -463,17 +515,23 @@ impl PhotonEstimator<'_> {
                 }
             };
             let Some(hit) = found else {
-                // Light seen through delta bounces is a caustic: the caustic map's if any.
-                if bounces > 0 && self.caustic.is_none() {
-                    acc += throughput * escaped_radiance(scene, ray.d, 0.0, true);
-                }
+                acc += throughput
+                    * match seen {
+                        Seen::Nothing => Color::ZERO,
+                        Seen::Unweighted => escaped_radiance(scene, ray.d, 0.0, true),
+                        Seen::Mis { pdf, .. } => escaped_radiance(scene, ray.d, pdf, false),
+                    };
                 return acc;
             };
             let si = scene.geometry.surface(&hit);
             let wo = -ray.d;
-            if bounces > 0 && self.caustic.is_none() {
-                if let Some((_, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
-                    acc += throughput * le;
+            if seen != Seen::Nothing {
+                if let Some((light, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
+                    let w = match seen {
+                        Seen::Mis { p, pdf } => emission_mis_weight(scene, light, p, pdf, si.p, si.ng),
+                        _ => 1.0,
+                    };
+                    acc += throughput * le * w;
                 }
             }
             let material = scene.material(si.prim);
@@ -486,14 +544,28 @@ impl PhotonEstimator<'_> {
             }
             let bsdf = material.at(si.uv);
             let frame = Frame::from_normal(si.ns);
-            if bsdf.bsdf.has_smooth_component() {
+            let wo_local = frame.to_local(wo);
+            let smooth = bsdf.bsdf.has_smooth_component();
+            // YafaRay's fg_bounces: a hit closer than fg_min_dist is shaded exactly (direct
+            // light) and the path goes on, instead of reading the map's blur right where
+            // it is worst (corners, contact).
+            let close = smooth && close_left > 0 && hit.t < min_dist;
+            if smooth && !close {
                 return acc + throughput * self.map_radiance(si.p, si.ng, &frame, &bsdf, wo);
             }
-            if bounces >= GATHER_SPECULAR_BOUNCES {
-                return acc;
+            if close {
+                close_left -= 1;
+                let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
+                if !sp.sides_agree(wo, wo_local) {
+                    return acc;
+                }
+                acc += throughput * estimate_direct(scene, &sp, sampler, counters);
+            } else {
+                if bounces >= GATHER_SPECULAR_BOUNCES {
+                    return acc;
+                }
+                bounces += 1;
             }
-            bounces += 1;
-            let wo_local = frame.to_local(wo);
             let u_lobe = sampler.next_1d();
             let u = sampler.next_2d();
             let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
@@ -504,7 +576,35 @@ impl PhotonEstimator<'_> {
                 return acc;
             }
             throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
+            seen = match (bs.is_delta, seen) {
+                (false, _) => Seen::Mis { p: si.p, pdf: bs.pdf },
+                // Light through delta bounces from the gather origin is a caustic: the
+                // caustic map's if there is one. From a close vertex no map holds it.
+                (true, Seen::Nothing) if self.caustic.is_some() => Seen::Nothing,
+                (true, _) => Seen::Unweighted,
+            };
             ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
         }
     }
+
+    /// Hits closer than this continue the gather path (`fg_min_dist`; 0 = the map's radius).
+    fn fg_min_dist(&self) -> f32 {
+        if self.params.fg_min_dist > 0.0 {
+            self.params.fg_min_dist
+        } else {
+            self.map.radius()
+        }
+    }
+}
+
+/// What emission a gather path may count at its next hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Seen {
+    /// None: it is a next-event estimate's (or the caustic map's).
+    Nothing,
+    /// All of it: it arrives through delta bounces no estimate samples.
+    Unweighted,
+    /// MIS-weighted: the ray was BSDF-sampled with density `pdf` at `p`, which also
+    /// sampled the lights.
+    Mis { p: Vec3, pdf: f32 },
 }

@@ -118,6 +118,16 @@ impl CausticMap {
         CausticMap { photons, tree, lookup: lookup.max(1), radius }
     }
 
+    /// A map over photons already in tree order with their tree (as saved; see `photon::io`).
+    pub(crate) fn from_parts(photons: Vec<Photon>, tree: KdTree, lookup: usize, radius: f32) -> CausticMap {
+        CausticMap { photons, tree, lookup: lookup.max(1), radius }
+    }
+
+    /// The kd-tree over the photons (for saving).
+    pub(crate) fn tree(&self) -> &KdTree {
+        &self.tree
+    }
+
     /// The stored photons, in tree order.
     pub fn photons(&self) -> &[Photon] {
         &self.photons

@@ -6,15 +6,18 @@
 //! Payload: the settings that made the map (photons u64, lookup u64, radius f32, seed u64,
 //! radiance fraction f32), then the photon count n (u64), n photons (p, wi, power, n: 12
 //! f32), their n kd-tree split axes (u8), then a flag (u8: 1 = radiance photons follow),
-//! and if set their count m (u64), m radiance photons (p, n, e: 9 f32) and m axes. The
-//! photons are kept in tree order together with the split axes, so the loaded map is the
-//! same map bit for bit (same lookups, same image).
+//! and if set their count m (u64), m radiance photons (p, n, e: 9 f32) and m axes; then
+//! (since version 2) a flag (u8: 1 = a caustic map follows) and if set the caustic map's
+//! settings (photons u64, lookup u64, radius f32, seed u64), its count c (u64), c photons
+//! and c axes. The photons are kept in tree order together with the split axes, so the
+//! loaded maps are the same maps bit for bit (same lookups, same image).
 //!
 //! A loaded map is checked as it is read: counts against the bytes left, radius and k
 //! in range, split axes valid. It never panics on a bad file.
 
 use std::path::Path;
 
+use super::caustic::{CausticMap, CausticSettings};
 use super::kdtree::KdTree;
 use super::{Photon, PhotonMap, PhotonSettings, RadianceMap, RadiancePhoton};
 use crate::cache_file::{self, FileKind, Reader, Writer};
@@ -22,7 +25,7 @@ pub use crate::cache_file::{fnv1a64, scene_hash, CacheFileError as PhotonFileErr
 use crate::scene::Scene;
 
 /// The photon map's file kind.
-pub const KIND: FileKind = FileKind { magic: *b"PLXPHMAP", version: 1, name: "photon map" };
+pub const KIND: FileKind = FileKind { magic: *b"PLXPHMAP", version: 2, name: "photon map" };
 /// First bytes of every photon map file.
 pub const MAGIC: [u8; 8] = KIND.magic;
 /// The format version written and the only one read.
@@ -31,21 +34,55 @@ const SETTINGS_BYTES: usize = 8 + 8 + 4 + 8 + 4;
 const PHOTON_BYTES: usize = 12 * 4 + 1;
 const RADIANCE_BYTES: usize = 9 * 4 + 1;
 
-/// The file's bytes for `map` built with `settings` for a scene of hash `scene_hash`.
-pub fn encode(scene_hash: u64, map: &PhotonMap, settings: &PhotonSettings) -> Vec<u8> {
+/// What a photon map file holds: the global map with its settings and, if one was
+/// built, the caustic map with its settings.
+#[derive(Clone, Debug)]
+pub struct PhotonFile {
+    pub map: PhotonMap,
+    pub settings: PhotonSettings,
+    pub caustic: Option<(CausticMap, CausticSettings)>,
+}
+
+fn write_photons(w: &mut Writer, photons: &[Photon], tree: &KdTree) {
+    w.u64(photons.len() as u64);
+    for ph in photons {
+        for v in [ph.p, ph.wi, ph.power, ph.n] {
+            w.vec3(v);
+        }
+    }
+    w.raw(tree.axes());
+}
+
+fn read_photons(r: &mut Reader<'_>) -> Result<(Vec<Photon>, KdTree), &'static str> {
+    let n = r.count(PHOTON_BYTES).ok_or("photon count exceeds the file")?;
+    let mut list = Vec::with_capacity(n);
+    for _ in 0..n {
+        match (r.vec3(), r.vec3(), r.vec3(), r.vec3()) {
+            (Some(p), Some(wi), Some(power), Some(n)) => list.push(Photon { p, wi, power, n }),
+            _ => return Err("photons cut short"),
+        }
+    }
+    let axes = r.take(n).ok_or("photon tree cut short")?.to_vec();
+    let points = list.iter().map(|ph| ph.p).collect();
+    let tree = KdTree::from_parts(points, axes).ok_or("bad photon tree axis")?;
+    Ok((list, tree))
+}
+
+/// The file's bytes for `map` built with `settings` (and the caustic map, if given) for
+/// a scene of hash `scene_hash`.
+pub fn encode(
+    scene_hash: u64,
+    map: &PhotonMap,
+    settings: &PhotonSettings,
+    caustic: Option<(&CausticMap, &CausticSettings)>,
+) -> Vec<u8> {
     let mut w = Writer::default();
     w.u64(settings.photons);
     w.u64(settings.lookup as u64);
     w.f32(settings.radius);
     w.u64(settings.seed);
     w.f32(settings.radiance_photons);
-    w.u64(map.photons.len() as u64);
-    for ph in &map.photons {
-        for v in [ph.p, ph.wi, ph.power, ph.n] {
-            w.vec3(v);
-        }
-    }
-    w.raw(map.tree.axes());
+    write_photons(&mut w, &map.photons, &map.tree);
     match &map.radiance {
         None => w.u8(0),
         Some(rm) => {
@@ -59,32 +96,41 @@ pub fn encode(scene_hash: u64, map: &PhotonMap, settings: &PhotonSettings) -> Ve
             w.raw(rm.tree.axes());
         }
     }
+    match caustic {
+        None => w.u8(0),
+        Some((c, cs)) => {
+            w.u8(1);
+            w.u64(cs.photons);
+            w.u64(cs.lookup as u64);
+            w.f32(cs.radius);
+            w.u64(cs.seed);
+            write_photons(&mut w, c.photons(), c.tree());
+        }
+    }
     cache_file::encode(&KIND, scene_hash, &w.bytes)
 }
 
-/// Writes `map` (built for `scene` with `settings`) to `path` atomically (temp + rename).
+/// Writes `map` (built for `scene` with `settings`) and the caustic map, if given, to
+/// `path` atomically (temp + rename).
 pub fn save(
     path: &Path,
     scene: &Scene,
     map: &PhotonMap,
     settings: &PhotonSettings,
+    caustic: Option<(&CausticMap, &CausticSettings)>,
 ) -> Result<(), PhotonFileError> {
-    cache_file::save_bytes(path, &encode(scene_hash(scene), map, settings))
+    cache_file::save_bytes(path, &encode(scene_hash(scene), map, settings, caustic))
 }
 
-/// Reads a map saved by [`save`] for `scene`, with the settings that built it.
-pub fn load(path: &Path, scene: &Scene) -> Result<(PhotonMap, PhotonSettings), PhotonFileError> {
+/// Reads the maps saved by [`save`] for `scene`, with the settings that built them.
+pub fn load(path: &Path, scene: &Scene) -> Result<PhotonFile, PhotonFileError> {
     let bytes = cache_file::read_bytes(path)?;
     decode(path, &bytes, scene_hash(scene))
 }
 
 /// Parses a file's bytes (`path` only names it in errors); `scene_hash` is the scene it
 /// must have been built for.
-pub fn decode(
-    path: &Path,
-    bytes: &[u8],
-    scene_hash: u64,
-) -> Result<(PhotonMap, PhotonSettings), PhotonFileError> {
+pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, PhotonFileError> {
     let payload = cache_file::decode(&KIND, path, bytes, scene_hash)?;
     let malformed = |message: &str| PhotonFileError::Malformed {
         path: path.to_path_buf(),
@@ -109,18 +155,7 @@ pub fn decode(
     }
     let settings = PhotonSettings { photons, lookup, radius, seed, radiance_photons };
 
-    let n = r.count(PHOTON_BYTES).ok_or_else(|| malformed("photon count exceeds the file"))?;
-    let mut list = Vec::with_capacity(n);
-    for _ in 0..n {
-        let (p, wi, power, nrm) = (r.vec3(), r.vec3(), r.vec3(), r.vec3());
-        match (p, wi, power, nrm) {
-            (Some(p), Some(wi), Some(power), Some(n)) => list.push(Photon { p, wi, power, n }),
-            _ => return Err(malformed("photons cut short")),
-        }
-    }
-    let axes = r.take(n).ok_or_else(|| malformed("photon tree cut short"))?.to_vec();
-    let points = list.iter().map(|ph| ph.p).collect();
-    let tree = KdTree::from_parts(points, axes).ok_or_else(|| malformed("bad photon tree axis"))?;
+    let (list, tree) = read_photons(&mut r).map_err(malformed)?;
 
     let radiance = match r.take(1).map(|b| b[0]) {
         Some(0) => None,
@@ -141,13 +176,32 @@ pub fn decode(
         }
         _ => return Err(malformed("bad radiance flag")),
     };
+    let caustic = match r.u8() {
+        Some(0) => None,
+        Some(1) => {
+            let read = (|| Some((r.u64()?, r.u64()?, r.f32()?, r.u64()?)))();
+            let (photons, lookup, radius, seed) =
+                read.ok_or_else(|| malformed("caustic settings cut short"))?;
+            let lookup = usize::try_from(lookup)
+                .ok()
+                .filter(|&k| k >= 2)
+                .ok_or_else(|| malformed("caustic lookup must be at least 2"))?;
+            if !(radius >= 0.0 && radius.is_finite()) {
+                return Err(malformed("caustic radius must be finite and non-negative"));
+            }
+            let (list, tree) = read_photons(&mut r).map_err(malformed)?;
+            let settings = CausticSettings { photons, lookup, radius, seed };
+            Some((CausticMap::from_parts(list, tree, lookup, radius), settings))
+        }
+        _ => return Err(malformed("bad caustic flag")),
+    };
     if r.remaining() != 0 {
-        return Err(malformed("unexpected bytes after the radiance photons"));
+        return Err(malformed("unexpected bytes after the caustic map"));
     }
     // Start from an empty map so fields added later keep their defaults.
     let mut map = PhotonMap::from_photons(Vec::new(), lookup, radius);
     map.photons = list;
     map.tree = tree;
     map.radiance = radiance;
-    Ok((map, settings))
+    Ok(PhotonFile { map, settings, caustic })
 }

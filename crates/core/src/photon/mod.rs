@@ -244,6 +244,11 @@ impl PhotonMap {
         self.photons.len()
     }
 
+    /// The maximum search radius of its estimates.
+    pub fn radius(&self) -> f32 {
+        self.radius
+    }
+
     pub fn is_empty(&self) -> bool {
         self.photons.is_empty()
     }

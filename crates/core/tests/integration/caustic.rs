@@ -45,7 +45,7 @@ fn uv_sphere(center: Vec3, radius: f32, rings: u32, segments: u32) -> (Vec<Vec3>
 
 /// A glass (η = 1.5) sphere of radius 0.25 floating over a white diffuse floor, lit by a
 /// small square area light above and to the side: its caustic falls on the floor.
-fn glass_sphere_scene(width: u32, height: u32) -> Scene {
+pub fn glass_sphere_scene(width: u32, height: u32) -> Scene {
     let mut b = SceneBuilder::new();
     let white = b.add_material(diffuse(0.75));
     let glass = b.add_material(Material::new(

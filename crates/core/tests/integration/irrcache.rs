@@ -77,7 +77,7 @@ fn gradients_make_interpolation_closer_to_a_dense_gather() {
     let scene = little_room(8, 8, AccelKind::Bvh);
     let photon = PhotonIntegrator { photons: 100_000, ..Default::default() };
     let (map, _) = PhotonMap::build(&scene, &photon.photon_settings(&scene, 5));
-    let source = PhotonEstimator { params: &photon, map: &map, caustic: None };
+    let source = PhotonEstimator::at_hits(&photon, &map);
     let (up, floor) = (Vec3::Y, |x: f32, z: f32| Vec3::new(x, 0.0, z));
     let e_at = |p: Vec3, rays: u32, key: u64, gradients: bool| {
         let mut sampler = Sampler::for_domain(0x7465_7374, key, 1);

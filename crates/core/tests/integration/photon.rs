@@ -202,3 +202,37 @@ fn final_gather_image_is_close_to_the_path_tracer() {
     assert!(image.pixels.iter().all(|p| p.is_finite()));
     assert!(err < 0.05, "relMSE {err}");
 }
+
+#[test]
+fn close_gather_hits_shaded_exactly_keep_the_furnace_exact() {
+    // Every gather hit is "close" (fg_min_dist larger than the box): gather paths take two
+    // next-event-estimated bounces with MIS on the emitting walls before reading the map.
+    // Counting a wall's emission twice or not at all would move the furnace off L = 1.
+    let scene = furnace_box(0.5, 0.5, 12, 12, AccelKind::Obvhs);
+    let exact_mean = |fg_bounces: u32| {
+        let photon = PhotonIntegrator {
+            photons: 40_000,
+            lookup: 100,
+            fg_samples: 8,
+            fg_bounces,
+            fg_min_dist: 10.0,
+            ..Default::default()
+        };
+        let image = photon
+            .render(
+                &scene,
+                &RenderSettings { spp: 4, seed: 3, ..Default::default() },
+                &NoProgress,
+                &Cancel::new(),
+            )
+            .film
+            .develop()
+            .beauty;
+        image.pixels.iter().map(|p| p.x as f64).sum::<f64>() / image.pixels.len() as f64
+    };
+    for fg_bounces in [0, 1, 2] {
+        let m = exact_mean(fg_bounces);
+        eprintln!("furnace: photon with fg_bounces = {fg_bounces}: mean {m:.4} (exact 1)");
+        assert!((m - 1.0).abs() < 0.02, "fg_bounces = {fg_bounces}: mean {m}");
+    }
+}

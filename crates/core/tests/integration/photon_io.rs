@@ -48,14 +48,15 @@ fn saved(name: &str) -> (Scene, PhotonIntegrator, PhotonMap, PathBuf) {
     let settings = integrator.photon_settings(&scene, 4);
     let (map, _) = PhotonMap::build(&scene, &settings);
     let path = scratch(name);
-    io::save(&path, &scene, &map, &settings).unwrap();
+    io::save(&path, &scene, &map, &settings, None).unwrap();
     (scene, integrator, map, path)
 }
 
 #[test]
 fn a_saved_map_loads_bit_for_bit_and_renders_the_same_image() {
     let (scene, integrator, map, path) = saved("roundtrip.pxpm");
-    let (loaded, settings) = io::load(&path, &scene).unwrap();
+    let io::PhotonFile { map: loaded, settings, caustic } = io::load(&path, &scene).unwrap();
+    assert!(caustic.is_none());
     assert!(map.len() > 1000 && !map.radiance_photons().is_empty());
     assert_eq!(map_bits(&map), map_bits(&loaded));
     assert_eq!((settings.photons, settings.seed, settings.lookup), (6_000, 4, integrator.lookup));
@@ -66,8 +67,8 @@ fn a_saved_map_loads_bit_for_bit_and_renders_the_same_image() {
     assert_eq!(built, reused);
     // Saving the loaded map again gives the same file.
     let again = scratch("roundtrip-again.pxpm");
-    let (reloaded, _) = io::load(&path, &scene).unwrap();
-    io::save(&again, &scene, &reloaded, &settings).unwrap();
+    let reloaded = io::load(&path, &scene).unwrap().map;
+    io::save(&again, &scene, &reloaded, &settings, None).unwrap();
     assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&again).unwrap());
 }
 
@@ -77,8 +78,8 @@ fn a_map_without_radiance_photons_round_trips() {
     let settings = PhotonSettings { photons: 2_000, lookup: 10, radius: 0.5, seed: 1, radiance_photons: 0.0 };
     let (map, _) = PhotonMap::build(&scene, &settings);
     let path = scratch("furnace.pxpm");
-    io::save(&path, &scene, &map, &settings).unwrap();
-    let (loaded, _) = io::load(&path, &scene).unwrap();
+    io::save(&path, &scene, &map, &settings, None).unwrap();
+    let loaded = io::load(&path, &scene).unwrap().map;
     assert!(loaded.radiance_photons().is_empty());
     assert_eq!(map_bits(&map), map_bits(&loaded));
 }
@@ -133,8 +134,9 @@ fn damaged_truncated_and_foreign_files_are_errors() {
     assert!(err.to_string().contains("not a photon map file"), "{err}");
     assert!(matches!(decode(b"hello").unwrap_err(), PhotonFileError::BadMagic { .. }));
     let mut future = good.clone();
-    future[8] = 2;
-    assert!(matches!(decode(&future).unwrap_err(), PhotonFileError::Version { found: 2, .. }));
+    future[8] = io::VERSION as u8 + 1;
+    let err = decode(&future).unwrap_err();
+    assert!(matches!(err, PhotonFileError::Version { found, .. } if found == io::VERSION + 1), "{err}");
     // A huge payload length does not allocate: it is a truncation.
     let mut huge = good.clone();
     huge[24..32].copy_from_slice(&u64::MAX.to_le_bytes());
@@ -155,4 +157,28 @@ fn a_huge_photon_count_with_a_valid_checksum_is_malformed_not_an_allocation() {
     bytes[n..].copy_from_slice(&sum.to_le_bytes());
     let err = io::decode(&path, &bytes, io::scene_hash(&scene)).unwrap_err();
     assert!(matches!(err, PhotonFileError::Malformed { .. }), "{err}");
+}
+
+#[test]
+fn a_caustic_map_round_trips_with_the_global_map() {
+    use parallax_core::photon::caustic::CausticMap;
+    let scene = crate::caustic::glass_sphere_scene(8, 8);
+    let integrator = PhotonIntegrator { photons: 4_000, caustic_photons: 20_000, ..Default::default() };
+    assert!(integrator.wants_caustic_map(&scene));
+    let settings = integrator.photon_settings(&scene, 2);
+    let (map, _) = PhotonMap::build(&scene, &settings);
+    let caustic_settings = integrator.caustic_settings(&scene, 2);
+    let (caustic, _) = CausticMap::build(&scene, &caustic_settings);
+    assert!(caustic.len() > 100, "{} caustic photons", caustic.len());
+    let path = scratch("caustic.pxpm");
+    io::save(&path, &scene, &map, &settings, Some((&caustic, &caustic_settings))).unwrap();
+    let file = io::load(&path, &scene).unwrap();
+    let (loaded, loaded_settings) = file.caustic.expect("the caustic map is in the file");
+    assert_eq!(loaded.photons(), caustic.photons());
+    assert_eq!(
+        (loaded_settings.photons, loaded_settings.lookup),
+        (caustic_settings.photons, caustic_settings.lookup)
+    );
+    let with = |c: CausticMap| integrator.clone().with_map(map.clone()).with_caustic_map(c);
+    assert_eq!(render_bits(&scene, &with(caustic)), render_bits(&scene, &with(loaded)));
 }
