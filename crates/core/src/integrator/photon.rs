@@ -34,7 +34,7 @@
 //! | `photons` | 200000 | photons emitted for the global map |
 //! | `lookup` | 50 | k, photons per density estimate |
 //! | `radius` | 0 | maximum search radius, world units; 0 = 1/20 of the scene's bounding radius |
-//! | `fg_bounces` | 2 | gather hits closer than `fg_min_dist` shaded exactly (direct light) and continued, up to this many times, before the map is read (YafaRay's option and default; measured at equal time: robust relMSE 0.145 → 0.021 on veach-ajar, 0.00012 → 0.00009 on the Cornell box) |
+//! | `fg_bounces` | 0 | gather hits closer than `fg_min_dist` shaded exactly (direct light, MIS) and continued, up to this many times, before the map is read (YafaRay's option; its default is 2). Measured on veach-ajar at equal time (23.5 s): 2 cuts the robust relMSE from 0.145 to 0.021 and the map's +4.4% brightening to +1%, but its fireflies raise the plain relMSE (0.31 → 0.41; at 16 spp 0.60 → 3.1, above the path tracer's), so it is off by default |
 //! | `fg_min_dist` | 0 | the distance below which a gather hit counts as close; 0 = the map's radius |
 //! | `fg_samples` | 4 | final-gather rays per shading point (measured: at equal time 4 beats 2, 8 and 32 on the Cornell box and veach-ajar, and beats the path tracer on both) |
 //! | `show_map` | false | show the map's radiance estimate instead of gathering (the same lookup the gather uses) |
@@ -107,7 +107,7 @@ impl Default for PhotonIntegrator {
             lookup: 50,
             radius: 0.0,
             fg_samples: 4,
-            fg_bounces: 2,
+            fg_bounces: 0,
             fg_min_dist: 0.0,
             show_map: false,
             radiance_lookup: true,

@@ -236,3 +236,125 @@ fn close_gather_hits_shaded_exactly_keep_the_furnace_exact() {
         assert!((m - 1.0).abs() < 0.02, "fg_bounces = {fg_bounces}: mean {m}");
     }
 }
+
+/// A floor (for the scene's bounds) lit by `light`, or by an emitting quad when `None`.
+fn lit_floor(light: Option<parallax_core::light::Light>) -> parallax_core::scene::Scene {
+    use parallax_core::camera::{Camera, FovAxis};
+    use parallax_core::material::Material;
+    use parallax_core::scene::{MeshInput, SceneBuilder};
+    let mut b = SceneBuilder::new();
+    let m = b.add_material(Material::diffuse(Color::splat(0.5)));
+    let floor = [
+        Vec3::new(-2.0, 0.0, -2.0),
+        Vec3::new(2.0, 0.0, -2.0),
+        Vec3::new(2.0, 0.0, 2.0),
+        Vec3::new(-2.0, 0.0, 2.0),
+    ];
+    let mesh = |positions: &'static [Vec3], emission| MeshInput {
+        name: "quad",
+        positions,
+        normals: &[],
+        uvs: &[],
+        triangles: &[[0, 2, 1], [0, 3, 2]],
+        material: m,
+        emission,
+        sphere: None,
+        emission_texture: None,
+    };
+    let floor: &'static [Vec3] = Box::leak(Box::new(floor));
+    b.add_mesh(&mesh(floor, None)).unwrap();
+    match light {
+        Some(l) => b.add_light(l),
+        None => {
+            // 0.5 x 0.5 at height 1, facing down.
+            let quad: &'static [Vec3] = Box::leak(Box::new([
+                Vec3::new(-0.25, 1.0, -0.25),
+                Vec3::new(-0.25, 1.0, 0.25),
+                Vec3::new(0.25, 1.0, 0.25),
+                Vec3::new(0.25, 1.0, -0.25),
+            ]));
+            b.add_mesh(&mesh(quad, Some(Color::new(2.0, 3.0, 4.0)))).unwrap();
+        }
+    }
+    let camera = Camera::new(
+        crate::common::look_at(Vec3::new(0.0, 3.0, -3.0), Vec3::ZERO, Vec3::Y),
+        40.0,
+        FovAxis::X,
+        4,
+        4,
+        1e-3,
+        100.0,
+    )
+    .unwrap();
+    b.build(camera, AccelKind::Obvhs).unwrap()
+}
+
+#[test]
+fn emitted_photons_carry_each_light_types_exact_power() {
+    use parallax_core::light::{ConstantLight, DirectionalLight, Light, PointLight, SpotLight};
+    use parallax_core::photon::emit::{emit, BoundingSphere};
+    use parallax_core::sampling::Sampler;
+    use std::f64::consts::PI;
+    let intensity = Color::new(1.0, 2.0, 3.0);
+    // ∫ falloff dω of a spot whose falloff is linear in angle from `beam` to `cutoff`.
+    let spot_solid_angle = |beam: f64, cutoff: f64| {
+        let steps = 20_000;
+        (0..steps)
+            .map(|i| {
+                let theta = (i as f64 + 0.5) / steps as f64 * cutoff;
+                let falloff =
+                    if theta <= beam { 1.0 } else { ((cutoff - theta) / (cutoff - beam)).clamp(0.0, 1.0) };
+                falloff * 2.0 * PI * theta.sin() * cutoff / steps as f64
+            })
+            .sum::<f64>()
+    };
+    let (beam, cutoff) = (20f32.to_radians(), 40f32.to_radians());
+    let cases: Vec<(&str, Option<Light>, Box<dyn Fn(f64) -> f64>)> = vec![
+        ("area", None, Box::new(|_| PI * 0.25)), // π A per unit Le (Le = 2, 3, 4 below)
+        ("point", Some(Light::Point(PointLight { position: Vec3::Y, intensity })), Box::new(|_| 4.0 * PI)),
+        (
+            "spot",
+            Some(Light::Spot(SpotLight {
+                position: Vec3::Y,
+                axis: -Vec3::Y,
+                intensity,
+                cutoff,
+                beam_width: beam,
+            })),
+            Box::new(move |_| spot_solid_angle(beam as f64, cutoff as f64)),
+        ),
+        (
+            "directional",
+            Some(Light::Directional(DirectionalLight {
+                direction: Vec3::new(0.3, -1.0, 0.1).normalize(),
+                irradiance: intensity,
+            })),
+            Box::new(|r| PI * r * r),
+        ),
+        (
+            "constant",
+            Some(Light::Constant(ConstantLight { radiance: intensity })),
+            Box::new(|r| 4.0 * PI * PI * r * r),
+        ),
+    ];
+    for (name, light, per_unit) in cases {
+        let scene = lit_floor(light);
+        let bounds = BoundingSphere::of_scene(&scene);
+        let n = 200_000u64;
+        let (mut sum, mut sum2) = (Vec3::ZERO.as_dvec3(), 0.0f64);
+        for i in 0..n {
+            let mut s = Sampler::for_domain(0x70, i, 9);
+            if let Some(ph) = emit(&scene, &bounds, &mut s) {
+                sum += ph.power.as_dvec3();
+                sum2 += (ph.power.y as f64).powi(2);
+            }
+        }
+        let mean = sum / n as f64;
+        let sigma = ((sum2 / n as f64 - mean.y * mean.y).max(0.0) / n as f64).sqrt();
+        let scale = if name == "area" { Vec3::new(2.0, 3.0, 4.0) } else { intensity };
+        let expect = scale.as_dvec3() * per_unit(bounds.radius as f64);
+        eprintln!("{name}: mean photon power {mean:.4} vs exact {expect:.4} (σ of the mean {sigma:.2e})");
+        let err = (mean - expect).abs().max_element() / expect.max_element();
+        assert!(err < 1e-4 + 4.0 * sigma / expect.y, "{name}: {mean} vs {expect}");
+    }
+}
