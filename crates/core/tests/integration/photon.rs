@@ -309,7 +309,9 @@ fn emitted_photons_carry_each_light_types_exact_power() {
             .sum::<f64>()
     };
     let (beam, cutoff) = (20f32.to_radians(), 40f32.to_radians());
-    let cases: Vec<(&str, Option<Light>, Box<dyn Fn(f64) -> f64>)> = vec![
+    // (name, light (None: an emitting quad), exact power per unit of emission given R)
+    type Case = (&'static str, Option<Light>, Box<dyn Fn(f64) -> f64>);
+    let cases: Vec<Case> = vec![
         ("area", None, Box::new(|_| PI * 0.25)), // π A per unit Le (Le = 2, 3, 4 below)
         ("point", Some(Light::Point(PointLight { position: Vec3::Y, intensity })), Box::new(|_| 4.0 * PI)),
         (
