@@ -38,6 +38,7 @@
 //! | `fg_min_dist` | 0 | the distance below which a gather hit counts as close; 0 = the map's radius |
 //! | `fg_samples` | 4 | final-gather rays per shading point (measured: at equal time 4 beats 2, 8 and 32 on the Cornell box and veach-ajar, and beats the path tracer on both) |
 //! | `show_map` | false | show the map's radiance estimate instead of gathering (the same lookup the gather uses) |
+//! | `kernel` | `box` | density-estimation kernel of the global map: `box` or `epanechnikov` (measured at equal time on the Cornell box and veach-ajar: within noise of `box`, as are `lookup` 25 and 100) |
 //! | `radiance_lookup` | true | gather hits on diffuse surfaces read the nearest radiance photon |
 //! | `radiance_photons` | 0.125 | fraction of stored photons made radiance photons (every round(1/f)-th); only used with `radiance_lookup` |
 //! | `caustic_photons` | 500000 | photons emitted for the caustic map (YafaRay's `cPhotons`; only those that meet a delta surface cost more than one ray); 0 = no caustic map |
@@ -58,7 +59,7 @@ use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::math::Frame;
 use crate::photon::caustic::{CausticMap, CausticSettings};
-use crate::photon::{PhotonMap, PhotonSettings};
+use crate::photon::{Kernel, PhotonMap, PhotonSettings};
 use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::warp::square_to_cosine_hemisphere;
 use crate::sampling::Sampler;
@@ -89,6 +90,8 @@ pub struct PhotonIntegrator {
     pub radiance_lookup: bool,
     /// Fraction of stored photons made radiance photons (when `radiance_lookup`).
     pub radiance_photons: f32,
+    /// The density-estimation kernel of the global map.
+    pub kernel: Kernel,
     /// Photons emitted for the caustic map; 0 = none.
     pub caustic_photons: u64,
     /// k of the caustic estimate.
@@ -112,6 +115,7 @@ impl Default for PhotonIntegrator {
             show_map: false,
             radiance_lookup: true,
             radiance_photons: 0.125,
+            kernel: Kernel::Box,
             caustic_photons: 500_000,
             caustic_lookup: 50,
             preloaded: None,
@@ -184,12 +188,17 @@ impl PhotonIntegrator {
         if !(radiance_photons > 0.0 && radiance_photons <= 1.0) {
             return Err(params.out_of_range("radiance_photons", "must be in (0, 1]"));
         }
+        let kernel = match params.choice("kernel", &["box", "epanechnikov"], "box")? {
+            "epanechnikov" => Kernel::Epanechnikov,
+            _ => Kernel::Box,
+        };
         Ok(PhotonIntegrator {
             photons: photons as u64,
             lookup: lookup as usize,
             radius: radius as f32,
             radiance_lookup,
             radiance_photons: radiance_photons as f32,
+            kernel,
             ..d
         })
     }
@@ -222,7 +231,14 @@ impl PhotonIntegrator {
     pub fn photon_settings(&self, scene: &Scene, seed: u64) -> PhotonSettings {
         let radius = if self.radius > 0.0 { self.radius } else { scene.lights.scene_radius() / 20.0 };
         let radiance_photons = if self.radiance_lookup { self.radiance_photons } else { 0.0 };
-        PhotonSettings { photons: self.photons, lookup: self.lookup, radius, seed, radiance_photons }
+        PhotonSettings {
+            photons: self.photons,
+            lookup: self.lookup,
+            radius,
+            seed,
+            radiance_photons,
+            kernel: self.kernel,
+        }
     }
 }
 

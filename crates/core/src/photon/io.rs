@@ -4,7 +4,7 @@
 //! reading) is [`crate::cache_file`]'s.
 //!
 //! Payload: the settings that made the map (photons u64, lookup u64, radius f32, seed u64,
-//! radiance fraction f32), then the photon count n (u64), n photons (p, wi, power, n: 12
+//! radiance fraction f32, kernel u8: 0 box, 1 Epanechnikov (since version 3)), then the photon count n (u64), n photons (p, wi, power, n: 12
 //! f32), their n kd-tree split axes (u8), then a flag (u8: 1 = radiance photons follow),
 //! and if set their count m (u64), m radiance photons (p, n, e: 9 f32) and m axes; then
 //! (since version 2) a flag (u8: 1 = a caustic map follows) and if set the caustic map's
@@ -19,18 +19,18 @@ use std::path::Path;
 
 use super::caustic::{CausticMap, CausticSettings};
 use super::kdtree::KdTree;
-use super::{Photon, PhotonMap, PhotonSettings, RadianceMap, RadiancePhoton};
+use super::{Kernel, Photon, PhotonMap, PhotonSettings, RadianceMap, RadiancePhoton};
 use crate::cache_file::{self, FileKind, Reader, Writer};
 pub use crate::cache_file::{fnv1a64, scene_hash, CacheFileError as PhotonFileError, Fnv64};
 use crate::scene::Scene;
 
 /// The photon map's file kind.
-pub const KIND: FileKind = FileKind { magic: *b"PLXPHMAP", version: 2, name: "photon map" };
+pub const KIND: FileKind = FileKind { magic: *b"PLXPHMAP", version: 3, name: "photon map" };
 /// First bytes of every photon map file.
 pub const MAGIC: [u8; 8] = KIND.magic;
 /// The format version written and the only one read.
 pub const VERSION: u32 = KIND.version;
-const SETTINGS_BYTES: usize = 8 + 8 + 4 + 8 + 4;
+const SETTINGS_BYTES: usize = 8 + 8 + 4 + 8 + 4 + 1;
 const PHOTON_BYTES: usize = 12 * 4 + 1;
 const RADIANCE_BYTES: usize = 9 * 4 + 1;
 
@@ -82,6 +82,10 @@ pub fn encode(
     w.f32(settings.radius);
     w.u64(settings.seed);
     w.f32(settings.radiance_photons);
+    w.u8(match settings.kernel {
+        Kernel::Box => 0,
+        Kernel::Epanechnikov => 1,
+    });
     write_photons(&mut w, &map.photons, &map.tree);
     match &map.radiance {
         None => w.u8(0),
@@ -146,6 +150,11 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
     let radius = r.f32().ok_or_else(|| malformed("settings"))?;
     let seed = r.u64().ok_or_else(|| malformed("settings"))?;
     let radiance_photons = r.f32().ok_or_else(|| malformed("settings"))?;
+    let kernel = match r.u8() {
+        Some(0) => Kernel::Box,
+        Some(1) => Kernel::Epanechnikov,
+        _ => return Err(malformed("bad kernel")),
+    };
     let lookup = usize::try_from(lookup)
         .ok()
         .filter(|&k| k >= 1)
@@ -153,7 +162,7 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
     if !(radius >= 0.0 && radius.is_finite()) {
         return Err(malformed("radius must be finite and non-negative"));
     }
-    let settings = PhotonSettings { photons, lookup, radius, seed, radiance_photons };
+    let settings = PhotonSettings { photons, lookup, radius, seed, radiance_photons, kernel };
 
     let (list, tree) = read_photons(&mut r).map_err(malformed)?;
 
@@ -199,7 +208,7 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
         return Err(malformed("unexpected bytes after the caustic map"));
     }
     // Start from an empty map so fields added later keep their defaults.
-    let mut map = PhotonMap::from_photons(Vec::new(), lookup, radius);
+    let mut map = PhotonMap::from_photons(Vec::new(), lookup, radius).with_kernel(kernel);
     map.photons = list;
     map.tree = tree;
     map.radiance = radiance;

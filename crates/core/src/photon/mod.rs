@@ -56,7 +56,8 @@
 //! cone-filtered) is [`caustic`]; caustic photons are ALSO kept in this global map (see
 //! [`caustic`] for why, and how the integrator avoids counting them twice).
 //!
-//! Not yet here (issue 4, later steps): Epanechnikov kernel for the global map. Save/load: [`io`].
+//! Estimates weigh photons by a [`Kernel`] (`kernel`: box, the default, or Epanechnikov).
+//! Save/load: [`io`].
 
 pub mod caustic;
 pub mod emit;
@@ -120,7 +121,7 @@ pub struct Photon {
     pub n: Vec3,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct PhotonSettings {
     pub photons: u64,
     pub lookup: usize,
@@ -128,6 +129,29 @@ pub struct PhotonSettings {
     pub seed: u64,
     /// Fraction of the stored photons at which irradiance is precomputed; 0 = none.
     pub radiance_photons: f32,
+    pub kernel: Kernel,
+}
+
+/// The density-estimation kernel over the disc of radius r that the photons of one
+/// estimate cover (Silverman 1986, §4.2; Jensen 2001, §7.2), normalised so that Σ w Φ /
+/// (π r²) estimates irradiance: `Box` weighs every photon 1; `Epanechnikov` weighs a
+/// photon at distance d by 2 (1 − d²/r²), which has mean 1 over the disc, so the (k − 1)
+/// correction of the box estimate carries over.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Kernel {
+    #[default]
+    Box,
+    Epanechnikov,
+}
+
+impl Kernel {
+    #[inline]
+    pub fn weight(self, d2: f32, r2: f32) -> f32 {
+        match self {
+            Kernel::Box => 1.0,
+            Kernel::Epanechnikov => 2.0 * (1.0 - d2 / r2).max(0.0),
+        }
+    }
 }
 
 /// Every how many photons (in tree order) one becomes a radiance photon for the fraction
@@ -160,6 +184,7 @@ pub struct PhotonMap {
     tree: KdTree,
     lookup: usize,
     radius: f32,
+    kernel: Kernel,
     radiance: Option<RadianceMap>,
 }
 
@@ -171,6 +196,7 @@ impl PhotonMap {
         let trace_seconds = start.elapsed().as_secs_f64();
         let start = Instant::now();
         let mut map = PhotonMap::from_photons(photons, settings.lookup, settings.radius);
+        map.kernel = settings.kernel;
         let radiance_start = Instant::now();
         if let Some(stride) = radiance_stride(settings.radiance_photons) {
             map.precompute_radiance_photons(stride);
@@ -191,7 +217,7 @@ impl PhotonMap {
     /// without radiance photons.
     pub fn from_photons(mut photons: Vec<Photon>, lookup: usize, radius: f32) -> PhotonMap {
         let tree = KdTree::build(&mut photons, |ph| ph.p);
-        PhotonMap { photons, tree, lookup: lookup.max(1), radius, radiance: None }
+        PhotonMap { photons, tree, lookup: lookup.max(1), radius, kernel: Kernel::Box, radiance: None }
     }
 
     /// (Re)computes the radiance photons at every `stride`-th photon in tree order:
@@ -249,6 +275,18 @@ impl PhotonMap {
         self.radius
     }
 
+    /// The kernel of its estimates.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// The same map with estimates under `kernel` (radiance photons already computed
+    /// keep the kernel they were computed with).
+    pub fn with_kernel(mut self, kernel: Kernel) -> Self {
+        self.kernel = kernel;
+        self
+    }
+
     pub fn is_empty(&self) -> bool {
         self.photons.is_empty()
     }
@@ -274,7 +312,10 @@ impl PhotonMap {
     pub fn irradiance(&self, p: Vec3, n: Vec3) -> Color {
         with_neighbours(|out| {
             let r2 = self.gather(p, n, out);
-            let sum: Color = out.iter().map(|nb| self.photons[nb.index as usize].power).sum();
+            let sum: Color = out
+                .iter()
+                .map(|nb| self.photons[nb.index as usize].power * self.kernel.weight(nb.d2, r2))
+                .sum();
             if r2 > 0.0 {
                 sum / (PI * r2)
             } else {
@@ -300,7 +341,7 @@ impl PhotonMap {
                 let ph = &self.photons[nb.index as usize];
                 let wi_local = frame.to_local(ph.wi);
                 if wi_local.z * wo_local.z > 0.0 {
-                    sum += bsdf.eval(wo_local, wi_local) * ph.power;
+                    sum += bsdf.eval(wo_local, wi_local) * ph.power * self.kernel.weight(nb.d2, r2);
                 }
             }
             if r2 > 0.0 {

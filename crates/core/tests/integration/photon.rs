@@ -48,7 +48,14 @@ fn furnace_density_estimate_converges_to_the_exact_answer() {
     // More photons and more of them per estimate: the radius (the k-th distance) shrinks
     // as 1/sqrt(N/k) while the noise falls as 1/sqrt(k).
     for (photons, lookup) in [(4_000u64, 16usize), (16_000, 40), (64_000, 100)] {
-        let settings = PhotonSettings { photons, lookup, radius: 1.0, seed: 5, radiance_photons: 0.0 };
+        let settings = PhotonSettings {
+            photons,
+            lookup,
+            radius: 1.0,
+            seed: 5,
+            radiance_photons: 0.0,
+            ..Default::default()
+        };
         let (map, stats) = PhotonMap::build(&scene, &settings);
         assert!(stats.stored > photons, "every photon lands on a wall, most bounce");
         let (mut sum, mut sum2) = (0.0f64, 0.0f64);
@@ -76,8 +83,14 @@ fn furnace_density_estimate_converges_to_the_exact_answer() {
 fn photon_maps_do_not_depend_on_the_thread_count() {
     let scene = little_room(8, 8, AccelKind::Obvhs);
     // Several batches of 4096 photons.
-    let settings =
-        PhotonSettings { photons: 10_000, lookup: 20, radius: 0.1, seed: 3, radiance_photons: 0.25 };
+    let settings = PhotonSettings {
+        photons: 10_000,
+        lookup: 20,
+        radius: 0.1,
+        seed: 3,
+        radiance_photons: 0.25,
+        ..Default::default()
+    };
     let build = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| PhotonMap::build(&scene, &settings).0)
@@ -117,8 +130,14 @@ fn radiance_photons_agree_with_the_full_estimate_in_the_furnace() {
     let (rho, le) = (0.5f32, 0.5f32);
     let exact = (le * rho / (1.0 - rho)) as f64;
     let scene = furnace_box(rho, le, 4, 4, AccelKind::Obvhs);
-    let settings =
-        PhotonSettings { photons: 64_000, lookup: 100, radius: 1.0, seed: 5, radiance_photons: 0.25 };
+    let settings = PhotonSettings {
+        photons: 64_000,
+        lookup: 100,
+        radius: 1.0,
+        seed: 5,
+        radiance_photons: 0.25,
+        ..Default::default()
+    };
     let (map, stats) = PhotonMap::build(&scene, &settings);
     assert_eq!(stats.radiance_photons as usize, map.len().div_ceil(4));
     let points = wall_points(8);
@@ -359,4 +378,34 @@ fn emitted_photons_carry_each_light_types_exact_power() {
         let err = (mean - expect).abs().max_element() / expect.max_element();
         assert!(err < 1e-4 + 4.0 * sigma / expect.y, "{name}: {mean} vs {expect}");
     }
+}
+
+#[test]
+fn epanechnikov_estimate_is_unbiased_in_the_furnace_and_weighs_near_photons_more() {
+    use parallax_core::photon::Kernel;
+    let (rho, le) = (0.5f32, 0.5f32);
+    let exact = (le * rho / (1.0 - rho)) as f64;
+    let scene = furnace_box(rho, le, 4, 4, AccelKind::Obvhs);
+    let points = wall_points(8);
+    let settings = PhotonSettings {
+        photons: 64_000,
+        lookup: 100,
+        radius: 1.0,
+        seed: 5,
+        kernel: Kernel::Epanechnikov,
+        ..Default::default()
+    };
+    let (map, _) = PhotonMap::build(&scene, &settings);
+    assert_eq!(map.kernel(), Kernel::Epanechnikov);
+    let mean =
+        points.iter().map(|(p, n)| map.diffuse_radiance(*p, *n, Color::splat(rho)).x as f64).sum::<f64>()
+            / points.len() as f64;
+    eprintln!("furnace: Epanechnikov estimate mean {mean:.4} (exact {exact})");
+    assert!((mean / exact - 1.0).abs() < 0.03, "mean {mean}");
+    // The weights: 2 at the centre, 0 on the rim, mean 1 over the disc.
+    let k = Kernel::Epanechnikov;
+    assert_eq!((k.weight(0.0, 1.0), k.weight(1.0, 1.0)), (2.0, 0.0));
+    let n = 100_000;
+    let disc_mean = (0..n).map(|i| k.weight((i as f32 + 0.5) / n as f32, 1.0) as f64).sum::<f64>() / n as f64;
+    assert!((disc_mean - 1.0).abs() < 1e-4, "{disc_mean}");
 }

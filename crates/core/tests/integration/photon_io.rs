@@ -75,7 +75,14 @@ fn a_saved_map_loads_bit_for_bit_and_renders_the_same_image() {
 #[test]
 fn a_map_without_radiance_photons_round_trips() {
     let scene = furnace_box(0.5, 0.5, 4, 4, AccelKind::Obvhs);
-    let settings = PhotonSettings { photons: 2_000, lookup: 10, radius: 0.5, seed: 1, radiance_photons: 0.0 };
+    let settings = PhotonSettings {
+        photons: 2_000,
+        lookup: 10,
+        radius: 0.5,
+        seed: 1,
+        radiance_photons: 0.0,
+        ..Default::default()
+    };
     let (map, _) = PhotonMap::build(&scene, &settings);
     let path = scratch("furnace.pxpm");
     io::save(&path, &scene, &map, &settings, None).unwrap();
