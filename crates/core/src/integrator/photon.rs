@@ -33,7 +33,7 @@
 //! |---|---|---|
 //! | `photons` | 200000 | photons emitted for the global map |
 //! | `lookup` | 50 | k, photons per density estimate |
-//! | `radius` | 0 | maximum search radius, world units; 0 = 1/20 of the scene's bounding radius |
+//! | `radius` | 0 | maximum search radius, world units; 0 = 1/40 of the scene's bounding radius (measured on veach-ajar at equal time: 1/20 → 1/40 cuts relMSE 0.44 → 0.10, robust 0.157 → 0.013 and the map's +4.5% brightening to −1.3%; no change on the Cornell box, whose k-nearest radii are smaller) |
 //! | `fg_bounces` | 0 | gather hits closer than `fg_min_dist` shaded exactly (direct light, MIS) and continued, up to this many times, before the map is read (YafaRay's option; its default is 2). Measured on veach-ajar at equal time (23.5 s): 2 cuts the robust relMSE from 0.145 to 0.021 and the map's +4.4% brightening to +1%, but its fireflies raise the plain relMSE (0.31 → 0.41; at 16 spp 0.60 → 3.1, above the path tracer's), so it is off by default |
 //! | `fg_min_dist` | 0 | the distance below which a gather hit counts as close; 0 = the map's radius |
 //! | `fg_samples` | 4 | final-gather rays per shading point (measured: at equal time 4 beats 2, 8 and 32 on the Cornell box and veach-ajar, and beats the path tracer on both) |
@@ -67,6 +67,8 @@ use crate::scene::Scene;
 use crate::Color;
 use glam::Vec3;
 
+/// The automatic maximum search radius is the scene's bounding radius over this.
+pub const AUTO_RADIUS_DIVISOR: f32 = 40.0;
 /// Most delta bounces of a camera path before its first non-delta vertex.
 const MAX_SPECULAR_DEPTH: u32 = 16;
 /// Most delta bounces a gather ray follows before reading the map.
@@ -229,7 +231,7 @@ impl PhotonIntegrator {
 
     /// The map's settings for `scene` (resolving the automatic radius).
     pub fn photon_settings(&self, scene: &Scene, seed: u64) -> PhotonSettings {
-        let radius = if self.radius > 0.0 { self.radius } else { scene.lights.scene_radius() / 20.0 };
+        let radius = if self.radius > 0.0 { self.radius } else { scene.lights.scene_radius() / AUTO_RADIUS_DIVISOR };
         let radiance_photons = if self.radiance_lookup { self.radiance_photons } else { 0.0 };
         PhotonSettings {
             photons: self.photons,
