@@ -1,6 +1,9 @@
 //! `parallax bench rays`: ray throughput of each backend on a generated ≥ 1 M-triangle
 //! interior, for camera, diffuse-bounce and shadow rays, at 1 and 2 threads. Ratios are
 //! against baselines measured in the same run (Embree vs obvhs, 2 threads vs 1).
+//!
+//! `parallax bench SCENE...` (no subcommand) is the equal-error method benchmark of
+//! [`crate::bench_scenes`].
 
 use std::path::PathBuf;
 
@@ -9,10 +12,14 @@ use parallax_core::accel::bench::{default_backends, ray_benchmark, RayBenchConfi
 
 use crate::AccelArg;
 
+/// Either a subcommand (`rays`) or scene files: clap rejects a mix of the two.
 #[derive(Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct BenchArgs {
     #[command(subcommand)]
-    pub what: BenchWhat,
+    pub what: Option<BenchWhat>,
+    #[command(flatten)]
+    pub scenes: crate::bench_scenes::SceneBenchArgs,
 }
 
 #[derive(Subcommand)]
@@ -50,7 +57,8 @@ pub struct RayArgs {
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     match args.what {
-        BenchWhat::Rays(a) => {
+        None => crate::bench_scenes::run(args.scenes),
+        Some(BenchWhat::Rays(a)) => {
             if a.threads.contains(&0) {
                 anyhow::bail!("--threads: thread counts must be at least 1");
             }

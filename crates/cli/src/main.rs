@@ -1,6 +1,7 @@
 //! `parallax`: render scenes, compare images, inspect scenes.
 
 mod bench;
+mod bench_scenes;
 mod compare;
 mod info;
 mod progress;
@@ -26,7 +27,8 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Describe a scene: shapes, triangles, lights, materials, bounds, warnings.
     Info(info::InfoArgs),
-    /// Benchmarks (`bench rays`: ray throughput per backend).
+    /// Benchmarks: `bench SCENE...` times decomp against irrcache, photon and path at equal
+    /// error; `bench rays` measures ray throughput per backend.
     Bench(bench::BenchArgs),
 }
 

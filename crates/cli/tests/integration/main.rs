@@ -1,6 +1,7 @@
 //! End-to-end tests of the `parallax` binary: the README's default scene, bad input, and
 //! (ignored, slow) the Mitsuba 3 reference comparison.
 
+mod bench;
 mod commands;
 mod reference;
 

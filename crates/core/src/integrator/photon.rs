@@ -231,7 +231,8 @@ impl PhotonIntegrator {
 
     /// The map's settings for `scene` (resolving the automatic radius).
     pub fn photon_settings(&self, scene: &Scene, seed: u64) -> PhotonSettings {
-        let radius = if self.radius > 0.0 { self.radius } else { scene.lights.scene_radius() / AUTO_RADIUS_DIVISOR };
+        let radius =
+            if self.radius > 0.0 { self.radius } else { scene.lights.scene_radius() / AUTO_RADIUS_DIVISOR };
         let radiance_photons = if self.radiance_lookup { self.radiance_photons } else { 0.0 };
         PhotonSettings {
             photons: self.photons,
