@@ -22,7 +22,7 @@
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
-//! | `threshold` | 0 | near/far distance x, world units; 0 = 1.5% (`DEFAULT_THRESHOLD_FRACTION`) of the scene's bounding-box diagonal (printed) |
+//! | `threshold` | 0 | near/far distance x, world units; 0 = 1% (`DEFAULT_THRESHOLD_FRACTION`) of the scene's bounding-box diagonal (printed) |
 //! | `rays` | 128 | rays per far-field sample |
 //! | `far_rays` | `discard` | hits closer than x: `discard` (drop the ray) or `skip` (trace on from t = x) |
 //! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)); `scale`: ΣFB + max(0, 1 − ΣF)E_far |
@@ -35,7 +35,9 @@
 //!
 //! Defaults were chosen by measurement (relMSE against the Mitsuba references, 64 spp
 //! on the Cornell box, 32–64 spp on veach-ajar; `docs/results/decomp-defaults.md`): the
-//! threshold's best lay at 1–2% of the diagonal on both; `falloff` 1.5 halves the robust
+//! error falls slowly as the threshold shrinks (0.5/0.75/1/1.5% of the diagonal: Cornell
+//! relMSE 0.00078/0.00079/0.00081/0.00085, veach-ajar 0.051/0.053/0.055/0.063) while the
+//! near-field pieces and far-field samples grow, so 1% is the default; `falloff` 1.5 halves the robust
 //! relMSE of Pixie's 3 (the blend over neighbouring samples is the largest error on the
 //! Cornell box); 128 rays are where the far field's noise stops mattering (64: +60%);
 //! one million photons, because on veach-ajar the photon map's bias dominates
@@ -81,7 +83,7 @@ use crate::scene::Scene;
 use crate::Color;
 
 /// The default threshold as a fraction of the scene's bounding-box diagonal.
-pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.015;
+pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.01;
 /// Photons of the coarse solution by default (more than `photon`'s: the near field reads
 /// the map directly, without a final gather to average its noise).
 pub const DEFAULT_PHOTONS: u64 = 1_000_000;
