@@ -32,7 +32,7 @@
 //! | `rays` | 512 | gather rays per record |
 //! | `min_spacing` | 3 | smallest record radius, pixels |
 //! | `max_spacing` | 20 | largest record radius, pixels |
-//! | `gradients` | true | extrapolate by the records' gradients |
+//! | `gradients` | false | extrapolate by the records' gradients (off by measurement: with them veach-ajar's relMSE at 16 spp is 0.267 instead of 0.052, the Cornell box's 0.00150 instead of 0.00138; the cause is not found yet, see `crate::irrcache`) |
 //! | `weight` | `ward` | `ward` or `tabellion` |
 //! | `gather` | `photon` | `photon` (photon-map radiance at the gather hits) or `path` (path tracing from them) |
 //! | `photons`, `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the photon map read by `gather = photon` |
@@ -100,7 +100,7 @@ impl Default for IrrCacheIntegrator {
             rays: 512,
             min_spacing: 3.0,
             max_spacing: 20.0,
-            gradients: true,
+            gradients: false,
             weight: WeightKind::Ward,
             gather: GatherKind::Photon,
             preloaded: None,

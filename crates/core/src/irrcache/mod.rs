@@ -40,7 +40,7 @@
 //! | `rays` | 512 | gather rays per record (M × N cells, M = round(sqrt(rays/π)); 512 gives 13 × 39 = 507) |
 //! | `min_spacing` | 3 | smallest record radius, pixels (pixel footprint at the record) |
 //! | `max_spacing` | 20 | largest record radius, pixels |
-//! | `gradients` | true | extrapolate records by their gradients when interpolating |
+//! | `gradients` | false | extrapolate records by their gradients when interpolating (off by default: on the shared scenes they make images worse, veach-ajar relMSE 0.052 → 0.267 at 16 spp, although the unit and integration tests show them right on smooth cases; to investigate: the gradient limit near contacts, and gradients of photon-map radiance) |
 //! | `weight` | `ward` | `ward` or `tabellion` |
 //! | `gather` | `photon` | what a gather ray brings: `photon` (the photon map's radiance at its hit, as `decomp` reads it) or `path` (a path traced on, emission at the hit excluded) |
 //!
