@@ -29,6 +29,7 @@
 //! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
 //! | `falloff` | 1.5 | far-field influence radius / set radius (Pixie uses 3) |
 //! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
+//! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
 //! | `photons` | 1000000 | photons of the coarse solution |
 //! | `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the coarse solution's lookups |
@@ -109,6 +110,8 @@ pub struct DecompIntegrator {
     pub normal_split: bool,
     pub falloff: f32,
     pub points_per_pixel: u32,
+    /// Photons per radiosity estimate of a near-field piece (k).
+    pub near_lookup: usize,
     pub mode: DecompMode,
     /// A far-field cache to render with instead of building one (`with_far_field`).
     pub preloaded_far: Option<Arc<FarField>>,
@@ -125,6 +128,7 @@ impl Default for DecompIntegrator {
             normal_split: true,
             falloff: 1.5,
             points_per_pixel: 1,
+            near_lookup: 16,
             mode: DecompMode::Full,
             preloaded_far: None,
         }
@@ -162,6 +166,10 @@ impl DecompIntegrator {
         if !(1..=64).contains(&points_per_pixel) {
             return Err(params.out_of_range("points_per_pixel", "must be between 1 and 64"));
         }
+        let near_lookup = params.integer("near_lookup", d.near_lookup as i64)?;
+        if !(1..=10_000).contains(&near_lookup) {
+            return Err(params.out_of_range("near_lookup", "must be between 1 and 10000"));
+        }
         let mode = match params.choice("mode", &["full", "near", "far"], "full")? {
             "near" => DecompMode::Near,
             "far" => DecompMode::Far,
@@ -176,6 +184,7 @@ impl DecompIntegrator {
             normal_split,
             falloff: falloff as f32,
             points_per_pixel: points_per_pixel as u32,
+            near_lookup: near_lookup as usize,
             mode,
             preloaded_far: None,
         })
@@ -370,7 +379,8 @@ impl Integrator for DecompIntegrator {
             near
         };
 
-        let irradiance = |p: Vec3, n: Vec3| map.irradiance(p, n);
+        let near_lookup = self.near_lookup;
+        let irradiance = |p: Vec3, n: Vec3| map.irradiance_k(p, n, near_lookup);
         let indirect = DecompEstimator { params: self, near: &near, far, irradiance: &irradiance };
         let estimator = CachedIndirectPaths { indirect: &indirect };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);

@@ -293,13 +293,18 @@ impl PhotonMap {
 
     /// The front-side photons nearest `p` and the squared radius of the disc they cover.
     fn gather(&self, p: Vec3, n: Vec3, out: &mut Vec<Neighbour>) -> f32 {
+        self.gather_k(p, n, self.lookup, out)
+    }
+
+    /// The `k` front-side photons nearest `p` and the squared radius of their disc.
+    fn gather_k(&self, p: Vec3, n: Vec3, k: usize, out: &mut Vec<Neighbour>) -> f32 {
         let r2_max = self.radius * self.radius;
-        nearest_front(&self.photons, &self.tree, p, n, self.lookup, r2_max, out);
-        if out.len() >= self.lookup {
+        nearest_front(&self.photons, &self.tree, p, n, k, r2_max, out);
+        if out.len() >= k {
             let far = (0..out.len()).max_by(|&a, &b| out[a].cmp(&out[b])).unwrap_or(0);
             let r2 = out[far].d2;
             // The (k−1) correction (module docs): the k-th photon sets r but is not counted.
-            if self.lookup > 1 {
+            if k > 1 {
                 out.swap_remove(far);
             }
             r2
@@ -310,8 +315,14 @@ impl PhotonMap {
 
     /// Irradiance E(p, n) on the side `n` faces (n unit).
     pub fn irradiance(&self, p: Vec3, n: Vec3) -> Color {
+        self.irradiance_k(p, n, self.lookup)
+    }
+
+    /// [`Self::irradiance`] from the `k` nearest photons instead of the map's `lookup`.
+    pub fn irradiance_k(&self, p: Vec3, n: Vec3, k: usize) -> Color {
+        let k = k.max(1);
         with_neighbours(|out| {
-            let r2 = self.gather(p, n, out);
+            let r2 = self.gather_k(p, n, k, out);
             let sum: Color = out
                 .iter()
                 .map(|nb| self.photons[nb.index as usize].power * self.kernel.weight(nb.d2, r2))

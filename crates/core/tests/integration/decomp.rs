@@ -285,6 +285,7 @@ fn bad_parameters_are_typed_errors() {
         ("mode", ParamValue::String("both".into())),
         ("falloff", ParamValue::Float(0.0)),
         ("points_per_pixel", ParamValue::Integer(0)),
+        ("near_lookup", ParamValue::Integer(0)),
         ("fg_samples", ParamValue::Integer(8)),
     ] {
         let mut params = Params::new();
