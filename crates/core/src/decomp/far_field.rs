@@ -17,8 +17,9 @@
 //! keeps one-point sets usable). Its coefficients are the Monte Carlo projection of the
 //! rays' radiances read from the coarse solution, L_lm = (2π/N) Σ L_i Y_lm(ω_i)
 //! (hemisphere-uniform pdf 1/2π). A hit closer than x is, per `far_rays`: `discard`ed
-//! (not counted in N: the far field is extrapolated into those directions, which the near
-//! field then subtracts), or `skip`ped (the ray is traced again from t = x on: the literal
+//! (its direction counts with the mean radiance of the kept rays: a neutral
+//! extrapolation of the far field behind near geometry, which the near field then
+//! subtracts), or `skip`ped (the ray is traced again from t = x on: the literal
 //! definition of L_far, the radiance of the first surface beyond x). A ray that escapes
 //! brings 0: the environment is direct light. Each set's random numbers are keyed by its
 //! range in the (deterministically reordered) point array and the seed, and halves are
@@ -333,6 +334,8 @@ impl Builder<'_> {
         // One sample from the rays.
         let mut sh = Sh9::ZERO;
         let mut kept = 0u32;
+        let mut kept_sum = Color::ZERO;
+        let mut discarded: Vec<Vec3> = Vec::new();
         for (ray, hit) in rays {
             let Some(h) = hit else {
                 kept += 1;
@@ -341,7 +344,10 @@ impl Builder<'_> {
             let (ray, hit) = if h.t < x {
                 stats.near_hits += 1;
                 match self.settings.far_rays {
-                    FarRays::Discard => continue,
+                    FarRays::Discard => {
+                        discarded.push(ray.d);
+                        continue;
+                    }
                     FarRays::Skip => {
                         let far = Ray { t_min: x, ..ray };
                         counters.rays += 1;
@@ -361,11 +367,20 @@ impl Builder<'_> {
             let l = self.coarse.incident(self.scene, &ray, hit, &mut sampler, &mut counters);
             if l.is_finite() {
                 sh.add_sample(ray.d, l, 1.0);
+                kept_sum += l;
             }
         }
         stats.sample_rays += counters.rays;
+        // A discarded direction counts as the mean of the kept ones: a neutral guess for
+        // the far radiance behind near geometry. Leaving it out would tilt the order-2 fit
+        // away from the near geometry, and the near field would then subtract too little
+        // there (+2% in the furnace).
         if kept > 0 {
-            sh = sh.scaled(2.0 * PI / kept as f32);
+            let fill = kept_sum / kept as f32;
+            for d in &discarded {
+                sh.add_sample(*d, fill, 1.0);
+            }
+            sh = sh.scaled(2.0 * PI / (kept as usize + discarded.len()) as f32);
         }
         stats.samples = 1;
         let sample = FarSample { p: c, n: n_mean, radius: r.max(x * MIN_RADIUS_FRACTION), sh };
