@@ -75,7 +75,9 @@
 //! skipped, failed, time_to_error, error_at_equal_time, headline}]}) and `OUT/results.csv`
 //! (one row per finished run) are rewritten atomically after every run, so Ctrl-C (which
 //! ends the bench at once) keeps every finished run. A plain-text summary goes to stdout
-//! at the end.
+//! at the end. `OUT/report.html` ([`crate::bench_report`]: images, error maps, sample
+//! layers, error-versus-time curves) is rewritten with them; `parallax bench
+//! --report-only OUT` rewrites it from an existing folder.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -144,6 +146,10 @@ pub struct SceneBenchArgs {
     /// Seed of every run (the bench's own reference uses seed + 1).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Only (re)write OUT/report.html from an existing bench folder (its results.json and
+    /// images); no scenes are run.
+    #[arg(long, value_name = "OUT", conflicts_with = "scenes")]
+    pub report_only: Option<PathBuf>,
 }
 
 /// One ladder step: a method with its spp and `--set` parameters.
@@ -343,6 +349,11 @@ impl SceneResult {
 
 /// `parallax bench SCENE...`.
 pub fn run(args: SceneBenchArgs) -> anyhow::Result<()> {
+    if let Some(out) = &args.report_only {
+        let path = crate::bench_report::write(out)?;
+        eprintln!("bench: report in {}", path.display());
+        return Ok(());
+    }
     if args.scenes.is_empty() {
         bail!("bench: give scene files (`parallax bench SCENE...`) or a subcommand (`parallax bench rays`)");
     }
@@ -447,7 +458,12 @@ struct Bench<'a> {
 
 impl Bench<'_> {
     fn write(&self, current: Option<&SceneResult>) -> anyhow::Result<()> {
-        write_results(&self.args.out, &self.command, self.results.iter().chain(current))
+        write_results(&self.args.out, &self.command, self.results.iter().chain(current))?;
+        // The report is a view of results.json: a failure is a warning, not a lost bench.
+        if let Err(e) = crate::bench_report::write(&self.args.out) {
+            eprintln!("bench: report.html not written: {e:#}");
+        }
+        Ok(())
     }
 
     fn scene(&mut self, index: usize, scene: &Path, name: &str) -> anyhow::Result<()> {

@@ -1,6 +1,7 @@
 //! `parallax`: render scenes, compare images, inspect scenes.
 
 mod bench;
+mod bench_report;
 mod bench_scenes;
 mod compare;
 mod info;

@@ -4,6 +4,7 @@
 mod bench;
 mod commands;
 mod reference;
+mod report;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
