@@ -16,7 +16,9 @@
 //! Otherwise S becomes one sample at c with normal n̄ and radius max(r, x/4) (the floor
 //! keeps one-point sets usable). Its coefficients are the Monte Carlo projection of the
 //! rays' radiances read from the coarse solution, L_lm = (2π/N) Σ L_i Y_lm(ω_i)
-//! (hemisphere-uniform pdf 1/2π). A hit closer than x is, per `far_rays`: `discard`ed
+//! (hemisphere-uniform pdf 1/2π). A hit closer than x on a surface the near field holds
+//! (a scattering side of a non-delta material; a mirror, glass, or the black back of a
+//! one-sided surface is seen as it is, since no near sum adds it back) is, per `far_rays`: `discard`ed
 //! (its direction counts with the mean radiance of the kept rays: a neutral
 //! extrapolation of the far field behind near geometry, which the near field then
 //! subtracts), or `skip`ped (the ray is traced again from t = x on: the literal
@@ -341,7 +343,9 @@ impl Builder<'_> {
                 kept += 1;
                 continue;
             };
-            let (ray, hit) = if h.t < x {
+            // Only what the near field adds back can be left out of the far field: a
+            // pure-delta surface or the black back of a one-sided one is seen as it is.
+            let (ray, hit) = if h.t < x && self.near_field_holds(&ray, &h) {
                 stats.near_hits += 1;
                 match self.settings.far_rays {
                     FarRays::Discard => {
@@ -385,6 +389,17 @@ impl Builder<'_> {
         stats.samples = 1;
         let sample = FarSample { p: c, n: n_mean, radius: r.max(x * MIN_RADIUS_FRACTION), sh };
         (vec![sample], stats)
+    }
+}
+
+impl Builder<'_> {
+    /// Whether the near field represents the surface `ray` meets at `hit`: the side hit
+    /// scatters (front, or either side of a two-sided material) and the material has a
+    /// non-delta component (`near_field` keeps only those).
+    fn near_field_holds(&self, ray: &Ray, hit: &Hit) -> bool {
+        let material = self.scene.material(hit.prim);
+        let front = ray.d.dot(self.scene.geometry.face_normal(hit.prim)) < 0.0;
+        (front || material.two_sided) && material.at(Vec2::ZERO).bsdf.has_smooth_component()
     }
 }
 

@@ -348,3 +348,102 @@ fn far_field_cache_round_trips_and_rejects_stale_or_damaged_files() {
         parallax_core::photon::io::encode(hash, &map, &decomp.photon.photon_settings(&scene, 1), None);
     assert!(matches!(io::decode(path, &photon_file, hash).unwrap_err(), CacheFileError::BadMagic { .. }));
 }
+
+#[test]
+fn far_rays_see_what_the_near_field_does_not_hold() {
+    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
+    use parallax_core::geometry::Hit;
+    use parallax_core::integrator::TraceCounters;
+    // P on a floor under a one-sided quad turned away from it (P sees its black back) at
+    // height 0.2, inside a tall box whose walls glow (radiance 1 on their front sides).
+    let mut b = SceneBuilder::new();
+    let m = b.add_material(Material::diffuse(Color::splat(0.5)));
+    let (box_pos, box_tris) =
+        crate::common::box_triangles(Vec3::new(-3.0, 0.0, -3.0), Vec3::new(3.0, 6.0, 3.0), true);
+    let quad = [
+        Vec3::new(-0.5, 0.2, -0.5),
+        Vec3::new(-0.5, 0.2, 0.5),
+        Vec3::new(0.5, 0.2, 0.5),
+        Vec3::new(0.5, 0.2, -0.5),
+    ];
+    for (positions, triangles) in [(&box_pos[..], &box_tris[..]), (&quad[..], &[[0u32, 1, 2], [0, 2, 3]][..])]
+    {
+        b.add_mesh(&MeshInput {
+            name: "m",
+            positions,
+            normals: &[],
+            uvs: &[],
+            triangles,
+            material: m,
+            emission: None,
+            sphere: None,
+            emission_texture: None,
+        })
+        .unwrap();
+    }
+    let camera = Camera::new(
+        look_at(Vec3::new(0.0, 3.0, -2.9), Vec3::ZERO, Vec3::Y),
+        40.0,
+        FovAxis::X,
+        4,
+        4,
+        1e-3,
+        100.0,
+    )
+    .unwrap();
+    let scene = b.build(camera, AccelKind::Bvh).unwrap();
+    let nq = scene.geometry.face_normal(scene.geometry.triangle_count() as u32 - 1);
+    assert!(nq.y > 0.5, "the quad faces up, away from P: {nq}");
+    struct FrontGlow;
+    impl CoarseRadiance for FrontGlow {
+        fn incident(
+            &self,
+            scene: &Scene,
+            ray: &Ray,
+            hit: Hit,
+            _: &mut Sampler,
+            _: &mut TraceCounters,
+        ) -> Color {
+            if ray.d.dot(scene.geometry.face_normal(hit.prim)) < 0.0 {
+                Color::ONE
+            } else {
+                Color::ZERO
+            }
+        }
+    }
+    let p = FarPoint { p: Vec3::new(0.0, 0.0, 0.0), n: Vec3::Y, ng: Vec3::Y };
+    let settings = FarSettings {
+        threshold: 1.0,
+        rays: 4096,
+        far_rays: FarRays::Discard,
+        normal_split: true,
+        falloff: 1.5,
+        seed: 1,
+    };
+    let (far, _) = FarField::build(&scene, &mut [p], &settings, &FrontGlow);
+    let e = far.lookup(p.p, p.n).irradiance(p.n).x;
+    // The quad's back (black, not in the near field) covers most of the hemisphere's cosine
+    // weight. The far field must see it black: the order-2 projection of "0 under the
+    // quad, 1 elsewhere above the horizon" (projected here densely), not π (the glowing
+    // walls' mean filled into the quad's directions).
+    let f_quad = parallax_core::decomp::form_factor::polygon_form_factor(p.p, p.n, &quad);
+    let mut exact = parallax_core::decomp::Sh9::ZERO;
+    let side = 512;
+    for i in 0..side {
+        for j in 0..side {
+            let u = parallax_core::Vec2::new((i as f32 + 0.5) / side as f32, (j as f32 + 0.5) / side as f32);
+            let w = parallax_core::sampling::warp::square_to_uniform_hemisphere(u);
+            let w = Vec3::new(w.x, w.z, w.y); // the hemisphere about +y
+            let t = (0.2 / w.y.max(1e-9)) * w;
+            let under_quad = t.x.abs() < 0.5 && t.z.abs() < 0.5;
+            let l = if under_quad { Color::ZERO } else { Color::ONE };
+            exact.add_sample(w, l, 2.0 * std::f32::consts::PI / (side * side) as f32);
+        }
+    }
+    let expect = exact.irradiance(p.n).x;
+    eprintln!(
+        "far field under a black back: E = {e:.4}, its order-2 projection {expect:.4}, true π(1 − F) = {:.4}",
+        std::f32::consts::PI * (1.0 - f_quad)
+    );
+    assert!((e - expect).abs() < 0.03, "E {e} vs {expect}");
+}
