@@ -9,7 +9,10 @@
 //! x·n_z) (position and normal in one metric, as Pixie's 2-means distance
 //! |ΔP| + x(1 − n·n')), and both halves recurse when
 //!
-//! * r > x and some ray hits a surface inside the bounding sphere (the seed's rule), or
+//! * r > x and some ray hits a surface within `split_reach` × r of the centroid (the
+//!   seed's rule is `split_reach` = 1: inside the bounding sphere; larger values also
+//!   split large sets that see their surroundings at a few set radii, whose far field
+//!   still changes across them), or
 //! * `normal_split` is on and some member normal is more than 60° from n̄ (Pixie's rule,
 //!   here also for small sets, so a sample never mixes a floor and a wall).
 //!
@@ -96,6 +99,9 @@ pub struct FarSettings {
     pub normal_split: bool,
     /// Influence radius / set radius.
     pub falloff: f32,
+    /// A set larger than x splits when a ray hits within this many set radii of its
+    /// centroid (the seed's rule is 1: inside the bounding sphere).
+    pub split_reach: f32,
     pub seed: u64,
 }
 
@@ -305,7 +311,8 @@ impl Builder<'_> {
                 counters.rays += 1;
                 if test_inside {
                     if let Some(h) = &hit {
-                        if (ray.at(h.t) - c).length_squared() < r * r {
+                        let reach = r * self.settings.split_reach;
+                        if (ray.at(h.t) - c).length_squared() < reach * reach {
                             split = true;
                             break;
                         }

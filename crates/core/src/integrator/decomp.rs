@@ -28,6 +28,7 @@
 //! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)); `scale`: ΣFB + max(0, 1 − ΣF)E_far |
 //! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
 //! | `falloff` | 1.5 | far-field influence radius / set radius (Pixie uses 3) |
+//! | `split_reach` | 4 | far-field sets larger than x split when a ray hits within this many set radii of the centroid (1: the seed's bounding-sphere rule, which leaves a ceiling one sample per ~100 px on the Cornell box; measured 1/2/4/8: relMSE 0.00078/0.00066/0.00052/0.00051, robust 0.00035/0.00026/0.00014/0.00011, samples 2001/2960/4853/7554; veach-ajar unchanged within noise) |
 //! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
 //! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
@@ -109,6 +110,8 @@ pub struct DecompIntegrator {
     pub near_combine: NearCombine,
     pub normal_split: bool,
     pub falloff: f32,
+    /// Far-field sets split when a ray hits within this many set radii (seed: 1).
+    pub split_reach: f32,
     pub points_per_pixel: u32,
     /// Photons per radiosity estimate of a near-field piece (k).
     pub near_lookup: usize,
@@ -127,6 +130,7 @@ impl Default for DecompIntegrator {
             near_combine: NearCombine::Subtract,
             normal_split: true,
             falloff: 1.5,
+            split_reach: 4.0,
             points_per_pixel: 1,
             near_lookup: 16,
             mode: DecompMode::Full,
@@ -162,6 +166,10 @@ impl DecompIntegrator {
         if !(0.5..=100.0).contains(&falloff) {
             return Err(params.out_of_range("falloff", "must be between 0.5 and 100"));
         }
+        let split_reach = params.float("split_reach", d.split_reach as f64)?;
+        if !(1.0..=1000.0).contains(&split_reach) {
+            return Err(params.out_of_range("split_reach", "must be between 1 and 1000"));
+        }
         let points_per_pixel = params.integer("points_per_pixel", d.points_per_pixel as i64)?;
         if !(1..=64).contains(&points_per_pixel) {
             return Err(params.out_of_range("points_per_pixel", "must be between 1 and 64"));
@@ -183,6 +191,7 @@ impl DecompIntegrator {
             near_combine,
             normal_split,
             falloff: falloff as f32,
+            split_reach: split_reach as f32,
             points_per_pixel: points_per_pixel as u32,
             near_lookup: near_lookup as usize,
             mode,
@@ -272,6 +281,7 @@ impl DecompIntegrator {
             far_rays: self.far_rays,
             normal_split: self.normal_split,
             falloff: self.falloff,
+            split_reach: self.split_reach,
             seed,
         };
         let (far, stats) = report

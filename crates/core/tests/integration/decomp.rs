@@ -418,6 +418,7 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
         far_rays: FarRays::Discard,
         normal_split: true,
         falloff: 1.5,
+        split_reach: 1.0,
         seed: 1,
     };
     let (far, _) = FarField::build(&scene, &mut [p], &settings, &FrontGlow);
