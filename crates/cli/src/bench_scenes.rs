@@ -17,8 +17,8 @@
 //! | method | steps |
 //! |---|---|
 //! | `path` | spp 16, 64, 256 |
-//! | `decomp` | spp 4, 16; at spp 16 `rays` 64, 256 and `threshold` 0.5x, 2x of the default (1.5% of the scene's bounding-box diagonal, computed from the loaded scene); spp 64 |
-//! | `irrcache` | `accuracy` 0.5, 0.25, 0.125 at spp 16 |
+//! | `decomp` | spp 4, 16; at spp 16 `rays` 64, 256 and `threshold` 0.5x, 2x of the default (1% of the scene's bounding-box diagonal, computed from the loaded scene); spp 64 |
+//! | `irrcache` | `accuracy` 0.5, 0.25, 0.125 at spp 16; spp 64 |
 //! | `photon` | spp 4, 16, 64 |
 //!
 //! Everything else is the method's default (or the scene file's parameters for the scene's
@@ -192,10 +192,15 @@ fn ladder(method: &'static str, quick: bool, threshold: f32) -> Vec<Step> {
         ("path", true) => spp(&[2, 8], &[]),
         ("photon", false) => spp(&[4, 16, 64], &[]),
         ("photon", true) => spp(&[1, 4], &[q()]),
-        ("irrcache", false) => ["0.5", "0.25", "0.125"]
-            .iter()
-            .map(|a| Step::new(method, format!("accuracy {a}"), 16, &[("accuracy", a.to_string())]))
-            .collect(),
+        ("irrcache", false) => {
+            let mut steps: Vec<Step> = ["0.5", "0.25", "0.125"]
+                .iter()
+                .map(|a| Step::new(method, format!("accuracy {a}"), 16, &[("accuracy", a.to_string())]))
+                .collect();
+            // Below 16 spp's direct-light noise only more samples help.
+            steps.extend(spp(&[64], &[]));
+            steps
+        }
         ("irrcache", true) => ["0.5", "0.25"]
             .iter()
             .map(|a| {
