@@ -225,6 +225,16 @@ impl SceneBuilder {
 
 impl Scene {
     #[inline]
+    /// The part of the image a render fills: the crop window, or the whole film.
+    pub fn film_window(&self) -> CropWindow {
+        self.film.crop.unwrap_or(CropWindow {
+            x: 0,
+            y: 0,
+            width: self.camera.width,
+            height: self.camera.height,
+        })
+    }
+
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         self.accel.intersect(ray)
     }

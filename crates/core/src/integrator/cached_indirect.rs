@@ -10,12 +10,15 @@ use std::f32::consts::PI;
 
 use glam::Vec3;
 
-use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::direct::{
+    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint,
+};
 use super::{PixelEstimator, TraceCounters};
 use crate::bsdf::Bsdf;
 use crate::film::{PixelSample, AUX_LAYERS};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
+use crate::image::Image;
 use crate::math::Frame;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
@@ -50,6 +53,33 @@ pub trait IndirectIrradiance: Sync {
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
     ) -> (Color, [Color; AUX_LAYERS]);
+}
+
+/// A layer that is 1 in the 3×3 pixels around every point of `points` visible from the
+/// camera (where a cache's samples or records are, like the paper's figures).
+pub fn visible_points_layer(scene: &Scene, points: impl Iterator<Item = Vec3>) -> Image {
+    let crop = scene.film_window();
+    let mut data = vec![Vec3::ZERO; crop.width as usize * crop.height as usize];
+    let eye = scene.camera.origin();
+    for p in points {
+        let Some(film) = scene.camera.project(p) else { continue };
+        let to = p - eye;
+        let dist = to.length();
+        // Visible: nothing between the eye and a point just in front of it.
+        if scene.occluded(&Ray::segment(eye, to / dist, dist * 0.98)) {
+            continue;
+        }
+        let (cx, cy) = (film.x as i64 - crop.x as i64, film.y as i64 - crop.y as i64);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let (px, py) = (cx + dx, cy + dy);
+                if px >= 0 && py >= 0 && px < crop.width as i64 && py < crop.height as i64 {
+                    data[py as usize * crop.width as usize + px as usize] = Vec3::ONE;
+                }
+            }
+        }
+    }
+    Image::from_pixels(crop.width, crop.height, data)
 }
 
 /// The per-ray estimator over a method's cache.
@@ -142,17 +172,7 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
             if diffuse.is_some() {
                 // Indirect light came from the cache; this sample only supplies the
                 // BSDF-sampled half of the MIS direct light.
-                counters.rays += 1;
-                match scene.intersect(&next) {
-                    None => radiance += throughput * weight * escaped_radiance(scene, wi, bs.pdf, false),
-                    Some(h) => {
-                        let s = scene.geometry.surface(&h);
-                        if let Some((light, le)) = scene.emitted(s.prim, s.ng, -wi, s.uv) {
-                            let w = emission_mis_weight(scene, light, si.p, bs.pdf, s.p, s.ng);
-                            radiance += throughput * weight * le * w;
-                        }
-                    }
-                }
+                radiance += bsdf_sampled_emission(scene, si.p, &next, bs.pdf, throughput * weight, counters);
                 break;
             }
             throughput *= weight;

@@ -64,7 +64,8 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use super::cached_indirect::{
-    CachedIndirectPaths, DiffuseVertex, IndirectIrradiance, MAX_DEPTH, MAX_PASS_THROUGHS,
+    visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance, MAX_DEPTH,
+    MAX_PASS_THROUGHS,
 };
 use super::photon::{PhotonEstimator, PhotonIntegrator};
 use super::{Integrator, ParamError, Params, TraceCounters};
@@ -76,7 +77,6 @@ use crate::decomp::{
 use crate::film::AUX_LAYERS;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::{Hit, Ray};
-use crate::image::Image;
 use crate::math::Frame;
 use crate::photon::PhotonMap;
 use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
@@ -403,53 +403,18 @@ impl Integrator for DecompIntegrator {
         report.phases.append(&mut outcome.phases);
         outcome.phases = report.phases;
         outcome.aux_names = vec!["far".into(), "near".into()];
-        outcome.extra_layers.push(("samples".into(), samples_layer(scene, far)));
+        outcome
+            .extra_layers
+            .push(("samples".into(), visible_points_layer(scene, far.samples().iter().map(|s| s.p))));
         outcome.counts = report.counts;
         outcome
     }
 }
 
-/// 1 around every far-field sample centre visible from the camera (3×3 pixels).
-fn samples_layer(scene: &Scene, far: &FarField) -> Image {
-    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
-        x: 0,
-        y: 0,
-        width: scene.camera.width,
-        height: scene.camera.height,
-    });
-    let mut data = vec![Vec3::ZERO; crop.width as usize * crop.height as usize];
-    let eye = scene.camera.origin();
-    for s in far.samples() {
-        let Some(film) = scene.camera.project(s.p) else { continue };
-        let to = s.p - eye;
-        let dist = to.length();
-        // Visible: nothing between the eye and a point just in front of the sample.
-        let ray = Ray::segment(eye, to / dist, dist * 0.98);
-        if scene.occluded(&ray) {
-            continue;
-        }
-        let (cx, cy) = (film.x as i64 - crop.x as i64, film.y as i64 - crop.y as i64);
-        for dy in -1..=1 {
-            for dx in -1..=1 {
-                let (px, py) = (cx + dx, cy + dy);
-                if px >= 0 && py >= 0 && px < crop.width as i64 && py < crop.height as i64 {
-                    data[py as usize * crop.width as usize + px as usize] = Vec3::ONE;
-                }
-            }
-        }
-    }
-    Image::from_pixels(crop.width, crop.height, data)
-}
-
 /// The first diffuse vertex of `per_pixel` camera paths through every pixel of the film
 /// (or its crop), in pixel order: deterministic and independent of the thread count.
 pub fn shading_points(scene: &Scene, per_pixel: u32, seed: u64) -> Vec<FarPoint> {
-    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
-        x: 0,
-        y: 0,
-        width: scene.camera.width,
-        height: scene.camera.height,
-    });
+    let crop = scene.film_window();
     let width = scene.camera.width as u64;
     (crop.y..crop.y + crop.height)
         .into_par_iter()

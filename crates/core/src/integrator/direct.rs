@@ -82,6 +82,31 @@ pub fn estimate_direct(
     f * ls.le * (weight / ls.pdf)
 }
 
+/// The BSDF-sampled half of MIS direct light at `p`: the emission (or escaped
+/// environment radiance) that `ray`, sampled with solid-angle density `bsdf_pdf` from a
+/// non-delta lobe, meets first, weighted against light sampling, times the path weight
+/// `beta`. One traced ray.
+pub fn bsdf_sampled_emission(
+    scene: &Scene,
+    p: Vec3,
+    ray: &Ray,
+    bsdf_pdf: f32,
+    beta: Color,
+    counters: &mut TraceCounters,
+) -> Color {
+    counters.rays += 1;
+    match scene.intersect(ray) {
+        None => beta * escaped_radiance(scene, ray.d, bsdf_pdf, false),
+        Some(h) => {
+            let s = scene.geometry.surface(&h);
+            match scene.emitted(s.prim, s.ng, -ray.d, s.uv) {
+                Some((light, le)) => beta * le * emission_mis_weight(scene, light, p, bsdf_pdf, s.p, s.ng),
+                None => Color::ZERO,
+            }
+        }
+    }
+}
+
 /// MIS weight of emission found by a BSDF-sampled ray from `p_prev` (sampled with solid-
 /// angle density `bsdf_pdf`) hitting light `light` at `q` with normal `n`.
 pub fn emission_mis_weight(

@@ -53,10 +53,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 use rayon::prelude::*;
 
-use super::cached_indirect::{CachedIndirectPaths, DiffuseVertex, IndirectIrradiance};
+use super::cached_indirect::{visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance};
 use super::decomp::{first_diffuse_vertex, PhaseReport};
 use super::path::PathIntegrator;
 use super::photon::{PhotonEstimator, PhotonIntegrator};
@@ -64,7 +64,6 @@ use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
 use crate::decomp::CoarseRadiance;
 use crate::film::AUX_LAYERS;
 use crate::geometry::{Hit, Ray};
-use crate::image::Image;
 use crate::irrcache::build::{self, coarse_to_fine, Candidate, PixelFootprint};
 use crate::irrcache::hemisphere::{self, HemisphereLayout};
 use crate::irrcache::{CacheSettings, GatherKind, IrrCache, WeightKind, MAX_RAYS};
@@ -334,7 +333,9 @@ impl Integrator for IrrCacheIntegrator {
         report.phases.append(&mut outcome.phases);
         outcome.phases = report.phases;
         outcome.aux_names = vec!["irradiance".into()];
-        outcome.extra_layers.push(("records".into(), records_layer(scene, &cache)));
+        outcome
+            .extra_layers
+            .push(("records".into(), visible_points_layer(scene, cache.records().iter().map(|r| r.p))));
         outcome.counts = counts;
         outcome
     }
@@ -343,12 +344,7 @@ impl Integrator for IrrCacheIntegrator {
 /// The first diffuse vertex of one camera path through every pixel of the film (or its
 /// crop), in coarse-to-fine order, each keyed by its pixel.
 fn candidates(scene: &Scene, seed: u64) -> Vec<Candidate> {
-    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
-        x: 0,
-        y: 0,
-        width: scene.camera.width,
-        height: scene.camera.height,
-    });
+    let crop = scene.film_window();
     let width = scene.camera.width as u64;
     let pixel = |x: u32, y: u32| (y + crop.y) as u64 * width + (x + crop.x) as u64;
     let points: Vec<Option<Candidate>> = (0..crop.height)
@@ -368,37 +364,6 @@ fn candidates(scene: &Scene, seed: u64) -> Vec<Candidate> {
         .into_iter()
         .filter_map(|(x, y)| points[y as usize * crop.width as usize + x as usize])
         .collect()
-}
-
-/// 1 around every record visible from the camera (3×3 pixels).
-fn records_layer(scene: &Scene, cache: &IrrCache) -> Image {
-    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
-        x: 0,
-        y: 0,
-        width: scene.camera.width,
-        height: scene.camera.height,
-    });
-    let mut data = vec![Vec3::ZERO; crop.width as usize * crop.height as usize];
-    let eye = scene.camera.origin();
-    for r in cache.records() {
-        let Some(film) = scene.camera.project(r.p) else { continue };
-        let to = r.p - eye;
-        let dist = to.length();
-        // Visible: nothing between the eye and a point just in front of the record.
-        if scene.occluded(&Ray::segment(eye, to / dist, dist * 0.98)) {
-            continue;
-        }
-        let (cx, cy) = (film.x as i64 - crop.x as i64, film.y as i64 - crop.y as i64);
-        for dy in -1..=1 {
-            for dx in -1..=1 {
-                let (px, py) = (cx + dx, cy + dy);
-                if px >= 0 && py >= 0 && px < crop.width as i64 && py < crop.height as i64 {
-                    data[py as usize * crop.width as usize + px as usize] = Vec3::ONE;
-                }
-            }
-        }
-    }
-    Image::from_pixels(crop.width, crop.height, data)
 }
 
 /// A path traced on from a gather ray's hit: the radiance leaving it toward the ray's

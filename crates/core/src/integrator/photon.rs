@@ -51,7 +51,9 @@
 
 use std::time::Instant;
 
-use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::direct::{
+    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint,
+};
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
 use crate::bsdf::{Bsdf, SurfaceBsdf};
 use crate::film::PixelSample;
@@ -421,17 +423,7 @@ impl PixelEstimator for PhotonEstimator<'_> {
             }
             // A non-delta sample only supplies the BSDF-sampled half of the MIS direct
             // light; indirect light came from the gather.
-            counters.rays += 1;
-            match scene.intersect(&next) {
-                None => radiance += throughput * weight * escaped_radiance(scene, wi, bs.pdf, false),
-                Some(h) => {
-                    let s = scene.geometry.surface(&h);
-                    if let Some((light, le)) = scene.emitted(s.prim, s.ng, -wi, s.uv) {
-                        let w = emission_mis_weight(scene, light, si.p, bs.pdf, s.p, s.ng);
-                        radiance += throughput * weight * le * w;
-                    }
-                }
-            }
+            radiance += bsdf_sampled_emission(scene, si.p, &next, bs.pdf, throughput * weight, counters);
             break;
         }
         out.radiance = radiance;

@@ -52,7 +52,7 @@ use glam::Vec3;
 
 use super::emit::{emit, BoundingSphere};
 use super::kdtree::{KdTree, Neighbour};
-use super::{importance_scale, nearest_front, with_neighbours, Photon, MAX_BOUNCES};
+use super::{nearest_front, scatter, with_neighbours, Photon, MAX_BOUNCES};
 use crate::bsdf::{Bsdf, SurfaceBsdf};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
@@ -250,32 +250,12 @@ fn trace_caustic_photon(
             let n = if cos_o_g > 0.0 { si.ng } else { -si.ng };
             out.push(Photon { p: si.p, wi: wo, power: beta, n });
         }
-        let u_lobe = sampler.next_1d();
-        let u = sampler.next_2d();
-        let u_rr = sampler.next_1d();
-        let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
-            break;
-        };
-        if !bs.is_delta {
-            break;
+        // Only delta bounces keep a caustic path going.
+        match scatter(&bsdf, &frame, si.p, si.ng, wo_local, cos_o_g, beta, sampler) {
+            Some(next) if next.is_delta => (ray, beta) = (next.ray, next.beta),
+            _ => break,
         }
-        let wi = frame.to_world(bs.wi);
-        let cos_i_g = wi.dot(si.ng);
-        if !(cos_i_g * bs.wi.z > 0.0 && bs.pdf > 0.0) {
-            break;
-        }
-        // f |ωo·ns| |ωi·ng| / (p |ωo·ng|): the adjoint weight with shading normals.
-        let weight = bs.f
-            * (wo_local.z.abs() * cos_i_g.abs() / (bs.pdf * cos_o_g.abs()))
-            * importance_scale(&bsdf.bsdf, wo_local.z, bs.wi.z);
-        let next = beta * weight;
-        let survive = (next.max_element() / beta.max_element()).min(1.0);
-        if !(u_rr < survive) || !next.is_finite() {
-            break;
-        }
-        beta = next / survive;
         delta_bounces += 1;
-        ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
     }
     rays
 }

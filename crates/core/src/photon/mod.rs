@@ -397,6 +397,54 @@ pub(crate) fn nearest_front(
     tree.nearest(p, k, r2_max, accept, out);
 }
 
+/// A photon leaving a surface after one scattering event.
+pub(crate) struct Scattered {
+    pub ray: Ray,
+    /// Its power after the event and Russian roulette.
+    pub beta: Color,
+    pub is_delta: bool,
+}
+
+/// One scattering event of a photon of power `beta` that arrived along `wo_local`
+/// (shading frame `frame` at `p`, geometric normal `ng`, cos_o_g = ω_o·n_g): samples the
+/// BSDF with the adjoint weight f |ωo·ns| |ωi·ng| / (p |ωo·ng|) (Veach eq. 5.17) and the
+/// refraction correction, then Russian roulette with probability min(1, max Φ'/max Φ).
+/// Draws 4 sampler dimensions; `None` ends the photon.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn scatter(
+    bsdf: &SurfaceBsdf,
+    frame: &Frame,
+    p: Vec3,
+    ng: Vec3,
+    wo_local: Vec3,
+    cos_o_g: f32,
+    beta: Color,
+    sampler: &mut Sampler,
+) -> Option<Scattered> {
+    let u_lobe = sampler.next_1d();
+    let u = sampler.next_2d();
+    let u_rr = sampler.next_1d();
+    let bs = bsdf.sample(wo_local, u_lobe, u)?;
+    let wi = frame.to_world(bs.wi);
+    let cos_i_g = wi.dot(ng);
+    if !(cos_i_g * bs.wi.z > 0.0 && bs.pdf > 0.0) {
+        return None;
+    }
+    let weight = bs.f
+        * (wo_local.z.abs() * cos_i_g.abs() / (bs.pdf * cos_o_g.abs()))
+        * importance_scale(&bsdf.bsdf, wo_local.z, bs.wi.z);
+    let next = beta * weight;
+    let survive = (next.max_element() / beta.max_element()).min(1.0);
+    if !(u_rr < survive) || !next.is_finite() {
+        return None;
+    }
+    Some(Scattered {
+        ray: Ray::new(offset_origin(p, ng, wi), wi),
+        beta: next / survive,
+        is_delta: bs.is_delta,
+    })
+}
+
 /// Traces photons 0..count in parallel batches; returns the stored photons in index order
 /// and the number of rays traced.
 pub fn shoot(scene: &Scene, count: u64, seed: u64) -> (Vec<Photon>, u64) {
@@ -472,28 +520,10 @@ fn trace_photon(
             let n = if cos_o_g > 0.0 { si.ng } else { -si.ng };
             out.push(Photon { p: si.p, wi: wo, power: beta, n });
         }
-        let u_lobe = sampler.next_1d();
-        let u = sampler.next_2d();
-        let u_rr = sampler.next_1d();
-        let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
+        let Some(next) = scatter(&bsdf, &frame, si.p, si.ng, wo_local, cos_o_g, beta, sampler) else {
             break;
         };
-        let wi = frame.to_world(bs.wi);
-        let cos_i_g = wi.dot(si.ng);
-        if !(cos_i_g * bs.wi.z > 0.0 && bs.pdf > 0.0) {
-            break;
-        }
-        // f |ωo·ns| |ωi·ng| / (p |ωo·ng|): the adjoint weight with shading normals.
-        let weight = bs.f
-            * (wo_local.z.abs() * cos_i_g.abs() / (bs.pdf * cos_o_g.abs()))
-            * importance_scale(&bsdf.bsdf, wo_local.z, bs.wi.z);
-        let next = beta * weight;
-        let survive = (next.max_element() / beta.max_element()).min(1.0);
-        if !(u_rr < survive) || !next.is_finite() {
-            break;
-        }
-        beta = next / survive;
-        ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
+        (ray, beta) = (next.ray, next.beta);
     }
     rays
 }

@@ -130,12 +130,7 @@ pub fn render_tiles<E: PixelEstimator>(
 ) -> RenderOutcome {
     let start = Instant::now();
     let width = scene.camera.width;
-    let crop = scene.film.crop.unwrap_or(crate::filter::CropWindow {
-        x: 0,
-        y: 0,
-        width: scene.camera.width,
-        height: scene.camera.height,
-    });
+    let crop = scene.film_window();
     let mut film = Film::new(crop.width, crop.height);
     // Tiles in film coordinates; samplers are keyed by full-image pixels, so a crop
     // renders exactly the pixels the full image would have.
