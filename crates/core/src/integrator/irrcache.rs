@@ -28,17 +28,23 @@
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
-//! | `accuracy` | 0.25 | Ward's a (smaller: more accurate, more records) |
+//! | `accuracy` | 0.5 | Ward's a (smaller: more accurate, more records; 0.5 by measurement, below) |
 //! | `rays` | 512 | gather rays per record |
 //! | `min_spacing` | 3 | smallest record radius, pixels |
 //! | `max_spacing` | 20 | largest record radius, pixels |
-//! | `gradients` | false | extrapolate by the records' gradients (off by measurement: with them veach-ajar's relMSE at 16 spp is 0.267 instead of 0.052, the Cornell box's 0.00150 instead of 0.00138; the cause is not found yet, see `crate::irrcache`) |
+//! | `gradients` | true | extrapolate by the records' gradients (Ward & Heckbert; limited as `crate::irrcache::build` says) |
 //! | `weight` | `ward` | `ward` or `tabellion` |
 //! | `gather` | `photon` | `photon` (photon-map radiance at the gather hits) or `path` (path tracing from them) |
 //! | `photons`, `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the photon map read by `gather = photon` |
 //!
-//! Meanings and sources in `crate::irrcache`; the defaults are provisional until
-//! measured. A preloaded cache is interpolated with its own weight and accuracy (they
+//! Meanings and sources in `crate::irrcache`. The defaults were measured against the
+//! Mitsuba references (relMSE / robust relMSE, `parallax compare`): with gradients,
+//! accuracy 0.5 is as accurate as 0.25 with half the records (Cornell box 64 spp
+//! 0.00038 / 0.00007 against 0.00038 / 0.00006, 1521 against 2693 records; veach-ajar
+//! 64 spp 0.0184 / 0.0050 against 0.0187 / 0.0050, 1244 against 2317; matpreview 16 spp
+//! 0.0615 / 0.0053 both), and gradients help at both (Cornell 64 spp, a = 0.5: 0.00043 /
+//! 0.00010 without). `rays` 256 / 512 / 1024 at a = 0.5, 16 spp: veach-ajar 0.0523 /
+//! 0.0516 / 0.0501 for 1.3 / 2.6 / 5.0 s of gathers (Cornell 0.00138 / 0.00136 / 0.00135). A preloaded cache is interpolated with its own weight and accuracy (they
 //! made its radii); `gradients`, `rays` and `gather` of the integrator apply to the
 //! render (the final-pass gathers).
 //!
@@ -95,11 +101,11 @@ impl Default for IrrCacheIntegrator {
     fn default() -> Self {
         IrrCacheIntegrator {
             photon: PhotonIntegrator::default(),
-            accuracy: 0.25,
+            accuracy: 0.5,
             rays: 512,
             min_spacing: 3.0,
             max_spacing: 20.0,
-            gradients: false,
+            gradients: true,
             weight: WeightKind::Ward,
             gather: GatherKind::Photon,
             preloaded: None,
@@ -214,7 +220,7 @@ impl IrrCacheIntegrator {
         let layout = HemisphereLayout::for_rays(self.rays);
         tracing::info!(
             "irradiance cache: {} records from {} points ({} gathers of {}x{} rays, {} wasted, {} thinned, \
-             {} radii clamped by neighbours) in {:.2} s",
+             {} radii clamped by neighbours, {} gradients limited) in {:.2} s",
             stats.records,
             stats.candidates,
             stats.gathers,
@@ -223,6 +229,7 @@ impl IrrCacheIntegrator {
             stats.wasted_gathers,
             stats.thinned,
             stats.neighbour_clamped,
+            stats.gradient_limited,
             stats.seconds
         );
         let mut count = |name: &str, value: u64| report.counts.push((name.to_string(), value as f64));
@@ -233,6 +240,7 @@ impl IrrCacheIntegrator {
         count("gather_shadow_rays", stats.shadow_rays);
         count("thinned", stats.thinned);
         count("neighbour_clamped", stats.neighbour_clamped);
+        count("gradient_limited", stats.gradient_limited);
         report.rays += stats.gather_rays;
         cache
     }

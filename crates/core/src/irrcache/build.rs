@@ -27,6 +27,13 @@
 //! last the clamp to [min_spacing, max_spacing] pixel footprints at the record (the
 //! distance to the eye times the angle of one pixel at the image centre), which the
 //! neighbours' update also respects.
+//!
+//! The min_spacing floor can raise a radius above the gradient limit. The translational
+//! gradient of such a record is then scaled down to |∇_t E|·R = scale·E, so the
+//! extrapolation still changes E by at most the accuracy's share within the record's
+//! reach. Without that, records in corners and at contact shadows (short hit distances,
+//! photon-map radiance noise divided by them) extrapolated up to 200 E: veach-ajar at 16 spp
+//! had relMSE 0.298 with gradients against 0.052 without (0.0516 with the scaling).
 
 use std::time::Instant;
 
@@ -99,6 +106,9 @@ pub struct BuildStats {
     pub rounds: u64,
     /// Records whose radius neighbour clamping reduced (new or old).
     pub neighbour_clamped: u64,
+    /// Records whose translational gradient was scaled down to the gradient limit
+    /// because min_spacing held their radius above it.
+    pub gradient_limited: u64,
     /// Stopped by a cancel before every batch was done.
     pub cancelled: bool,
     pub seconds: f64,
@@ -193,7 +203,9 @@ pub fn build(
                     stats.wasted_gathers += 1;
                     continue;
                 }
-                stats.neighbour_clamped += b.insert(c, &g);
+                let (clamped, limited) = b.insert(c, &g);
+                stats.neighbour_clamped += clamped;
+                stats.gradient_limited += limited as u64;
             }
             stats.thinned += skipped.len() as u64;
             pending = skipped;
@@ -250,8 +262,8 @@ impl Builder<'_> {
     }
 
     /// Adds the record gathered at `c` (radius rules in the module docs); returns how
-    /// many radii neighbour clamping reduced.
-    fn insert(&mut self, c: &Candidate, g: &Gathered) -> u64 {
+    /// many radii neighbour clamping reduced and whether its gradient was limited.
+    fn insert(&mut self, c: &Candidate, g: &Gathered) -> (u64, bool) {
         let p = c.point.p;
         let s = self.weighting.radius_scale();
         let raw = match self.settings.weight {
@@ -293,11 +305,18 @@ impl Builder<'_> {
                 }
             }
         }
+        // Neighbours met later only shrink r, so the bound set here holds for good.
+        let mut grad_t = g.grad_t;
+        let limited = slope * r > s * level && level.is_finite();
+        if limited {
+            let k = s * level / (slope * r);
+            grad_t = grad_t.map(|v| v * k);
+        }
         let id = self.records.len() as u32;
-        self.records.push(Record { p, n: c.point.n, e: g.e, radius: r, grad_r: g.grad_r, grad_t: g.grad_t });
+        self.records.push(Record { p, n: c.point.n, e: g.e, radius: r, grad_r: g.grad_r, grad_t });
         self.min_radius.push(r_lo);
         self.index.insert(id, p, r);
-        clamped
+        (clamped, limited)
     }
 }
 

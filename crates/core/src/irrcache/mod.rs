@@ -31,16 +31,15 @@
 //! | `io.rs` | save / load in the shared cache-file container |
 //!
 //! The integrator that uses it (camera paths, the first pass over the image, parameters
-//! and output layers) is `integrator::irrcache`. Its parameters, all provisional until
-//! measured against the path tracer on the shared scenes:
+//! and output layers) is `integrator::irrcache`. Its parameters (defaults measured there):
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
-//! | `accuracy` | 0.25 | Ward's a: the largest error estimate at which a record is used (smaller: more records); `tabellion` uses κ = 0.25/a |
+//! | `accuracy` | 0.5 | Ward's a: the largest error estimate at which a record is used (smaller: more records); `tabellion` uses κ = 0.25/a |
 //! | `rays` | 512 | gather rays per record (M × N cells, M = round(sqrt(rays/π)); 512 gives 13 × 39 = 507) |
 //! | `min_spacing` | 3 | smallest record radius, pixels (pixel footprint at the record) |
 //! | `max_spacing` | 20 | largest record radius, pixels |
-//! | `gradients` | false | extrapolate records by their gradients when interpolating (off by default: on the shared scenes they make images worse, veach-ajar relMSE 0.052 → 0.267 at 16 spp, although the unit and integration tests show them right on smooth cases; to investigate: the gradient limit near contacts, and gradients of photon-map radiance) |
+//! | `gradients` | true | extrapolate records by their gradients when interpolating (the translational one limited where min_spacing holds a radius above the gradient limit: `build`) |
 //! | `weight` | `ward` | `ward` or `tabellion` |
 //! | `gather` | `photon` | what a gather ray brings: `photon` (the photon map's radiance at its hit, as `decomp` reads it) or `path` (a path traced on, emission at the hit excluded) |
 //!

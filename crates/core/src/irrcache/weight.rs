@@ -11,7 +11,7 @@
 //!   as Radiance does, where the record sits on the point).
 //! * `tabellion` (Tabellion & Lamorlette 2004, as Mitsuba 0.6 writes it):
 //!   e = max(|x − x_i|/R, κ·sqrt(1 − n·n_i)/sqrt(1 − cos 10°)), w = 1 − e when positive,
-//!   with κ = `TABELLION_ACCURACY` / a (so the default accuracy is Mitsuba's κ = 1).
+//!   with κ = `TABELLION_ACCURACY` / a (so a = 0.25 is Mitsuba's κ = 1).
 //!
 //! Records facing away (n·n_i ≤ 0) are never used, nor records "in front" of the point
 //! (Ward 1988): (x − x_i)·(n + n_i)/2 < −`IN_FRONT_TOLERANCE`·R, i.e. x_i lies above x's

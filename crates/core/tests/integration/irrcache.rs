@@ -184,6 +184,40 @@ fn little_room_is_close_to_the_path_tracer_and_independent_of_threads() {
 }
 
 #[test]
+fn the_gradient_limit_holds_where_min_spacing_sets_the_radius() {
+    // A coarse image and a large min_spacing: most records in the little room's corners
+    // and around the block get the floor radius, larger than the gradient limit allows.
+    // Their translational gradients must be scaled back (|∇_t E|·R ≤ a·E), or the
+    // extrapolation blows up at contacts and the image gets worse with gradients.
+    let scene = little_room(24, 24, AccelKind::Bvh);
+    let reference = render(&PathIntegrator::default(), &scene, 1024, 1);
+    let ic = IrrCacheIntegrator { min_spacing: 4.0, ..quick(60_000, 256) };
+    let cache = build(&ic, &scene, 2);
+    let a = cache.weighting().radius_scale();
+    let mut limited = 0;
+    for r in cache.records() {
+        let change = Record::luminance_grad_t(&r.grad_t).length() * r.radius;
+        let level = luminance(r.e);
+        assert!(
+            change <= a * level * 1.0001 + 1e-6,
+            "record at {}: |∇E|·R {change} > a·E {}",
+            r.p,
+            a * level
+        );
+        limited += (change >= 0.999 * a * level && level > 0.0) as usize;
+    }
+    let outcome = ic.render(&scene, &settings(16, 2), &NoProgress, &Cancel::new());
+    let counted = count(&outcome.counts, "gradient_limited");
+    eprintln!("{} records, {limited} at the gradient limit, {counted} counted as limited", cache.len());
+    assert!(counted > 0.0 && limited > 0, "the case is not exercised");
+    let with = rel_mse(&outcome.film.develop().beauty, &reference).unwrap();
+    let plain = IrrCacheIntegrator { gradients: false, ..ic };
+    let without = rel_mse(&render(&plain, &scene, 16, 2), &reference).unwrap();
+    eprintln!("relMSE against path 1024 spp: {with:.5} with gradients, {without:.5} without");
+    assert!(with <= without, "gradients made the image worse: {with} vs {without}");
+}
+
+#[test]
 fn smaller_accuracy_places_more_records() {
     let scene = little_room(24, 24, AccelKind::Bvh);
     for weight in [WeightKind::Ward, WeightKind::Tabellion] {
@@ -293,7 +327,7 @@ fn bad_parameters_are_typed_errors() {
     params.push("weight", ParamValue::String("tabellion".into()), "--set");
     let ic = IrrCacheIntegrator::from_params(&mut params).unwrap();
     assert!(!ic.gradients && ic.weight == WeightKind::Tabellion && ic.gather == GatherKind::Photon);
-    assert_eq!((ic.accuracy, ic.rays, ic.min_spacing, ic.max_spacing), (0.25, 512, 3.0, 20.0));
+    assert_eq!((ic.accuracy, ic.rays, ic.min_spacing, ic.max_spacing), (0.5, 512, 3.0, 20.0));
 }
 
 fn scratch(name: &str) -> PathBuf {
