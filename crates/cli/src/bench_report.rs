@@ -5,7 +5,9 @@
 //! The bench rewrites it after every run, right after results.json; `parallax bench
 //! --report-only OUT` rewrites it from an existing folder. It holds:
 //!
-//! - the headline table (time / decomp time at equal error, relMSE and robust relMSE);
+//! - the headline table (time / decomp time at equal error, relMSE and robust relMSE; with
+//!   a `--compare-with mitsuba` peer also Mitsuba's relMSE over decomp's at equal time
+//!   against the issue-6 target, and the peer's note when it could not run);
 //! - per scene: the reference, the noise floor and a table of the runs; error-versus-time
 //!   curves as inline SVG on log-log axes, one polyline per method (method time =
 //!   preprocess + render), for relMSE and robust relMSE, with the noise floor dashed;
@@ -37,9 +39,14 @@ pub const THUMB_WIDTH: u32 = 320;
 /// size, with square pixels): they are noisy and would dominate the file.
 pub const SMALL_WIDTH: u32 = 160;
 
-/// Method colours of the curves and the legend.
-const COLOURS: [(&str, &str); 4] =
-    [("decomp", "#d62728"), ("irrcache", "#1f77b4"), ("photon", "#2ca02c"), ("path", "#7f7f7f")];
+/// Method colours of the curves and the legend (`mitsuba`: the `--compare-with` peer).
+const COLOURS: [(&str, &str); 5] = [
+    ("decomp", "#d62728"),
+    ("irrcache", "#1f77b4"),
+    ("photon", "#2ca02c"),
+    ("path", "#7f7f7f"),
+    ("mitsuba", "#9467bd"),
+];
 
 /// The EXR layer with each method's sample locations.
 const LAYERS: [(&str, &str); 2] = [("decomp", "samples"), ("irrcache", "records")];
@@ -115,6 +122,52 @@ fn headline_table(h: &mut String, scenes: &[Value]) {
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n");
+    peer_headline(h, scenes);
+}
+
+/// Mitsuba's rows of the headline: time at equal error and error at equal time over
+/// decomp's, or why it did not run.
+fn peer_headline(h: &mut String, scenes: &[Value]) {
+    if !scenes.iter().any(|s| s["peers"].as_array().is_some_and(|p| !p.is_empty())) {
+        return;
+    }
+    h.push_str(
+        "<p class=\"meta\">Mitsuba 3's path tracer at decomp's times (<code>--compare-with mitsuba</code>; \
+         its time is its whole wall time). Target: at equal time, Mitsuba's relMSE at least 5&times; \
+         decomp's. In brackets the number of targets; &ge;: with lower bounds at times below Mitsuba's \
+         fastest run.</p>\n<table class=\"headline\">\n<tr><th>scene</th><th>mitsuba time / decomp \
+         (relMSE)</th><th>mitsuba relMSE / decomp at equal time</th><th>&ge;</th><th>target met</th>\
+         <th>peer</th></tr>\n",
+    );
+    let ratio = |v: &Value, n: &Value| match v.as_f64() {
+        Some(v) => format!("<td class=\"num\">{v:.2} <small>({})</small></td>", n.as_u64().unwrap_or(0)),
+        None => "<td class=\"num\">&ndash;</td>".to_string(),
+    };
+    for s in scenes {
+        let name = s["name"].as_str().unwrap_or("?");
+        let hl = &s["headline"];
+        let notes: Vec<String> = s["peers"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|p| format!("{}: {}", p["status"].as_str().unwrap_or("?"), p["note"].as_str().unwrap_or("")))
+            .collect();
+        let met = match hl["mitsuba_error_target_met"].as_bool() {
+            Some(true) => "yes",
+            Some(false) => "no",
+            None => "&ndash;",
+        };
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td>{}{}{}<td>{met}</td><td>{}</td></tr>",
+            esc(name),
+            ratio(&hl["mitsuba_over_decomp"], &hl["mitsuba_targets"]),
+            ratio(&hl["mitsuba_error_over_decomp"], &hl["mitsuba_error_targets"]),
+            ratio(&hl["mitsuba_error_at_least"], &hl["mitsuba_error_at_least_targets"]),
+            esc(&notes.join("; "))
+        );
+    }
+    h.push_str("</table>\n");
 }
 
 /// An image path from results.json, else the same file name in `out/<scene>/`.
@@ -163,6 +216,15 @@ fn scene_section(h: &mut String, out: &Path, index: usize, s: &Value) -> anyhow:
     }
     let runs = s["runs"].as_array().cloned().unwrap_or_default();
     runs_table(h, &runs);
+    for p in s["peers"].as_array().into_iter().flatten() {
+        let _ = writeln!(
+            h,
+            "<p class=\"meta\">peer {} ({}): {}</p>",
+            esc(p["peer"].as_str().unwrap_or("?")),
+            esc(p["status"].as_str().unwrap_or("?")),
+            esc(p["note"].as_str().unwrap_or(""))
+        );
+    }
     for (key, label) in [("skipped", "reason"), ("failed", "error")] {
         for x in s[key].as_array().into_iter().flatten() {
             let _ = writeln!(

@@ -55,7 +55,7 @@ pub struct SceneArgs {
 #[derive(Clone, Copy, ValueEnum)]
 pub enum AccelArg {
     Embree,
-    /// The pure-Rust 4-wide BVH (the default without Embree).
+    /// The pure-Rust 8-wide BVH (the default without Embree).
     Bvh,
     /// obvhs' compressed wide BVH (pure Rust; for comparison).
     Obvhs,

@@ -125,3 +125,94 @@ fn bench_scenes_writes_results_per_run_and_bench_rays_still_parses() {
     let o = parallax(&["bench", "rays", scene]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// `--compare-with mitsuba`: without Mitsuba (a bogus Python) the peer row says why and the
+/// bench goes on; with the pip package importable, a tiny real run on the shared Cornell
+/// box adds `mitsuba` runs (skips with a message when `../shared` or Mitsuba is absent).
+#[test]
+fn bench_compare_with_mitsuba() {
+    let scene = workspace_root().join("scenes/cornell-box.xml");
+    let scene = scene.to_str().unwrap();
+    let reference = scratch("peer-ref.exr");
+    render(scene, "16", "3", &reference);
+    let out = scratch("peer-absent");
+    let o = parallax(&[
+        "bench",
+        scene,
+        "--quick",
+        "--methods",
+        "decomp",
+        "-D",
+        "res=16",
+        "--reference",
+        reference.to_str().unwrap(),
+        "--compare-with",
+        "mitsuba",
+        "--mitsuba-python",
+        "/nonexistent/python3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("peer mitsuba (absent): mitsuba not importable"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let s = &json["scenes"][0];
+    assert_eq!(s["peers"][0]["status"], "absent");
+    assert!(s["peers"][0]["note"].as_str().unwrap().starts_with("mitsuba not importable"));
+    assert_eq!(s["runs"].as_array().unwrap().len(), 2);
+    assert!(s["headline"]["mitsuba_error_over_decomp"].is_null());
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("mitsuba not importable"));
+
+    let Some(shared) = crate::shared_dir() else {
+        eprintln!("bench_compare_with_mitsuba: no ../shared: skipping the real Mitsuba run");
+        return;
+    };
+    let importable = std::process::Command::new("python3")
+        .args(["-c", "import mitsuba"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !importable {
+        eprintln!("bench_compare_with_mitsuba: python3 cannot import mitsuba: skipping the real run");
+        return;
+    }
+    let mi3 = shared.join("references/cornell-box-mitsuba3/scene-mi3.xml");
+    let mi3 = mi3.to_str().unwrap();
+    let reference = scratch("peer-ref-mi3.exr");
+    render(mi3, "16", "3", &reference);
+    let out = scratch("peer-mitsuba");
+    let o = parallax(&[
+        "bench",
+        mi3,
+        "--quick",
+        "--methods",
+        "decomp",
+        "-D",
+        "res=16",
+        "--reference",
+        reference.to_str().unwrap(),
+        "--compare-with",
+        "mitsuba",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let s = &json["scenes"][0];
+    assert_eq!(s["peers"][0]["status"], "ran", "{}", s["peers"]);
+    let runs: Vec<&serde_json::Value> =
+        s["runs"].as_array().unwrap().iter().filter(|r| r["method"] == "mitsuba").collect();
+    // The front needs two points: decomp's time (or Mitsuba's one-pass run) and a longer one.
+    assert!(runs.len() >= 2, "{}", s["runs"]);
+    for r in &runs {
+        assert!(r["spp_done"].as_u64().unwrap() >= 4, "{r}");
+        assert!(r["rel_mse"].as_f64().unwrap().is_finite(), "{r}");
+        assert!(r["seconds_method"].as_f64().unwrap() >= r["seconds_render"].as_f64().unwrap());
+    }
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().filter(|l| l.split(',').nth(1) == Some("mitsuba")).count(), runs.len(), "{csv}");
+    assert!(s["headline"].get("mitsuba_error_target_met").is_some(), "{}", s["headline"]);
+}

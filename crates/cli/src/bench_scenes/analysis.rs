@@ -1,0 +1,308 @@
+//! Equal-error analysis of one scene's runs: each method's Pareto front, time to reach
+//! decomp's errors and error at decomp's times by log-log interpolation, and the headline
+//! ratios (definitions in the [`super`] module docs, "Interpolation").
+
+use parallax_core::image::metrics;
+use serde_json::{json, Map, Value};
+
+use super::execute::Run;
+use super::mitsuba::{MITSUBA, MITSUBA_ERROR_TARGET};
+use super::{SceneResult, FLOOR_FACTOR, RUN_METHODS};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Metric {
+    RelMse,
+    Robust,
+}
+
+impl Metric {
+    pub(super) const ALL: [Metric; 2] = [Metric::RelMse, Metric::Robust];
+
+    pub(super) fn key(self) -> &'static str {
+        match self {
+            Metric::RelMse => "rel_mse",
+            Metric::Robust => "robust_rel_mse",
+        }
+    }
+
+    pub(super) fn of(self, c: &metrics::Comparison) -> f64 {
+        match self {
+            Metric::RelMse => c.rel_mse,
+            Metric::Robust => c.robust_rel_mse,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Equal-error analysis
+
+/// One run as a point of a method's time-error curve.
+#[derive(Clone, Debug)]
+struct Point {
+    pub(super) seconds: f64,
+    pub(super) error: f64,
+    pub(super) run: String,
+}
+
+/// The Pareto front of `method`'s runs: by increasing time, each strictly better than every
+/// faster run.
+fn front(runs: &[Run], method: &str, metric: Metric) -> Vec<Point> {
+    let mut points: Vec<Point> = runs
+        .iter()
+        .filter(|r| r.step.method == method)
+        .map(|r| Point { seconds: r.seconds(), error: metric.of(&r.cmp), run: r.name.clone() })
+        .filter(|p| p.seconds.is_finite() && p.error.is_finite())
+        .collect();
+    points.sort_by(|a, b| a.seconds.total_cmp(&b.seconds).then(a.error.total_cmp(&b.error)));
+    let mut out: Vec<Point> = Vec::new();
+    for p in points {
+        if out.last().is_none_or(|best| p.error < best.error) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Status {
+    /// A run sits exactly there.
+    Exact,
+    /// Log-log interpolation between two bracketing runs.
+    Interpolated,
+    /// Beyond the ladder on the good side: the value is a bound (at most).
+    AtMost,
+    /// Beyond the ladder on the bad side: unknown (`bound` says how far the ladder got).
+    NotReached,
+}
+
+impl Status {
+    pub(super) fn key(self) -> &'static str {
+        match self {
+            Status::Exact => "exact",
+            Status::Interpolated => "interpolated",
+            Status::AtMost => "at_most",
+            Status::NotReached => "not_reached",
+        }
+    }
+
+    pub(super) fn measured(self) -> bool {
+        matches!(self, Status::Exact | Status::Interpolated)
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Estimate {
+    pub(super) value: Option<f64>,
+    pub(super) status: Status,
+    /// For `NotReached`: the slowest run's time (time to error) or the fastest run's time
+    /// (error at time).
+    pub(super) bound: Option<f64>,
+}
+
+impl Estimate {
+    pub(super) fn to_json(self, key: &str, bound_key: &str) -> Value {
+        let mut m = Map::new();
+        m.insert(key.into(), json!(self.value));
+        m.insert("status".into(), json!(self.status.key()));
+        if self.status == Status::NotReached {
+            m.insert(bound_key.into(), json!(self.bound));
+        }
+        Value::Object(m)
+    }
+}
+
+/// y at x on the line through (x0, y0) and (x1, y1) in log-log space.
+fn log_lerp(x0: f64, y0: f64, x1: f64, y1: f64, x: f64) -> f64 {
+    let l = |v: f64| v.max(f64::MIN_POSITIVE).ln();
+    let t = (l(x) - l(x0)) / (l(x1) - l(x0));
+    (l(y0) + t * (l(y1) - l(y0))).exp()
+}
+
+/// Method time to reach `error` along `front`.
+fn time_to_error(front: &[Point], error: f64) -> Estimate {
+    let Some(i) = front.iter().position(|p| p.error <= error) else {
+        return Estimate { value: None, status: Status::NotReached, bound: front.last().map(|p| p.seconds) };
+    };
+    let p = &front[i];
+    if p.error == error {
+        Estimate { value: Some(p.seconds), status: Status::Exact, bound: None }
+    } else if i == 0 {
+        Estimate { value: Some(p.seconds), status: Status::AtMost, bound: None }
+    } else {
+        let q = &front[i - 1];
+        let t = log_lerp(q.error, q.seconds, p.error, p.seconds, error);
+        Estimate { value: Some(t), status: Status::Interpolated, bound: None }
+    }
+}
+
+/// Error reached in `seconds` of method time along `front`.
+fn error_at_time(front: &[Point], seconds: f64) -> Estimate {
+    let Some(i) = front.iter().rposition(|p| p.seconds <= seconds) else {
+        return Estimate { value: None, status: Status::NotReached, bound: front.first().map(|p| p.seconds) };
+    };
+    let p = &front[i];
+    if p.seconds == seconds {
+        Estimate { value: Some(p.error), status: Status::Exact, bound: None }
+    } else if i + 1 == front.len() {
+        Estimate { value: Some(p.error), status: Status::AtMost, bound: None }
+    } else {
+        let q = &front[i + 1];
+        let e = log_lerp(p.seconds, p.error, q.seconds, q.error, seconds);
+        Estimate { value: Some(e), status: Status::Interpolated, bound: None }
+    }
+}
+
+/// A method's value over decomp's, as a number with what it means.
+fn ratio(m: Estimate, d: Estimate) -> Value {
+    let Some(dv) = d.value.filter(|v| *v > 0.0 && d.status.measured()) else {
+        return json!({ "value": null, "status": "unknown" });
+    };
+    match (m.status, m.value, m.bound) {
+        (s, Some(v), _) if s.measured() => json!({ "value": v / dv, "status": "measured" }),
+        (Status::AtMost, Some(v), _) => json!({ "value": v / dv, "status": "at_most" }),
+        (Status::NotReached, _, Some(b)) => json!({ "value": b / dv, "status": "at_least" }),
+        _ => json!({ "value": null, "status": "unknown" }),
+    }
+}
+
+/// The comparisons of one scene for one metric: (time_to_error, error_at_equal_time,
+/// headline ratios per method with the number of targets used).
+pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map<String, Value>) {
+    let floor = scene.noise_floor();
+    let fronts: Vec<(&str, Vec<Point>)> =
+        RUN_METHODS.iter().map(|m| (*m, front(&scene.runs, m, metric))).collect();
+    let decomp = &fronts.iter().find(|(m, _)| *m == "decomp").expect("decomp is a method").1;
+    let others: Vec<&(&str, Vec<Point>)> =
+        fronts.iter().filter(|(m, f)| *m != "decomp" && !f.is_empty()).collect();
+
+    let mut log_ratios: Vec<(&str, Vec<f64>)> = others.iter().map(|(m, _)| (*m, Vec::new())).collect();
+    let mut tte = Vec::new();
+    for target in decomp {
+        let on_floor = floor.as_ref().map(|f| target.error < FLOOR_FACTOR * f.of(metric));
+        let d = time_to_error(decomp, target.error);
+        let mut methods = Map::new();
+        let mut ratios = Map::new();
+        methods.insert("decomp".into(), d.to_json("seconds", "slowest_run_seconds"));
+        for (m, f) in &others {
+            let e = time_to_error(f, target.error);
+            methods.insert(m.to_string(), e.to_json("seconds", "slowest_run_seconds"));
+            let r = ratio(e, d);
+            if r["status"] == "measured" && on_floor != Some(true) {
+                if let Some(v) = r["value"].as_f64().filter(|v| *v > 0.0) {
+                    log_ratios.iter_mut().find(|(k, _)| k == m).expect("listed").1.push(v.ln());
+                }
+            }
+            ratios.insert(m.to_string(), r);
+        }
+        tte.push(json!({
+            "target": target.error, "from_run": target.run, "on_noise_floor": on_floor,
+            "seconds": methods, "ratio_over_decomp": ratios,
+        }));
+    }
+
+    // Logs of Mitsuba's error over decomp's at decomp's times: measured, and measured or a
+    // lower bound.
+    let mut peer_measured = Vec::new();
+    let mut peer_at_least = Vec::new();
+    let mut eat = Vec::new();
+    for at in decomp {
+        let d = error_at_time(decomp, at.seconds);
+        let on_floor = floor.as_ref().is_some_and(|f| at.error < FLOOR_FACTOR * f.of(metric));
+        let mut methods = Map::new();
+        let mut ratios = Map::new();
+        methods.insert("decomp".into(), d.to_json("error", "fastest_run_seconds"));
+        for (m, f) in &others {
+            let e = error_at_time(f, at.seconds);
+            methods.insert(m.to_string(), e.to_json("error", "fastest_run_seconds"));
+            let r = match (e.status, e.value, d.value) {
+                (s, Some(v), Some(dv)) if s.measured() && dv > 0.0 => {
+                    json!({ "value": v / dv, "status": "measured" })
+                }
+                (Status::AtMost, Some(v), Some(dv)) if dv > 0.0 => {
+                    json!({ "value": v / dv, "status": "at_most" })
+                }
+                // Faster than the method's fastest run: with less time its error is no lower.
+                (Status::NotReached, _, Some(dv)) if dv > 0.0 && !f.is_empty() => {
+                    json!({ "value": f[0].error / dv, "status": "at_least" })
+                }
+                _ => json!({ "value": null, "status": "unknown" }),
+            };
+            if *m == MITSUBA && !on_floor {
+                if let Some(v) = r["value"].as_f64().filter(|v| *v > 0.0) {
+                    match r["status"].as_str() {
+                        Some("measured") => {
+                            peer_measured.push(v.ln());
+                            peer_at_least.push(v.ln());
+                        }
+                        Some("at_least") => peer_at_least.push(v.ln()),
+                        _ => {}
+                    }
+                }
+            }
+            ratios.insert(m.to_string(), r);
+        }
+        eat.push(json!({
+            "seconds": at.seconds, "from_run": at.run, "on_noise_floor": floor.as_ref().map(|_| on_floor),
+            "error": methods, "ratio_over_decomp": ratios,
+        }));
+    }
+
+    let mut headline = Map::new();
+    let peers = !scene.peers.is_empty();
+    for m in ["irrcache", "photon", "path", MITSUBA] {
+        if m == MITSUBA && !peers {
+            continue;
+        }
+        let logs = log_ratios.iter().find(|(k, _)| *k == m).map(|(_, v)| v.as_slice()).unwrap_or(&[]);
+        headline.insert(format!("{m}_over_decomp"), json!(geometric_mean(logs)));
+        headline.insert(format!("{m}_targets"), json!(logs.len()));
+    }
+    if peers {
+        let measured = geometric_mean(&peer_measured);
+        let at_least = geometric_mean(&peer_at_least);
+        let met = match (at_least, measured) {
+            (Some(b), _) if b >= MITSUBA_ERROR_TARGET => Some(true),
+            (_, Some(m)) if peer_at_least.len() == peer_measured.len() => Some(m >= MITSUBA_ERROR_TARGET),
+            _ => None,
+        };
+        headline.insert("mitsuba_error_over_decomp".into(), json!(measured));
+        headline.insert("mitsuba_error_targets".into(), json!(peer_measured.len()));
+        headline.insert("mitsuba_error_at_least".into(), json!(at_least));
+        headline.insert("mitsuba_error_at_least_targets".into(), json!(peer_at_least.len()));
+        headline.insert("mitsuba_error_target".into(), json!(MITSUBA_ERROR_TARGET));
+        headline.insert("mitsuba_error_target_met".into(), json!(met));
+    }
+    (Value::Array(tte), Value::Array(eat), headline)
+}
+
+/// exp of the mean of `logs`; `None` when empty.
+fn geometric_mean(logs: &[f64]) -> Option<f64> {
+    (!logs.is_empty()).then(|| (logs.iter().sum::<f64>() / logs.len() as f64).exp())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(v: &[(f64, f64)]) -> Vec<Point> {
+        v.iter().map(|&(seconds, error)| Point { seconds, error, run: String::new() }).collect()
+    }
+
+    #[test]
+    fn time_to_error_interpolates_in_log_log_space() {
+        // error ∝ 1/time: halfway in log error is halfway in log time.
+        let f = pts(&[(1.0, 0.1), (4.0, 0.025)]);
+        let e = time_to_error(&f, 0.05);
+        assert_eq!(e.status, Status::Interpolated);
+        assert!((e.value.unwrap() - 2.0).abs() < 1e-12);
+        assert_eq!(time_to_error(&f, 0.1).status, Status::Exact);
+        assert_eq!(time_to_error(&f, 0.5).status, Status::AtMost);
+        let n = time_to_error(&f, 0.01);
+        assert_eq!((n.status, n.bound), (Status::NotReached, Some(4.0)));
+        let e = error_at_time(&f, 2.0);
+        assert_eq!(e.status, Status::Interpolated);
+        assert!((e.value.unwrap() - 0.05).abs() < 1e-12);
+        assert_eq!(error_at_time(&f, 8.0).status, Status::AtMost);
+        assert_eq!(error_at_time(&f, 0.5).status, Status::NotReached);
+    }
+}

@@ -1,0 +1,171 @@
+//! The plain-text summary printed at the end of a bench.
+
+use serde_json::Value;
+
+use super::analysis::Metric;
+use super::results::scene_json;
+use super::{SceneResult, FLOOR_FACTOR, RUN_METHODS};
+
+// ---------------------------------------------------------------------------------------
+// Summary
+
+fn fmt_estimate(e: &Value, key: &str, unit: &str) -> String {
+    let v = e[key].as_f64();
+    match (e["status"].as_str(), v) {
+        (Some("exact" | "interpolated"), Some(v)) => format!("{v:.3}{unit}"),
+        (Some("at_most"), Some(v)) => format!("<={v:.3}{unit}"),
+        _ => "not reached".into(),
+    }
+}
+
+fn fmt_ratio(v: &Value) -> String {
+    v.as_f64().map_or("-".into(), |x| format!("{x:.2}"))
+}
+
+pub(super) fn print_summary(results: &[SceneResult]) {
+    for s in results {
+        println!("== {} ({})", s.name, s.scene.display());
+        if let Some(e) = &s.error {
+            println!("   error: {e}");
+        }
+        let floor = s.noise_floor();
+        if let Some(r) = &s.reference {
+            println!(
+                "   reference {} ({}{}, {}x{})",
+                r.path.display(),
+                r.source,
+                r.spp.map_or(String::new(), |n| format!(", {n} spp")),
+                r.image.width,
+                r.image.height
+            );
+        }
+        match &floor {
+            Some(f) => println!(
+                "   noise floor relMSE {:.3e}, robust {:.3e} ({}: {}); '*' = relMSE below {FLOOR_FACTOR}x floor",
+                f.rel_mse, f.robust_rel_mse, f.kind, f.source
+            ),
+            None => println!("   noise floor unknown"),
+        }
+        if s.runs.is_empty() {
+            continue;
+        }
+        let w = s.runs.iter().map(|r| r.step.settings().len()).max().unwrap_or(0).max(8);
+        println!(
+            "   {:<12} {:<w$} {:>8} {:>8} {:>8} {:>11} {:>11} {:>8}",
+            "run", "settings", "time s", "pre s", "total s", "relMSE", "robust", "lum"
+        );
+        for r in &s.runs {
+            let mark = floor.as_ref().is_some_and(|f| r.cmp.rel_mse < FLOOR_FACTOR * f.rel_mse);
+            println!(
+                "   {:<12} {:<w$} {:>8.2} {:>8.2} {:>8.2} {:>11.4e} {:>11.4e} {:>8.4}{}",
+                r.name,
+                r.step.settings(),
+                r.seconds(),
+                r.seconds_preprocess,
+                r.seconds_total,
+                r.cmp.rel_mse,
+                r.cmp.robust_rel_mse,
+                r.cmp.mean_luminance_ratio,
+                if mark { " *" } else { "" }
+            );
+        }
+        for r in &s.skipped {
+            println!(
+                "   skipped {} ({})",
+                r["run"].as_str().unwrap_or("?"),
+                r["reason"].as_str().unwrap_or("")
+            );
+        }
+        for r in &s.failed {
+            println!(
+                "   failed  {}: {}",
+                r["run"].as_str().unwrap_or("?"),
+                r["error"].as_str().unwrap_or("")
+            );
+        }
+        for p in &s.peers {
+            println!(
+                "   peer {} ({}): {}",
+                p["peer"].as_str().unwrap_or("?"),
+                p["status"].as_str().unwrap_or("?"),
+                p["note"].as_str().unwrap_or("")
+            );
+        }
+        let json = scene_json(s);
+        for metric in Metric::ALL {
+            let rows = json["time_to_error"][metric.key()].as_array().cloned().unwrap_or_default();
+            if rows.is_empty() {
+                continue;
+            }
+            println!(
+                "   method seconds to reach decomp's {} (log-log interpolated; '<=' bound):",
+                metric.key()
+            );
+            let methods: Vec<&str> =
+                RUN_METHODS.iter().copied().filter(|m| rows[0]["seconds"].get(m).is_some()).collect();
+            print!("   {:<12} {:>11}", "from run", "target");
+            for m in &methods {
+                print!(" {:>13}", m);
+            }
+            println!();
+            for row in &rows {
+                print!(
+                    "   {:<12} {:>11.4e}",
+                    row["from_run"].as_str().unwrap_or(""),
+                    row["target"].as_f64().unwrap_or(f64::NAN)
+                );
+                for m in &methods {
+                    print!(" {:>13}", fmt_estimate(&row["seconds"][*m], "seconds", " s"));
+                }
+                println!("{}", if row["on_noise_floor"] == true { "  (on the noise floor)" } else { "" });
+            }
+        }
+        let rows = json["error_at_equal_time"]["rel_mse"].as_array().cloned().unwrap_or_default();
+        if !rows.is_empty() {
+            println!("   relMSE at decomp's times:");
+            let methods: Vec<&str> =
+                RUN_METHODS.iter().copied().filter(|m| rows[0]["error"].get(m).is_some()).collect();
+            for row in &rows {
+                print!("   {:>8.3} s", row["seconds"].as_f64().unwrap_or(f64::NAN));
+                for m in &methods {
+                    print!("  {m} {}", fmt_estimate(&row["error"][*m], "error", ""));
+                }
+                println!();
+            }
+        }
+        let h = &json["headline"];
+        for (label, h) in [("relMSE", h), ("robust relMSE", &h["robust_rel_mse"])] {
+            println!(
+                "   headline ({label}, time / decomp time at equal error): irrcache {} ({} targets), photon {} ({} targets), path {} ({} targets)",
+                fmt_ratio(&h["irrcache_over_decomp"]),
+                h["irrcache_targets"],
+                fmt_ratio(&h["photon_over_decomp"]),
+                h["photon_targets"],
+                fmt_ratio(&h["path_over_decomp"]),
+                h["path_targets"],
+            );
+            if h.get("mitsuba_over_decomp").is_some() {
+                println!(
+                    "   headline ({label}, time / decomp time at equal error): mitsuba {} ({} targets)",
+                    fmt_ratio(&h["mitsuba_over_decomp"]),
+                    h["mitsuba_targets"]
+                );
+            }
+            if h.get("mitsuba_error_over_decomp").is_some() {
+                println!(
+                    "   headline ({label} at equal time, target mitsuba >= {}x decomp): mitsuba / decomp {} ({} targets), at least {} ({} targets with bounds): {}",
+                    h["mitsuba_error_target"],
+                    fmt_ratio(&h["mitsuba_error_over_decomp"]),
+                    h["mitsuba_error_targets"],
+                    fmt_ratio(&h["mitsuba_error_at_least"]),
+                    h["mitsuba_error_at_least_targets"],
+                    match h["mitsuba_error_target_met"].as_bool() {
+                        Some(true) => "met",
+                        Some(false) => "not met",
+                        None => "undecided",
+                    }
+                );
+            }
+        }
+    }
+}
