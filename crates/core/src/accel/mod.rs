@@ -3,7 +3,7 @@
 //! | backend | what | when |
 //! |---|---|---|
 //! | `brute` | tests every triangle | the oracle in tests |
-//! | `bvh` | pure-Rust 4-wide BVH, binned SAH, SIMD (`wide`) box and watertight triangle tests (`wide_bvh.rs`) | default without Embree |
+//! | `bvh` | pure-Rust 8-wide BVH, binned SAH, SIMD box tests (AVX2 when the CPU has it, else SSE2) and watertight triangle tests (`wide_bvh.rs`) | default without Embree |
 //! | `obvhs` | pure-Rust compressed wide BVH (obvhs' CWBVH, PLOC build) | comparison, second pure-Rust oracle |
 //! | `embree` | Intel Embree 3.13 through `embree.rs` (hand-written FFI, BVH quality MEDIUM, `RTC_SCENE_FLAG_ROBUST`) | default when `build.rs` finds libembree3 (`PARALLAX_NO_EMBREE=1` turns it off) |
 //!
@@ -39,7 +39,7 @@ pub trait Accelerator: Send + Sync {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AccelKind {
     Brute,
-    /// The pure-Rust BVH4 of `wide_bvh.rs`.
+    /// The pure-Rust 8-wide BVH of `wide_bvh.rs`.
     Bvh,
     Obvhs,
     Embree,

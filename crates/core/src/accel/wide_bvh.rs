@@ -1,6 +1,7 @@
-//! The pure-Rust backend: an 8-wide BVH with SIMD box tests (`wide::f32x8`) and 4-wide
-//! watertight triangle tests (`wide::f32x4`), in safe code. `wide` compiles to SSE2 on any
-//! x86-64 (no `target-cpu` needed, so the binary stays portable; f32x8 is two SSE halves).
+//! The pure-Rust backend: an 8-wide BVH with SIMD box tests and 4-wide watertight triangle
+//! tests (`wide::f32x4`), in safe code. The box test runs in AVX when the CPU has AVX2/FMA
+//! (detected at run time, so the binary stays portable and needs no `target-cpu`), else in
+//! SSE2 as two halves; see [`lanes`].
 //!
 //! Method (the single-ray wide BVH of Embree; Wald et al., "Embree: A Kernel Framework for
 //! Efficient CPU Ray Tracing", SIGGRAPH 2014):
@@ -17,6 +18,13 @@
 //!   are tested at once, hit children are visited nearest first and stack entries farther
 //!   than the current hit are skipped. Occlusion has its own traversal that stops at the
 //!   first hit and does not sort;
+//! * instruction set: the traversals are generic over [`lanes::Lanes8`] and
+//!   `#[inline(always)]`; `intersect` and `occluded` run them inside `pulp`'s
+//!   `V3::vectorize` (a function compiled for x86-64-v3) when `V3::try_new` found the
+//!   features at build, so the whole traversal is compiled with AVX2 (and BMI, for the
+//!   child-mask loops) without `unsafe` in this crate. Both instruction sets compute the
+//!   same operations in the same order (no FMA), so hits are bit-identical either way
+//!   (tested);
 //! * robust slab test (Ize, "Robust BVH Ray Traversal", JCGT 2(2), 2013): exit distances
 //!   (and the ray's `t_max`) are padded by `1 + 2 gamma(3)` (the exit reciprocals are
 //!   pre-multiplied by `1 + 2 gamma(5)`, which covers the extra rounding), so rounding never
@@ -27,25 +35,40 @@
 //!
 //! The near-field query ([`Accelerator::triangles_within`]) walks the same tree, visiting
 //! nodes whose boxes meet the query ball's padded bounding box and testing the centroids of
-//! the leaf triangles.
+//! the leaf triangles (portable lanes only: it is not a hot loop).
 //!
 //! Parameters: `build::WIDTH` (8), `build::BINS` (32), `build::LEAF_SIZE` (4), `STACK`
 //! (64 inline stack entries; more spill to the heap).
 //!
-//! Measured (`parallax bench rays --rays 262144`, generated 1M-triangle interior, this
-//! SSE2 build against Embree 3 robust with its run-time AVX-512 kernels, Mrays per
-//! CPU-second, medians of 3 interleaved runs): 0.70-0.73x of Embree on camera and diffuse
-//! rays, 0.80-0.83x on shadow rays, about 2x obvhs; build 0.8 s CPU (Embree 0.55 s, obvhs
-//! 1.4 s). Profiles show the time going to the first loads of nodes and leaf blocks
-//! (cache and TLB misses) and to SSE2 doing the 8-lane box test in two halves.
+//! Measured (`parallax bench rays --rays 262144 --repetitions 5 --threads 1 --accel
+//! embree,bvh`, generated 1M-triangle interior, 1 thread, against Embree 3 robust with its
+//! run-time AVX-512 kernels; ratio of Mrays per CPU-second within each run, medians of 8
+//! runs interleaved with 8 of the previous build, load average 3-6 on 2 cores):
+//!
+//! | rays    | SSE2 only (before) | AVX dispatch | bvh Mrays/CPU-s after |
+//! |---------|--------------------|--------------|-----------------------|
+//! | camera  | 0.74x              | 0.87x        | 3.9                   |
+//! | diffuse | 0.74x              | 0.73x        | 1.6                   |
+//! | shadow  | 0.79x              | 0.91x        | 4.1                   |
+//!
+//! Camera and shadow rays are bound by the box test and gain from one AVX instruction per
+//! operation; diffuse bounce rays are bound by the first loads of nodes and leaf blocks
+//! (cache and TLB misses: a node is four cache lines, a leaf block three) and do not gain.
+//! A whole-crate `-C target-feature=+avx2,+fma` build (`wide::f32x8` in AVX, not
+//! portable) measured the same: 0.90x, 0.70x, 0.86x (4 runs). The next step for diffuse
+//! rays is smaller nodes (8-bit child planes relative to the node box, as in Embree's
+//! compressed nodes and Ylitie et al.'s CWBVH: two cache lines instead of four). Build
+//! 0.8 s CPU (Embree 0.5 s, obvhs 1.4 s). Plain `[f32; 8]` loops instead of explicit
+//! intrinsics were tried first: see [`lanes`].
 
 mod build;
+mod lanes;
 mod tri4;
 
 use glam::{Vec3, Vec3A};
-use wide::{f32x8, CmpLe};
 
 use self::build::{Aabb, BuildNode, PrimRef, WIDTH};
+use self::lanes::{Lanes8, Portable, Row, N};
 use self::tri4::{Shear4, Tri4};
 use super::Accelerator;
 use crate::geometry::{Geometry, Hit, Ray};
@@ -57,8 +80,6 @@ const EMPTY: u32 = u32::MAX;
 /// Traversal stack entries kept inline; deeper stacks (possible only on degenerate trees)
 /// spill to the heap.
 const STACK: usize = 64;
-/// One lane per child.
-type Lanes = f32x8;
 /// `gamma(n) = n u / (1 - n u)`, `u = 2^-24`: the relative error bound of `n` roundings.
 const fn gamma(n: f32) -> f32 {
     n * (f32::EPSILON * 0.5) / (1.0 - n * (f32::EPSILON * 0.5))
@@ -71,13 +92,13 @@ const EXIT_SCALE: f32 = 1.0 + 2.0 * gamma(3.0);
 /// (1 - u)^4`) for the test to stay conservative.
 const EXIT_RCP_SCALE: f32 = 1.0 + 2.0 * gamma(5.0);
 
-const EMPTY_NODE: Node = Node { bounds: [[Lanes::ZERO; 3]; 2], children: [EMPTY; WIDTH] };
+const EMPTY_NODE: Node = Node { bounds: [[Row([0.0; N]); 3]; 2], children: [EMPTY; WIDTH] };
 
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 struct Node {
     /// `bounds[0]` lower, `bounds[1]` upper corners; `[axis]` one lane per child.
-    bounds: [[Lanes; 3]; 2],
+    bounds: [[Row; 3]; 2],
     children: [u32; WIDTH],
 }
 
@@ -86,21 +107,26 @@ pub struct WideBvh {
     blocks: Vec<Tri4>,
     /// Centroid of every triangle, by global index (as [`super::centroids`] computes it).
     centroids: Vec<Vec3>,
+    /// AVX2/FMA when the CPU has them (detected once, at build): the ray queries then run
+    /// in a function compiled for them, else in the portable SSE2 build.
+    #[cfg(target_arch = "x86_64")]
+    avx: Option<pulp::x86::V3>,
 }
 
-/// Per-ray constants of the slab test.
-struct RayBoxes {
-    o: [Lanes; 3],
-    inv_d: [Lanes; 3],
+/// Per-ray constants of the slab test, in the lanes of instruction set `L`.
+struct RayBoxes<L: Lanes8> {
+    l: L,
+    o: [L::V; 3],
+    inv_d: [L::V; 3],
     /// `inv_d * EXIT_RCP_SCALE`, for the exit planes.
-    inv_d_far: [Lanes; 3],
+    inv_d_far: [L::V; 3],
     /// Per axis, 0 when the near plane is the lower one (direction >= 0), else 1.
     near: [usize; 3],
 }
 
-impl RayBoxes {
-    #[inline]
-    fn new(ray: &Ray) -> Self {
+impl<L: Lanes8> RayBoxes<L> {
+    #[inline(always)]
+    fn new(l: L, ray: &Ray) -> Self {
         let d = ray.d.to_array();
         let mut inv_d = [0.0f32; 3];
         let mut near = [0usize; 3];
@@ -110,9 +136,10 @@ impl RayBoxes {
             near[axis] = usize::from(di < 0.0);
         }
         RayBoxes {
-            o: [Lanes::splat(ray.o.x), Lanes::splat(ray.o.y), Lanes::splat(ray.o.z)],
-            inv_d: inv_d.map(Lanes::splat),
-            inv_d_far: inv_d.map(|x| Lanes::splat(x * EXIT_RCP_SCALE)),
+            l,
+            o: [l.splat(ray.o.x), l.splat(ray.o.y), l.splat(ray.o.z)],
+            inv_d: inv_d.map(|x| l.splat(x)),
+            inv_d_far: inv_d.map(|x| l.splat(x * EXIT_RCP_SCALE)),
             near,
         }
     }
@@ -120,18 +147,21 @@ impl RayBoxes {
     /// Entry distances of the children and the mask of those the ray meets within
     /// `(t_min, t_max)`.
     #[inline(always)]
-    fn test(&self, node: &Node, t_min: Lanes, t_max: Lanes) -> (Lanes, i32) {
+    fn test(&self, node: &Node, t_min: L::V, t_max: L::V) -> (L::V, u32) {
+        let l = self.l;
         let [nx, ny, nz] = self.near;
         let b = &node.bounds;
-        let tnx = (b[nx][0] - self.o[0]) * self.inv_d[0];
-        let tny = (b[ny][1] - self.o[1]) * self.inv_d[1];
-        let tnz = (b[nz][2] - self.o[2]) * self.inv_d[2];
-        let tfx = (b[1 - nx][0] - self.o[0]) * self.inv_d_far[0];
-        let tfy = (b[1 - ny][1] - self.o[1]) * self.inv_d_far[1];
-        let tfz = (b[1 - nz][2] - self.o[2]) * self.inv_d_far[2];
-        let t_near = tnx.fast_max(tny).fast_max(tnz.fast_max(t_min));
-        let t_far = tfx.fast_min(tfy).fast_min(tfz).fast_min(t_max);
-        (t_near, t_near.cmp_le(t_far).move_mask())
+        let slab =
+            |row: &Row, axis: usize, inv: &[L::V; 3]| l.mul(l.sub(l.load(row), self.o[axis]), inv[axis]);
+        let tnx = slab(&b[nx][0], 0, &self.inv_d);
+        let tny = slab(&b[ny][1], 1, &self.inv_d);
+        let tnz = slab(&b[nz][2], 2, &self.inv_d);
+        let tfx = slab(&b[1 - nx][0], 0, &self.inv_d_far);
+        let tfy = slab(&b[1 - ny][1], 1, &self.inv_d_far);
+        let tfz = slab(&b[1 - nz][2], 2, &self.inv_d_far);
+        let t_near = l.max(l.max(tnx, tny), l.max(tnz, t_min));
+        let t_far = l.min(l.min(l.min(tfx, tfy), tfz), t_max);
+        (t_near, l.le_mask(t_near, t_far))
     }
 }
 
@@ -146,7 +176,13 @@ impl WideBvh {
             })
             .collect();
         let centroids = super::centroids(geometry);
-        let mut bvh = WideBvh { nodes: Vec::new(), blocks: Vec::new(), centroids };
+        let mut bvh = WideBvh {
+            nodes: Vec::new(),
+            blocks: Vec::new(),
+            centroids,
+            #[cfg(target_arch = "x86_64")]
+            avx: pulp::x86::V3::try_new(),
+        };
         if let Some((_, BuildNode::Inner(root))) = build::build(&mut refs) {
             bvh.nodes.reserve(refs.len() / 12 + 1);
             bvh.blocks.reserve(refs.len() / 3 + 1);
@@ -188,7 +224,7 @@ impl WideBvh {
                 }
             };
         }
-        self.nodes[index] = Node { bounds: [lo.map(Lanes::from), hi.map(Lanes::from)], children: refs_out };
+        self.nodes[index] = Node { bounds: [lo.map(Row), hi.map(Row)], children: refs_out };
         for (slot, grandchildren) in inner {
             self.flatten(grandchildren, slot, refs, geometry);
         }
@@ -242,21 +278,20 @@ impl Stack {
     }
 }
 
-impl Accelerator for WideBvh {
-    fn name(&self) -> &'static str {
-        "bvh"
-    }
-
-    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+/// The traversals, generic over the instruction set of the box test and
+/// `#[inline(always)]` so that each is compiled whole inside the dispatching function.
+impl WideBvh {
+    #[inline(always)]
+    fn closest<L: Lanes8>(&self, l: L, ray: &Ray) -> Option<Hit> {
         if self.nodes.is_empty() {
             return None;
         }
-        let boxes = RayBoxes::new(ray);
+        let boxes = RayBoxes::new(l, ray);
         let shear = Shear4::new(ray);
-        let t_min = Lanes::splat(ray.t_min);
+        let t_min = l.splat(ray.t_min);
         let mut t_best = ray.t_max;
         // Boxes are tested against `t_best` padded like an exit distance.
-        let mut t_box = Lanes::splat(t_best * EXIT_SCALE);
+        let mut t_box = l.splat(t_best * EXIT_SCALE);
         let mut best: Option<(u32, usize, f32, f32)> = None; // block, lane, b1, b2
         let mut stack = Stack::new();
         stack.push(0, ray.t_min);
@@ -271,7 +306,7 @@ impl Accelerator for WideBvh {
                 if mask == 0 {
                     continue 'pop;
                 }
-                let t_near = t_near.to_array();
+                let t_near = l.to_array(t_near);
                 let first = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 if mask == 0 {
@@ -315,7 +350,7 @@ impl Accelerator for WideBvh {
             let block = cur & !LEAF;
             if let Some((lane, t, b1, b2)) = shear.closest(&self.blocks[block as usize], ray.t_min, t_best) {
                 t_best = t;
-                t_box = Lanes::splat(t * EXIT_SCALE);
+                t_box = l.splat(t * EXIT_SCALE);
                 best = Some((block, lane, b1, b2));
             }
         }
@@ -327,13 +362,14 @@ impl Accelerator for WideBvh {
         })
     }
 
-    fn occluded(&self, ray: &Ray) -> bool {
+    #[inline(always)]
+    fn occluded_in<L: Lanes8>(&self, l: L, ray: &Ray) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
-        let boxes = RayBoxes::new(ray);
+        let boxes = RayBoxes::new(l, ray);
         let shear = Shear4::new(ray);
-        let (t_min, t_max) = (Lanes::splat(ray.t_min), Lanes::splat(ray.t_max * EXIT_SCALE));
+        let (t_min, t_max) = (l.splat(ray.t_min), l.splat(ray.t_max * EXIT_SCALE));
         let mut stack = Stack::new();
         stack.push(0, ray.t_min);
         'pop: while let Some((mut cur, _)) = stack.pop() {
@@ -358,6 +394,28 @@ impl Accelerator for WideBvh {
         }
         false
     }
+}
+
+impl Accelerator for WideBvh {
+    fn name(&self) -> &'static str {
+        "bvh"
+    }
+
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = self.avx {
+            return v3.vectorize(|| self.closest(lanes::Avx(v3), ray));
+        }
+        self.closest(Portable, ray)
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = self.avx {
+            return v3.vectorize(|| self.occluded_in(lanes::Avx(v3), ray));
+        }
+        self.occluded_in(Portable, ray)
+    }
 
     fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>) {
         if self.nodes.is_empty() || radius.is_nan() || radius < 0.0 {
@@ -366,8 +424,9 @@ impl Accelerator for WideBvh {
         let r2 = radius * radius;
         // Padded so rounding in the centroid or the distance never drops a candidate.
         let pad = radius * 1.0001 + 1e-6 * (1.0 + center.abs().max_element());
-        let lo = (center - Vec3::splat(pad)).to_array().map(Lanes::splat);
-        let hi = (center + Vec3::splat(pad)).to_array().map(Lanes::splat);
+        let l = Portable;
+        let lo = (center - Vec3::splat(pad)).to_array().map(|x| l.splat(x));
+        let hi = (center + Vec3::splat(pad)).to_array().map(|x| l.splat(x));
         let mut stack = Stack::new();
         stack.push(0, 0.0);
         while let Some((cur, _)) = stack.pop() {
@@ -381,10 +440,11 @@ impl Accelerator for WideBvh {
             }
             let node = &self.nodes[cur as usize];
             let b = &node.bounds;
-            let overlap = (0..3)
-                .map(|axis| b[0][axis].cmp_le(hi[axis]) & lo[axis].cmp_le(b[1][axis]))
-                .fold(Lanes::splat(f32::from_bits(u32::MAX)), |a, m| a & m);
-            let mut mask = overlap.move_mask();
+            let mut mask = (0..3)
+                .map(|axis| {
+                    l.le_mask(l.load(&b[0][axis]), hi[axis]) & l.le_mask(lo[axis], l.load(&b[1][axis]))
+                })
+                .fold(u32::MAX, |a, m| a & m);
             while mask != 0 {
                 let lane = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
@@ -428,6 +488,44 @@ mod tests {
         let mut out = Vec::new();
         accel.triangles_within(Vec3::new(1.0 / 3.0, 1.0 / 3.0, 0.0), 0.0, &mut out);
         assert_eq!(out, vec![0]);
+    }
+
+    /// The AVX traversal (when this CPU has it) and the portable one return the same hits,
+    /// bit for bit, on a random soup with rays of every kind of direction (axis-parallel
+    /// ones too, whose zero components take the `±1e-30` path) and short segments.
+    #[test]
+    fn instruction_sets_give_identical_hits() {
+        use crate::sampling::warp::square_to_uniform_sphere;
+        use crate::sampling::Sampler;
+        let mut s = Sampler::for_domain(12, 0, 1);
+        let mut pos = Vec::new();
+        for _ in 0..3000 {
+            let c = Vec3::new(s.next_1d(), s.next_1d(), s.next_1d()) * 4.0 - 2.0;
+            for _ in 0..3 {
+                pos.push(c + square_to_uniform_sphere(s.next_2d()) * 0.15);
+            }
+        }
+        let tris: Vec<[u32; 3]> = (0..3000u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+        let mut g = Geometry::default();
+        g.append(&pos, &[], &[], &tris);
+        let bvh = WideBvh::new(&g);
+        let mut hits = 0;
+        for k in 0..20_000u64 {
+            let mut s = Sampler::for_domain(13, k, 1);
+            let o = Vec3::new(s.next_1d(), s.next_1d(), s.next_1d()) * 5.0 - 2.5;
+            let mut d = square_to_uniform_sphere(s.next_2d());
+            match k % 4 {
+                0 => d.x = 0.0,
+                1 => d = Vec3::new(0.0, -0.0, d.z.signum()),
+                _ => {}
+            }
+            let ray = if k % 3 == 0 { Ray::segment(o, d, 0.5) } else { Ray::new(o, d) };
+            let hit = bvh.intersect(&ray);
+            hits += usize::from(hit.is_some());
+            assert_eq!(bvh.closest(Portable, &ray), hit, "ray {k}");
+            assert_eq!(bvh.occluded_in(Portable, &ray), bvh.occluded(&ray), "ray {k}");
+        }
+        assert!(hits > 1000, "{hits} hits");
     }
 
     /// The edge-leak probe of `embree.rs` (which only runs when Embree is linked): rays
@@ -477,6 +575,8 @@ mod tests {
             let o = Vec3::new(x, 0.2 * x + 0.1 * z + 1.0 + 3.0 * s.next_1d(), z);
             let ray = Ray::new(o, (target - o).normalize());
             let hit = bvh.intersect(&ray);
+            // The portable build decides exactly as the dispatched one.
+            assert_eq!(bvh.closest(Portable, &ray), hit, "ray {k}");
             if hit.is_none() || !bvh.occluded(&ray) {
                 leaks[(k % 2) as usize] += 1;
             }

@@ -66,7 +66,7 @@ pub(super) struct Shear4 {
 }
 
 impl Shear4 {
-    #[inline]
+    #[inline(always)]
     pub fn new(ray: &Ray) -> Self {
         // Identical to `RayShear::new`.
         let d = ray.d;
