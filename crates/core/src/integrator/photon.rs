@@ -263,14 +263,14 @@ impl Integrator for PhotonIntegrator {
             tracing::info!(
                 "photon map: preloaded ({} photons, {} radiance photons), photon phase skipped",
                 map.len(),
-                map.radiance_photons().len()
+                map.radiance_photon_count()
             );
             let caustic = self.preloaded_caustic.as_deref();
             let estimator = PhotonEstimator { params: self, map, caustic, close_bounces: self.fg_bounces };
             let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
             outcome.counts = vec![
                 ("photons_stored".to_string(), map.len() as f64),
-                ("radiance_photons".to_string(), map.radiance_photons().len() as f64),
+                ("radiance_photons".to_string(), map.radiance_photon_count() as f64),
                 ("gather_rays".to_string(), outcome.counters.gather_rays as f64),
             ];
             return outcome;
@@ -322,6 +322,7 @@ impl Integrator for PhotonIntegrator {
         outcome.counters.rays += stats.rays + caustic.as_ref().map_or(0, |c| c.1);
         outcome.phases.insert(0, ("photons".to_string(), photon_seconds));
         counts.push(("gather_rays".to_string(), outcome.counters.gather_rays as f64));
+        counts.push(("radiance_photons_computed".to_string(), map.radiance_photons_computed() as f64));
         outcome.counts = counts;
         outcome
     }

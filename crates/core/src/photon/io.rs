@@ -91,13 +91,14 @@ pub fn encode(
         None => w.u8(0),
         Some(rm) => {
             w.u8(1);
-            w.u64(rm.photons.len() as u64);
-            for rp in &rm.photons {
+            let photons = map.radiance_photons();
+            w.u64(photons.len() as u64);
+            for rp in &photons {
                 for v in [rp.p, rp.n, rp.e] {
                     w.vec3(v);
                 }
             }
-            w.raw(rm.tree.axes());
+            w.raw(rm.axes());
         }
     }
     match caustic {
@@ -181,7 +182,7 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
             let axes = r.take(m).ok_or_else(|| malformed("radiance tree cut short"))?.to_vec();
             let points = rps.iter().map(|rp| rp.p).collect();
             let tree = KdTree::from_parts(points, axes).ok_or_else(|| malformed("bad radiance tree axis"))?;
-            Some(RadianceMap { photons: rps, tree })
+            Some(RadianceMap::from_parts(rps, tree))
         }
         _ => return Err(malformed("bad radiance flag")),
     };

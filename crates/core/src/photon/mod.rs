@@ -34,10 +34,13 @@
 //! one photon is kept.
 //!
 //! **Radiance photons** (Christensen 1999, "Faster photon map global illumination"): after
-//! the map is built, the irradiance E (the full estimate above, from the map) is
-//! precomputed at every round(1/f)-th photon in tree order (f = `radiance_photons`, see
-//! [`radiance_stride`]), in parallel but collected in index order, so the
-//! result is deterministic; positions, normals and E go into a second kd-tree.
+//! the map is built, every round(1/f)-th photon in tree order (f = `radiance_photons`, see
+//! [`radiance_stride`]) becomes a radiance photon, its position and normal in a second
+//! kd-tree. Its irradiance E (the full estimate above, from the map) is computed the first
+//! time a lookup picks it and kept (Christensen precomputes them all; most are never read:
+//! on veach-ajar, 486k radiance photons took 1.64 s against 0.71 s of photon tracing). E is
+//! a pure function of the photon, so which thread computes it first does not matter: the
+//! result is deterministic. Saving a map computes the ones not yet read.
 //! [`PhotonMap::fast_irradiance`] then reads the ONE nearest radiance photon within the
 //! maximum radius whose normal is within `RADIANCE_NORMAL_COS` of the query normal (and
 //! falls back to the full estimate when there is none), and
@@ -65,6 +68,7 @@ pub mod io;
 pub mod kdtree;
 
 use std::f32::consts::PI;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 use glam::Vec3;
@@ -102,11 +106,32 @@ pub struct RadiancePhoton {
     pub e: Color,
 }
 
-/// The radiance photons in their own kd-tree.
+/// Where a radiance photon sits and the side it serves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct RadianceSite {
+    pub(super) p: Vec3,
+    pub(super) n: Vec3,
+}
+
+/// The radiance photons in their own kd-tree, each E computed on first use.
 #[derive(Clone, Debug, Default)]
 struct RadianceMap {
-    photons: Vec<RadiancePhoton>,
+    sites: Vec<RadianceSite>,
+    e: Vec<OnceLock<Color>>,
     tree: KdTree,
+}
+
+impl RadianceMap {
+    /// A map read back whole (sites in tree order, the tree's axes, every E known).
+    pub(super) fn from_parts(photons: Vec<RadiancePhoton>, tree: KdTree) -> RadianceMap {
+        let sites = photons.iter().map(|rp| RadianceSite { p: rp.p, n: rp.n }).collect();
+        let e = photons.iter().map(|rp| OnceLock::from(rp.e)).collect();
+        RadianceMap { sites, e, tree }
+    }
+
+    pub(super) fn axes(&self) -> &[u8] {
+        self.tree.axes()
+    }
 }
 
 /// One stored photon.
@@ -172,7 +197,8 @@ pub struct PhotonStats {
     pub rays: u64,
     pub trace_seconds: f64,
     pub build_seconds: f64,
-    /// Radiance photons precomputed, and the time it took (included in `build_seconds`).
+    /// Radiance photons placed (their E is computed on first use), and the time placing
+    /// them took (included in `build_seconds`).
     pub radiance_photons: u64,
     pub radiance_seconds: f64,
 }
@@ -207,7 +233,7 @@ impl PhotonMap {
             rays,
             trace_seconds,
             build_seconds: start.elapsed().as_secs_f64(),
-            radiance_photons: map.radiance_photons().len() as u64,
+            radiance_photons: map.radiance_photon_count() as u64,
             radiance_seconds: radiance_start.elapsed().as_secs_f64(),
         };
         (map, stats)
@@ -220,34 +246,49 @@ impl PhotonMap {
         PhotonMap { photons, tree, lookup: lookup.max(1), radius, kernel: Kernel::Box, radiance: None }
     }
 
-    /// (Re)computes the radiance photons at every `stride`-th photon in tree order:
-    /// E from the full estimate, in parallel, collected in index order (deterministic).
+    /// (Re)places the radiance photons at every `stride`-th photon in tree order; their E
+    /// is computed on first use.
     pub fn precompute_radiance_photons(&mut self, stride: usize) {
         let stride = stride.max(1);
-        let indices: Vec<usize> = (0..self.photons.len()).step_by(stride).collect();
-        let mut photons: Vec<RadiancePhoton> = indices
-            .par_iter()
-            .map(|&i| {
-                let ph = &self.photons[i];
-                RadiancePhoton { p: ph.p, n: ph.n, e: self.irradiance(ph.p, ph.n) }
-            })
-            .collect();
-        let tree = KdTree::build(&mut photons, |rp| rp.p);
-        self.radiance = Some(RadianceMap { photons, tree });
+        let sites: Vec<RadianceSite> =
+            self.photons.iter().step_by(stride).map(|ph| RadianceSite { p: ph.p, n: ph.n }).collect();
+        let mut sites = sites;
+        let tree = KdTree::build(&mut sites, |site| site.p);
+        let e = (0..sites.len()).map(|_| OnceLock::new()).collect();
+        self.radiance = Some(RadianceMap { sites, e, tree });
     }
 
-    /// The radiance photons, in their tree order (empty if none were computed).
-    pub fn radiance_photons(&self) -> &[RadiancePhoton] {
-        self.radiance.as_ref().map_or(&[], |r| &r.photons)
+    /// How many radiance photons the map has (whether or not their E was computed yet).
+    pub fn radiance_photon_count(&self) -> usize {
+        self.radiance.as_ref().map_or(0, |r| r.sites.len())
+    }
+
+    /// How many radiance photons have had their E computed so far.
+    pub fn radiance_photons_computed(&self) -> usize {
+        self.radiance.as_ref().map_or(0, |r| r.e.iter().filter(|e| e.get().is_some()).count())
+    }
+
+    /// E of radiance photon `i` (tree order), computed now if no lookup needed it yet.
+    fn radiance_photon_e(&self, rm: &RadianceMap, i: usize) -> Color {
+        *rm.e[i].get_or_init(|| self.irradiance(rm.sites[i].p, rm.sites[i].n))
+    }
+
+    /// Every radiance photon with its E, in tree order (computes those not read yet).
+    pub fn radiance_photons(&self) -> Vec<RadiancePhoton> {
+        let Some(rm) = self.radiance.as_ref() else { return Vec::new() };
+        (0..rm.sites.len())
+            .into_par_iter()
+            .map(|i| RadiancePhoton { p: rm.sites[i].p, n: rm.sites[i].n, e: self.radiance_photon_e(rm, i) })
+            .collect()
     }
 
     /// Irradiance of the one nearest radiance photon within the maximum radius whose
     /// normal agrees with `n` (dot > `RADIANCE_NORMAL_COS`); `None` if there is none.
     pub fn radiance_photon_irradiance(&self, p: Vec3, n: Vec3) -> Option<Color> {
         let rm = self.radiance.as_ref()?;
-        let accept = |i: usize| rm.photons[i].n.dot(n) > RADIANCE_NORMAL_COS;
+        let accept = |i: usize| rm.sites[i].n.dot(n) > RADIANCE_NORMAL_COS;
         let r2_max = self.radius * self.radius;
-        rm.tree.nearest_one(p, r2_max, accept).map(|nb| rm.photons[nb.index as usize].e)
+        rm.tree.nearest_one(p, r2_max, accept).map(|nb| self.radiance_photon_e(rm, nb.index as usize))
     }
 
     /// Irradiance from the radiance photons, or the full estimate when none serves (or

@@ -140,6 +140,8 @@ fn radiance_photons_agree_with_the_full_estimate_in_the_furnace() {
     };
     let (map, stats) = PhotonMap::build(&scene, &settings);
     assert_eq!(stats.radiance_photons as usize, map.len().div_ceil(4));
+    // E is computed on first use: none yet, then only the ones lookups picked.
+    assert_eq!(map.radiance_photons_computed(), 0);
     let points = wall_points(8);
     let (mut diff, mut diff2, mut fast_bias) = (0.0f64, 0.0f64, 0.0f64);
     for (p, n) in &points {
@@ -152,6 +154,15 @@ fn radiance_photons_agree_with_the_full_estimate_in_the_furnace() {
         diff += rel;
         diff2 += rel * rel;
         fast_bias += fast / exact - 1.0;
+    }
+    let computed = map.radiance_photons_computed();
+    assert!(computed > 0 && computed <= points.len(), "{computed} computed for {} lookups", points.len());
+    // Each lazily computed E is the full estimate at its photon, as precomputing gives.
+    let all = map.radiance_photons();
+    assert_eq!(all.len(), stats.radiance_photons as usize);
+    assert_eq!(map.radiance_photons_computed(), all.len());
+    for rp in all.iter().step_by(97) {
+        assert_eq!(rp.e, map.irradiance(rp.p, rp.n));
     }
     let m = points.len() as f64;
     let (mean, rms, fast_bias) = (diff / m, (diff2 / m).sqrt(), fast_bias / m);
