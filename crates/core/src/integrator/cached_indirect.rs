@@ -15,6 +15,7 @@ use super::direct::{
 };
 use super::{PixelEstimator, TraceCounters};
 use crate::bsdf::Bsdf;
+use crate::decomp::FarPoint;
 use crate::film::{PixelSample, AUX_LAYERS};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
@@ -43,12 +44,21 @@ pub struct DiffuseVertex {
     pub prim: u32,
 }
 
+impl DiffuseVertex {
+    /// The vertex as a far-field shading point.
+    pub fn far_point(&self) -> FarPoint {
+        FarPoint { p: self.p, n: self.n, ng: self.ng }
+    }
+}
+
 /// A method's indirect irradiance at diffuse vertices.
 pub trait IndirectIrradiance: Sync {
-    /// E_indirect (W/m²) at `vertex`, and the method's layer values there (`PixelSample::aux`).
+    /// E_indirect (W/m²) at `vertex`, the first diffuse vertex of a sample of film pixel
+    /// `pixel`, and the method's layer values there (`PixelSample::aux`).
     fn indirect(
         &self,
         scene: &Scene,
+        pixel: u64,
         vertex: &DiffuseVertex,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
@@ -91,6 +101,7 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
     fn estimate(
         &self,
         scene: &Scene,
+        pixel: u64,
         mut ray: Ray,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
@@ -150,7 +161,7 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
                 if wo_local.z > 0.0 || bsdf.two_sided {
                     let side = wo_local.z.signum();
                     let vertex = DiffuseVertex { p: si.p, n: si.ns * side, ng: si.ng * side, prim: si.prim };
-                    let (e, layers) = self.indirect.indirect(scene, &vertex, sampler, counters);
+                    let (e, layers) = self.indirect.indirect(scene, pixel, &vertex, sampler, counters);
                     radiance += throughput * rho * (1.0 / PI) * e;
                     if !layers_done {
                         out.aux = layers;

@@ -11,6 +11,8 @@
 //!    points the far field must serve.
 //! 4. `far_field`: the seed's recursive bounding-sphere splitting and one SH sample per
 //!    final set (`decomp::far_field`).
+//! 5. `pixel_near` (when `near_reuse` > 0): the near sums at each pixel's first shading
+//!    point, which the pixel's samples on the same triangle reuse (`integrator::pixel_near`).
 //!
 //! **Render**: camera paths as in the path tracer (next-event estimation with MIS at
 //! every vertex, delta and glossy vertices continue by BSDF sampling, Russian roulette);
@@ -31,6 +33,7 @@
 //! | `split_reach` | 4 | far-field sets larger than x split when a ray hits within this many set radii of the centroid (1: the seed's bounding-sphere rule, which leaves a ceiling one sample per ~100 px on the Cornell box; measured 1/2/4/8: relMSE 0.00078/0.00066/0.00052/0.00051, robust 0.00035/0.00026/0.00014/0.00011, samples 2001/2960/4853/7554; veach-ajar unchanged within noise) |
 //! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
 //! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
+//! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
 //! | `photons` | 1000000 | photons of the coarse solution |
 //! | `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the coarse solution's lookups |
@@ -68,11 +71,12 @@ use super::cached_indirect::{
     MAX_PASS_THROUGHS,
 };
 use super::photon::{PhotonEstimator, PhotonIntegrator};
+use super::pixel_near::PixelNearSums;
 use super::{Integrator, ParamError, Params, TraceCounters};
 use crate::bsdf::Bsdf;
 use crate::decomp::near_field::Irradiance;
 use crate::decomp::{
-    combine, CoarseRadiance, FarField, FarPoint, FarRays, FarSettings, NearCombine, NearField, Sh9,
+    combine, CoarseRadiance, FarField, FarPoint, FarRays, FarSettings, NearCombine, NearField, NearSum, Sh9,
 };
 use crate::film::AUX_LAYERS;
 use crate::geometry::ray::offset_origin;
@@ -89,6 +93,8 @@ pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.01;
 /// Photons of the coarse solution by default (more than `photon`'s: the near field reads
 /// the map directly, without a final gather to average its noise).
 pub const DEFAULT_PHOTONS: u64 = 1_000_000;
+/// Pixel footprints within which a sample reuses its pixel's near sums (`near_reuse`).
+pub const DEFAULT_NEAR_REUSE: f32 = 1.5;
 /// Domain tag of the shading-point pass's random streams.
 const POINTS_DOMAIN: u64 = 0x5350_5453; // "SPTS"
 
@@ -115,6 +121,8 @@ pub struct DecompIntegrator {
     pub points_per_pixel: u32,
     /// Photons per radiosity estimate of a near-field piece (k).
     pub near_lookup: usize,
+    /// Pixel footprints within which a sample reuses its pixel's near sums (0: never).
+    pub near_reuse: f32,
     pub mode: DecompMode,
     /// A far-field cache to render with instead of building one (`with_far_field`).
     pub preloaded_far: Option<Arc<FarField>>,
@@ -133,6 +141,7 @@ impl Default for DecompIntegrator {
             split_reach: 4.0,
             points_per_pixel: 1,
             near_lookup: 16,
+            near_reuse: DEFAULT_NEAR_REUSE,
             mode: DecompMode::Full,
             preloaded_far: None,
         }
@@ -178,6 +187,10 @@ impl DecompIntegrator {
         if !(1..=10_000).contains(&near_lookup) {
             return Err(params.out_of_range("near_lookup", "must be between 1 and 10000"));
         }
+        let near_reuse = params.float("near_reuse", d.near_reuse as f64)?;
+        if !(0.0..=1000.0).contains(&near_reuse) {
+            return Err(params.out_of_range("near_reuse", "must be between 0 and 1000 pixels"));
+        }
         let mode = match params.choice("mode", &["full", "near", "far"], "full")? {
             "near" => DecompMode::Near,
             "far" => DecompMode::Far,
@@ -194,6 +207,7 @@ impl DecompIntegrator {
             split_reach: split_reach as f32,
             points_per_pixel: points_per_pixel as u32,
             near_lookup: near_lookup as usize,
+            near_reuse: near_reuse as f32,
             mode,
             preloaded_far: None,
         })
@@ -391,13 +405,29 @@ impl Integrator for DecompIntegrator {
 
         let near_lookup = self.near_lookup;
         let irradiance = |p: Vec3, n: Vec3| map.irradiance_k(p, n, near_lookup);
-        let indirect = DecompEstimator { params: self, near: &near, far, irradiance: &irradiance };
+        let mut indirect =
+            DecompEstimator { params: self, near: &near, far, irradiance: &irradiance, pixel_near: None };
+        let pixel_near = (self.near_reuse > 0.0 && self.mode != DecompMode::Far).then(|| {
+            let per_pixel = self.points_per_pixel;
+            let table = report.phase(progress, "pixel_near", || {
+                PixelNearSums::build(
+                    scene,
+                    self.near_reuse,
+                    |x, y| pixel_shading_point(scene, x, y, 0, per_pixel, settings.seed),
+                    |v| indirect.near_sum(v).1,
+                )
+            });
+            report.count("pixel_near_sums", table.len() as f64);
+            table
+        });
+        indirect.pixel_near = pixel_near.as_ref();
         let estimator = CachedIndirectPaths { indirect: &indirect };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
         report.count("near_radiosities_read", near.radiosities_read() as f64);
         outcome.counters.rays += report.rays;
         let c = outcome.counters;
         report.count("near_sums", c.near_sums as f64);
+        report.count("near_reused", c.near_reused as f64);
         report.count("mean_viable_triangles", c.near_viable as f64 / c.near_sums.max(1) as f64);
         report.count("mean_examined_points", c.near_examined as f64 / c.near_sums.max(1) as f64);
         report.phases.append(&mut outcome.phases);
@@ -415,20 +445,14 @@ impl Integrator for DecompIntegrator {
 /// (or its crop), in pixel order: deterministic and independent of the thread count.
 pub fn shading_points(scene: &Scene, per_pixel: u32, seed: u64) -> Vec<FarPoint> {
     let crop = scene.film_window();
-    let width = scene.camera.width as u64;
     (crop.y..crop.y + crop.height)
         .into_par_iter()
         .flat_map_iter(|y| {
             let mut row = Vec::new();
             for x in crop.x..crop.x + crop.width {
                 for s in 0..per_pixel {
-                    let pixel = y as u64 * width + x as u64;
-                    let mut sampler =
-                        Sampler::for_domain(POINTS_DOMAIN, pixel * per_pixel as u64 + s as u64, seed);
-                    let offset = scene.film.filter.sample_offset(sampler.next_2d());
-                    let ray = scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset);
-                    if let Some(point) = first_diffuse_vertex(scene, ray, &mut sampler) {
-                        row.push(point);
+                    if let Some(v) = pixel_shading_point(scene, x, y, s, per_pixel, seed) {
+                        row.push(v.far_point());
                     }
                 }
             }
@@ -437,9 +461,30 @@ pub fn shading_points(scene: &Scene, per_pixel: u32, seed: u64) -> Vec<FarPoint>
         .collect()
 }
 
+/// The first diffuse vertex of shading-point path `s` (of `per_pixel`) through pixel
+/// (x, y): its own jittered camera ray and random stream.
+pub(crate) fn pixel_shading_point(
+    scene: &Scene,
+    x: u32,
+    y: u32,
+    s: u32,
+    per_pixel: u32,
+    seed: u64,
+) -> Option<DiffuseVertex> {
+    let pixel = y as u64 * scene.camera.width as u64 + x as u64;
+    let mut sampler = Sampler::for_domain(POINTS_DOMAIN, pixel * per_pixel as u64 + s as u64, seed);
+    let offset = scene.film.filter.sample_offset(sampler.next_2d());
+    let ray = scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset);
+    first_diffuse_vertex(scene, ray, &mut sampler)
+}
+
 /// Follows a camera ray through non-diffuse vertices (sampling their BSDFs) to its first
 /// diffuse vertex, seen from a side it scatters on.
-pub(crate) fn first_diffuse_vertex(scene: &Scene, mut ray: Ray, sampler: &mut Sampler) -> Option<FarPoint> {
+pub(crate) fn first_diffuse_vertex(
+    scene: &Scene,
+    mut ray: Ray,
+    sampler: &mut Sampler,
+) -> Option<DiffuseVertex> {
     let mut pass_throughs = 0;
     for _ in 0..MAX_DEPTH {
         let hit = scene.intersect(&ray)?;
@@ -464,7 +509,7 @@ pub(crate) fn first_diffuse_vertex(scene: &Scene, mut ray: Ray, sampler: &mut Sa
                 return None;
             }
             let side = wo_local.z.signum();
-            return Some(FarPoint { p: si.p, n: si.ns * side, ng: si.ng * side });
+            return Some(DiffuseVertex { p: si.p, n: si.ns * side, ng: si.ng * side, prim: si.prim });
         }
         let bs = bsdf.sample(wo_local, sampler.next_1d(), sampler.next_2d())?;
         let wi = frame.to_world(bs.wi);
@@ -483,6 +528,17 @@ struct DecompEstimator<'a> {
     far: &'a FarField,
     /// The coarse solution's irradiance, for the near pieces' radiosities.
     irradiance: Irradiance<'a>,
+    /// Near sums per pixel, when samples reuse them (`near_reuse`).
+    pixel_near: Option<&'a PixelNearSums>,
+}
+
+impl DecompEstimator<'_> {
+    /// The far field's SH at `v` and the near sums there.
+    fn near_sum(&self, v: &DiffuseVertex) -> (Sh9, NearSum) {
+        let sh = if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(v.p, v.n) };
+        let near = self.near.gather(v.p, v.n, v.prim, &|w| sh.radiance(w), self.irradiance);
+        (sh, near)
+    }
 }
 
 impl IndirectIrradiance for DecompEstimator<'_> {
@@ -490,16 +546,26 @@ impl IndirectIrradiance for DecompEstimator<'_> {
     fn indirect(
         &self,
         _scene: &Scene,
+        pixel: u64,
         v: &DiffuseVertex,
         _sampler: &mut Sampler,
         counters: &mut TraceCounters,
     ) -> (Color, [Color; AUX_LAYERS]) {
-        let sh = if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(v.p, v.n) };
-        let e_far = sh.irradiance(v.n);
-        let near = self.near.gather(v.p, v.n, v.prim, &|w| sh.radiance(w), self.irradiance);
-        counters.near_sums += 1;
-        counters.near_viable += near.viable as u64;
-        counters.near_examined += near.examined as u64;
+        let (e_far, near) = match self.pixel_near.and_then(|table| table.get(pixel, v)) {
+            Some(stored) => {
+                counters.near_reused += 1;
+                let sh =
+                    if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(v.p, v.n) };
+                (sh.irradiance(v.n), *stored)
+            }
+            None => {
+                let (sh, near) = self.near_sum(v);
+                counters.near_sums += 1;
+                counters.near_viable += near.viable as u64;
+                counters.near_examined += near.examined as u64;
+                (sh.irradiance(v.n), near)
+            }
+        };
         let e = combine(self.params.near_combine, e_far, &near);
         (e, [e_far, e - e_far])
     }

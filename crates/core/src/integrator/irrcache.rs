@@ -66,7 +66,7 @@ use super::cached_indirect::{visible_points_layer, CachedIndirectPaths, DiffuseV
 use super::decomp::{first_diffuse_vertex, PhaseReport};
 use super::path::PathIntegrator;
 use super::photon::{PhotonEstimator, PhotonIntegrator};
-use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
+use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters, NO_PIXEL};
 use crate::decomp::CoarseRadiance;
 use crate::film::AUX_LAYERS;
 use crate::geometry::{Hit, Ray};
@@ -364,7 +364,8 @@ fn candidates(scene: &Scene, seed: u64) -> Vec<Candidate> {
                 let offset = scene.film.filter.sample_offset(sampler.next_2d());
                 let film = Vec2::new((x + crop.x) as f32 + 0.5, (y + crop.y) as f32 + 0.5) + offset;
                 let ray = scene.camera.generate_ray(film);
-                first_diffuse_vertex(scene, ray, &mut sampler).map(|point| Candidate { key, point })
+                first_diffuse_vertex(scene, ray, &mut sampler)
+                    .map(|v| Candidate { key, point: v.far_point() })
             })
         })
         .collect();
@@ -390,7 +391,7 @@ impl CoarseRadiance for PathGather {
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
     ) -> Color {
-        self.path.estimate(scene, *ray, sampler, counters).radiance
+        self.path.estimate(scene, NO_PIXEL, *ray, sampler, counters).radiance
     }
 }
 
@@ -449,6 +450,7 @@ impl IndirectIrradiance for IrrCacheEstimator<'_> {
     fn indirect(
         &self,
         scene: &Scene,
+        _pixel: u64,
         v: &DiffuseVertex,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,

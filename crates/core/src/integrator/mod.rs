@@ -16,6 +16,7 @@ pub mod irrcache;
 pub mod params;
 pub mod path;
 pub mod photon;
+pub mod pixel_near;
 
 pub use params::{ParamError, ParamValue, Params};
 
@@ -36,6 +37,8 @@ pub struct TraceCounters {
     pub near_sums: u64,
     pub near_viable: u64,
     pub near_examined: u64,
+    /// Samples that used their pixel's near sums instead (`decomp`'s `near_reuse`).
+    pub near_reused: u64,
     /// Final-gather rays (`photon`), counted apart from the rays they are part of.
     pub gather_rays: u64,
 }
@@ -47,15 +50,22 @@ impl TraceCounters {
         self.near_sums += other.near_sums;
         self.near_viable += other.near_viable;
         self.near_examined += other.near_examined;
+        self.near_reused += other.near_reused;
         self.gather_rays += other.gather_rays;
     }
 }
 
+/// The `pixel` of a path that is not a camera sample (e.g. a gather path).
+pub const NO_PIXEL: u64 = u64::MAX;
+
 /// Radiance along one camera ray.
 pub trait PixelEstimator: Sync {
+    /// `pixel` is the film pixel the sample belongs to (y·width + x, as the sampler is
+    /// keyed), for estimators that keep per-pixel state, or [`NO_PIXEL`].
     fn estimate(
         &self,
         scene: &Scene,
+        pixel: u64,
         ray: Ray,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,

@@ -111,6 +111,7 @@ impl PixelEstimator for PathIntegrator {
     fn estimate(
         &self,
         scene: &Scene,
+        _pixel: u64,
         mut ray: Ray,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,

@@ -352,6 +352,7 @@ impl PixelEstimator for PhotonEstimator<'_> {
     fn estimate(
         &self,
         scene: &Scene,
+        _pixel: u64,
         mut ray: Ray,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,

@@ -165,7 +165,8 @@ pub fn render_tiles<E: PixelEstimator>(
                             let offset = scene.film.filter.sample_offset(sampler.next_2d());
                             let centre = Vec2::new(fx as f32 + 0.5, fy as f32 + 0.5);
                             let ray = scene.camera.generate_ray(centre + offset);
-                            let sample = estimator.estimate(scene, ray, &mut sampler, &mut tile_counters);
+                            let sample =
+                                estimator.estimate(scene, pixel_index, ray, &mut sampler, &mut tile_counters);
                             acc.add(&sanitize(sample));
                         }
                         sums.push(acc);

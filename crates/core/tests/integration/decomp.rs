@@ -275,6 +275,48 @@ fn little_room_is_close_to_the_path_tracer_and_independent_of_threads() {
 }
 
 #[test]
+fn pixel_near_sums_serve_most_samples_and_change_the_image_little() {
+    // The little room has no glossy surface, so nearly every sample's first diffuse vertex
+    // lies on its pixel's shading-point triangle within 1.5 footprints; the image must stay
+    // as close to the path tracer as summing at every sample, and close to that image.
+    let scene = little_room(32, 32, AccelKind::Bvh);
+    let reference = render(&PathIntegrator::default(), &scene, 512, 1);
+    let base = DecompIntegrator {
+        photon: PhotonIntegrator { photons: 60_000, ..Default::default() },
+        ..Default::default()
+    };
+    assert_eq!(base.near_reuse, 1.5);
+    let go = |near_reuse: f32| {
+        let d = DecompIntegrator { near_reuse, ..base.clone() };
+        let out = d.render(
+            &scene,
+            &RenderSettings { spp: 16, seed: 2, ..Default::default() },
+            &NoProgress,
+            &Cancel::new(),
+        );
+        let count = |name: &str| out.counts.iter().find(|(n, _)| n == name).map_or(0.0, |c| c.1);
+        let (sums, reused) = (count("near_sums"), count("near_reused"));
+        (out.film.develop().beauty, sums, reused)
+    };
+    let (every, sums_every, reused_none) = go(0.0);
+    let (shared, sums_shared, reused) = go(1.5);
+    let (e_every, e_shared) = (rel_mse(&every, &reference).unwrap(), rel_mse(&shared, &reference).unwrap());
+    let between = rel_mse(&shared, &every).unwrap();
+    eprintln!(
+        "little room 16 spp: near sums {sums_every} without reuse, {sums_shared} + {reused} reused with; \
+         relMSE vs path {e_every:.5} / {e_shared:.5}, between them {between:.6}"
+    );
+    assert_eq!(reused_none, 0.0);
+    assert!(
+        reused >= 0.9 * (sums_shared + reused),
+        "only {reused} of {} samples reused",
+        sums_shared + reused
+    );
+    assert!(e_shared <= 1.05 * e_every, "reuse made the image worse: {e_shared} vs {e_every}");
+    assert!(between < 0.1 * e_every, "reuse changed the image by {between} (error {e_every})");
+}
+
+#[test]
 fn bad_parameters_are_typed_errors() {
     for (name, value) in [
         ("threshold", ParamValue::Float(-1.0)),
@@ -286,6 +328,8 @@ fn bad_parameters_are_typed_errors() {
         ("falloff", ParamValue::Float(0.0)),
         ("points_per_pixel", ParamValue::Integer(0)),
         ("near_lookup", ParamValue::Integer(0)),
+        ("near_reuse", ParamValue::Float(-1.0)),
+        ("near_reuse", ParamValue::Float(f64::NAN)),
         ("fg_samples", ParamValue::Integer(8)),
     ] {
         let mut params = Params::new();
