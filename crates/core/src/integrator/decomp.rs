@@ -36,7 +36,8 @@
 //! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
 //! | `photons` | 1000000 | photons of the coarse solution |
-//! | `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the coarse solution's lookups |
+//! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them): about as many as `photon`'s 1/8 of its 200k-photon map. Measured at 16 spp against 1/8: Cornell box 3.3 s instead of 4.9 s at equal relMSE (0.00150) and mean luminance 0.9998 instead of 0.9975; veach-ajar relMSE 0.0516 instead of 0.0511, mean luminance 0.9975 instead of 0.9884, same time |
+//! | `lookup`, `radius`, `radiance_lookup` | as `photon` | the coarse solution's lookups |
 //!
 //! Defaults were chosen by measurement (relMSE against the Mitsuba references, 64 spp
 //! on the Cornell box, 32–64 spp on veach-ajar; `docs/results/decomp-defaults.md`): the
@@ -93,6 +94,9 @@ pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.01;
 /// Photons of the coarse solution by default (more than `photon`'s: the near field reads
 /// the map directly, without a final gather to average its noise).
 pub const DEFAULT_PHOTONS: u64 = 1_000_000;
+/// Fraction of stored photons made radiance photons by default: 1/32 of a 1M map is about
+/// as many as `photon`'s 1/8 of 200k.
+pub const DEFAULT_RADIANCE_PHOTONS: f32 = 0.031_25;
 /// Pixel footprints within which a sample reuses its pixel's near sums (`near_reuse`).
 pub const DEFAULT_NEAR_REUSE: f32 = 1.5;
 /// Domain tag of the shading-point pass's random streams.
@@ -131,7 +135,11 @@ pub struct DecompIntegrator {
 impl Default for DecompIntegrator {
     fn default() -> Self {
         DecompIntegrator {
-            photon: PhotonIntegrator { photons: DEFAULT_PHOTONS, ..PhotonIntegrator::default() },
+            photon: PhotonIntegrator {
+                photons: DEFAULT_PHOTONS,
+                radiance_photons: DEFAULT_RADIANCE_PHOTONS,
+                ..PhotonIntegrator::default()
+            },
             threshold: 0.0,
             rays: 128,
             far_rays: FarRays::Discard,
@@ -152,7 +160,7 @@ impl DecompIntegrator {
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("decomp");
         let d = Self::default();
-        let photon = PhotonIntegrator::map_from_params_with(params, d.photon.photons)?;
+        let photon = PhotonIntegrator::map_from_params_with(params, &d.photon)?;
         let threshold = params.float("threshold", d.threshold as f64)?;
         if !(threshold >= 0.0 && threshold < f32::MAX as f64) {
             return Err(params.out_of_range("threshold", "must be positive (or 0 = automatic)"));

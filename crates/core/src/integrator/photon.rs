@@ -169,13 +169,21 @@ impl PhotonIntegrator {
     /// `radiance_lookup`, `radiance_photons`, validated as for `photon`), the rest at
     /// their defaults: for methods that read the map without gathering from it.
     pub fn map_from_params(params: &mut Params) -> Result<Self, ParamError> {
-        Self::map_from_params_with(params, Self::default().photons)
+        Self::map_from_params_with(params, &Self::default())
     }
 
-    /// [`Self::map_from_params`] with another default photon count.
-    pub fn map_from_params_with(params: &mut Params, default_photons: u64) -> Result<Self, ParamError> {
-        let d = Self::default();
-        let photons = params.integer("photons", default_photons as i64)?;
+    /// [`Self::map_from_params`] with other defaults for `photons` and `radiance_photons`
+    /// (taken from `defaults`).
+    pub fn map_from_params_with(
+        params: &mut Params,
+        defaults: &PhotonIntegrator,
+    ) -> Result<Self, ParamError> {
+        let d = Self {
+            photons: defaults.photons,
+            radiance_photons: defaults.radiance_photons,
+            ..Self::default()
+        };
+        let photons = params.integer("photons", d.photons as i64)?;
         if !(1..=1_000_000_000).contains(&photons) {
             return Err(params.out_of_range("photons", "must be between 1 and 10^9"));
         }
