@@ -77,7 +77,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 seed: a.seed,
             };
             let report = ray_benchmark(&config);
-            println!("{report}");
+            outln!("{report}");
             if let Some(path) = &a.json {
                 let text = report.to_json_string();
                 parallax_core::image::atomic_write(path, |tmp| {

@@ -36,21 +36,21 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             "mean_luminance_difference": c.mean_luminance_ratio - 1.0,
             "nonfinite_pixels": c.nonfinite_pixels,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        println!("RMSE                 {:.6}", c.rmse);
-        println!("relMSE (eps 0.01)    {:.6}", c.rel_mse);
-        println!(
+        outln!("RMSE                 {:.6}", c.rmse);
+        outln!("relMSE (eps 0.01)    {:.6}", c.rel_mse);
+        outln!(
             "robust relMSE        {:.6}   (4x downsampled, worst 0.1% of blocks dropped)",
             c.robust_rel_mse
         );
-        println!(
+        outln!(
             "mean luminance ratio {:.5}   ({:+.3}%)",
             c.mean_luminance_ratio,
             (c.mean_luminance_ratio - 1.0) * 100.0
         );
         if c.nonfinite_pixels > 0 {
-            println!("non-finite pixels    {}", c.nonfinite_pixels);
+            outln!("non-finite pixels    {}", c.nonfinite_pixels);
         }
     }
     Ok(())

@@ -15,13 +15,13 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     let built = parallax_scene::instantiate(&desc, args.scene.accel_kind())?;
     let scene = &built.scene;
     let (lo, hi) = scene.bounds();
-    println!("scene      {}", args.scene.scene.display());
-    println!("shapes     {}", desc.shapes.len());
-    println!("triangles  {}", scene.geometry.triangle_count());
-    println!("vertices   {}", scene.geometry.positions.len());
-    println!("materials  {}", desc.materials.len());
+    outln!("scene      {}", args.scene.scene.display());
+    outln!("shapes     {}", desc.shapes.len());
+    outln!("triangles  {}", scene.geometry.triangle_count());
+    outln!("vertices   {}", scene.geometry.positions.len());
+    outln!("materials  {}", desc.materials.len());
     for (i, m) in desc.materials.iter().enumerate() {
-        println!(
+        outln!(
             "  [{i}] {:<16} {:?}{}",
             m.name.as_deref().unwrap_or("(unnamed)"),
             m.kind,
@@ -45,21 +45,21 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         *kinds.entry(k).or_default() += 1;
     }
     let list: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
-    println!(
+    outln!(
         "lights     {} ({}); {} emitting shapes",
         scene.lights.lights.len(),
         list.join(", "),
         emissive.len()
     );
     for s in emissive {
-        println!("  {:<16} radiance {}", s.name, s.emission.unwrap_or_default());
+        outln!("  {:<16} radiance {}", s.name, s.emission.unwrap_or_default());
     }
     for e in &desc.emitters {
-        println!("  {:?} ({})", e.kind, e.loc);
+        outln!("  {:?} ({})", e.kind, e.loc);
     }
-    println!("bounds     {lo} .. {hi}  (diagonal {:.4})", (hi - lo).length());
+    outln!("bounds     {lo} .. {hi}  (diagonal {:.4})", (hi - lo).length());
     match &desc.camera {
-        Some(c) => println!(
+        Some(c) => outln!(
             "camera     {}x{}, fov {}° ({:?}), spp {}",
             c.film.width,
             c.film.height,
@@ -67,21 +67,21 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
             c.fov_axis,
             c.sampler.sample_count.map_or("-".into(), |s| s.to_string())
         ),
-        None => println!("camera     none in the file (framed automatically)"),
+        None => outln!("camera     none in the file (framed automatically)"),
     }
     if let Some(i) = &desc.integrator {
-        println!(
+        outln!(
             "integrator {} {:?}",
             i.kind,
             i.params.iter().map(|(k, v, _)| format!("{k}={v:?}")).collect::<Vec<_>>()
         );
     }
-    println!("accel      {} ({:.3} s to build)", scene.accel.name(), built.accel_build_seconds);
+    outln!("accel      {} ({:.3} s to build)", scene.accel.name(), built.accel_build_seconds);
     for n in &built.notes {
-        println!("note       {n}");
+        outln!("note       {n}");
     }
     for w in &desc.warnings {
-        println!("warning    {w}");
+        outln!("warning    {w}");
     }
     Ok(())
 }

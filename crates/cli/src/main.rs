@@ -1,5 +1,15 @@
 //! `parallax`: render scenes, compare images, inspect scenes.
 
+/// `print!` / `println!` to stdout that end the program quietly when stdout is closed
+/// (`parallax compare a b | head -3`) instead of panicking as the std macros do.
+macro_rules! outln {
+    () => { $crate::stdout::write_line(format_args!("")) };
+    ($($arg:tt)*) => { $crate::stdout::write_line(format_args!($($arg)*)) };
+}
+macro_rules! out {
+    ($($arg:tt)*) => { $crate::stdout::write(format_args!($($arg)*)) };
+}
+
 mod bench;
 mod bench_report;
 mod bench_scenes;
@@ -7,6 +17,7 @@ mod compare;
 mod info;
 mod progress;
 mod render;
+mod stdout;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -24,13 +24,13 @@ fn fmt_ratio(v: &Value) -> String {
 
 pub(super) fn print_summary(results: &[SceneResult]) {
     for s in results {
-        println!("== {} ({})", s.name, s.scene.display());
+        outln!("== {} ({})", s.name, s.scene.display());
         if let Some(e) = &s.error {
-            println!("   error: {e}");
+            outln!("   error: {e}");
         }
         let floor = s.noise_floor();
         if let Some(r) = &s.reference {
-            println!(
+            outln!(
                 "   reference {} ({}{}, {}x{})",
                 r.path.display(),
                 r.source,
@@ -40,23 +40,30 @@ pub(super) fn print_summary(results: &[SceneResult]) {
             );
         }
         match &floor {
-            Some(f) => println!(
+            Some(f) => outln!(
                 "   noise floor relMSE {:.3e}, robust {:.3e} ({}: {}); '*' = relMSE below {FLOOR_FACTOR}x floor",
                 f.rel_mse, f.robust_rel_mse, f.kind, f.source
             ),
-            None => println!("   noise floor unknown"),
+            None => outln!("   noise floor unknown"),
         }
         if s.runs.is_empty() {
             continue;
         }
         let w = s.runs.iter().map(|r| r.step.settings().len()).max().unwrap_or(0).max(8);
-        println!(
+        outln!(
             "   {:<12} {:<w$} {:>8} {:>8} {:>8} {:>11} {:>11} {:>8}",
-            "run", "settings", "time s", "pre s", "total s", "relMSE", "robust", "lum"
+            "run",
+            "settings",
+            "time s",
+            "pre s",
+            "total s",
+            "relMSE",
+            "robust",
+            "lum"
         );
         for r in &s.runs {
             let mark = floor.as_ref().is_some_and(|f| r.cmp.rel_mse < FLOOR_FACTOR * f.rel_mse);
-            println!(
+            outln!(
                 "   {:<12} {:<w$} {:>8.2} {:>8.2} {:>8.2} {:>11.4e} {:>11.4e} {:>8.4}{}",
                 r.name,
                 r.step.settings(),
@@ -70,21 +77,17 @@ pub(super) fn print_summary(results: &[SceneResult]) {
             );
         }
         for r in &s.skipped {
-            println!(
+            outln!(
                 "   skipped {} ({})",
                 r["run"].as_str().unwrap_or("?"),
                 r["reason"].as_str().unwrap_or("")
             );
         }
         for r in &s.failed {
-            println!(
-                "   failed  {}: {}",
-                r["run"].as_str().unwrap_or("?"),
-                r["error"].as_str().unwrap_or("")
-            );
+            outln!("   failed  {}: {}", r["run"].as_str().unwrap_or("?"), r["error"].as_str().unwrap_or(""));
         }
         for p in &s.peers {
-            println!(
+            outln!(
                 "   peer {} ({}): {}",
                 p["peer"].as_str().unwrap_or("?"),
                 p["status"].as_str().unwrap_or("?"),
@@ -97,45 +100,45 @@ pub(super) fn print_summary(results: &[SceneResult]) {
             if rows.is_empty() {
                 continue;
             }
-            println!(
+            outln!(
                 "   method seconds to reach decomp's {} (log-log interpolated; '<=' bound):",
                 metric.key()
             );
             let methods: Vec<&str> =
                 RUN_METHODS.iter().copied().filter(|m| rows[0]["seconds"].get(m).is_some()).collect();
-            print!("   {:<12} {:>11}", "from run", "target");
+            out!("   {:<12} {:>11}", "from run", "target");
             for m in &methods {
-                print!(" {:>13}", m);
+                out!(" {:>13}", m);
             }
-            println!();
+            outln!();
             for row in &rows {
-                print!(
+                out!(
                     "   {:<12} {:>11.4e}",
                     row["from_run"].as_str().unwrap_or(""),
                     row["target"].as_f64().unwrap_or(f64::NAN)
                 );
                 for m in &methods {
-                    print!(" {:>13}", fmt_estimate(&row["seconds"][*m], "seconds", " s"));
+                    out!(" {:>13}", fmt_estimate(&row["seconds"][*m], "seconds", " s"));
                 }
-                println!("{}", if row["on_noise_floor"] == true { "  (on the noise floor)" } else { "" });
+                outln!("{}", if row["on_noise_floor"] == true { "  (on the noise floor)" } else { "" });
             }
         }
         let rows = json["error_at_equal_time"]["rel_mse"].as_array().cloned().unwrap_or_default();
         if !rows.is_empty() {
-            println!("   relMSE at decomp's times:");
+            outln!("   relMSE at decomp's times:");
             let methods: Vec<&str> =
                 RUN_METHODS.iter().copied().filter(|m| rows[0]["error"].get(m).is_some()).collect();
             for row in &rows {
-                print!("   {:>8.3} s", row["seconds"].as_f64().unwrap_or(f64::NAN));
+                out!("   {:>8.3} s", row["seconds"].as_f64().unwrap_or(f64::NAN));
                 for m in &methods {
-                    print!("  {m} {}", fmt_estimate(&row["error"][*m], "error", ""));
+                    out!("  {m} {}", fmt_estimate(&row["error"][*m], "error", ""));
                 }
-                println!();
+                outln!();
             }
         }
         let h = &json["headline"];
         for (label, h) in [("relMSE", h), ("robust relMSE", &h["robust_rel_mse"])] {
-            println!(
+            outln!(
                 "   headline ({label}, time / decomp time at equal error): irrcache {} ({} targets), photon {} ({} targets), path {} ({} targets)",
                 fmt_ratio(&h["irrcache_over_decomp"]),
                 h["irrcache_targets"],
@@ -145,14 +148,14 @@ pub(super) fn print_summary(results: &[SceneResult]) {
                 h["path_targets"],
             );
             if h.get("mitsuba_over_decomp").is_some() {
-                println!(
+                outln!(
                     "   headline ({label}, time / decomp time at equal error): mitsuba {} ({} targets)",
                     fmt_ratio(&h["mitsuba_over_decomp"]),
                     h["mitsuba_targets"]
                 );
             }
             if h.get("mitsuba_error_over_decomp").is_some() {
-                println!(
+                outln!(
                     "   headline ({label} at equal time, target mitsuba >= {}x decomp): mitsuba / decomp {} ({} targets), at least {} ({} targets with bounds): {}",
                     h["mitsuba_error_target"],
                     fmt_ratio(&h["mitsuba_error_over_decomp"]),

@@ -270,3 +270,21 @@ fn irrcache_records_save_and_load_through_the_cli() {
     assert_eq!(json["cache"]["source"], "loaded", "{json}");
     assert!(json["cache"]["records"].as_u64().unwrap() > 10, "{json}");
 }
+
+#[test]
+fn a_closed_stdout_ends_quietly_instead_of_panicking() {
+    // `parallax info scene | head -1`: the reader is gone before parallax prints.
+    let scene = workspace_root().join("scenes/cornell-box.xml");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_parallax"))
+        .args(["info", scene.to_str().unwrap()])
+        .env("PARALLAX_LOG", "warn")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("it ends");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "panicked: {err}");
+    assert!(out.status.success(), "status {:?}: {err}", out.status);
+}
