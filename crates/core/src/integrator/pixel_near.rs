@@ -7,7 +7,9 @@
 //! first `shading_points` path, so the same jittered ray) gets its near sums
 //! ([`crate::decomp::NearSum`]), computed in parallel and stored by pixel: a pure function
 //! of the pixel, so the table does not depend on the thread count. A pixel sample whose
-//! first diffuse vertex lies on the same scene triangle, within `near_reuse` pixel
+//! first diffuse vertex lies on the same surface (the same scene triangle, or another one
+//! within `PLANE_TOLERANCE` of the reuse distance from the point's tangent plane: fine
+//! meshes have triangles smaller than a pixel), within `near_reuse` pixel
 //! footprints of that point (the footprint of `irrcache::PixelFootprint`, distance to the
 //! eye times one pixel's angle, divided by the cosine between the view ray and the normal,
 //! at most by 4, since a pixel covers more of a surface seen obliquely) and with a normal within `REUSE_NORMAL_COS` of its
@@ -30,6 +32,9 @@ use crate::scene::Scene;
 
 /// A sample reuses its pixel's sums only if its normal is within ~8° of the point's.
 pub const REUSE_NORMAL_COS: f32 = 0.99;
+/// A sample on another triangle reuses the sums only if it lies within this fraction of
+/// the reuse distance from the point's tangent plane (the same surface, finely meshed).
+pub const PLANE_TOLERANCE: f32 = 0.05;
 /// The obliquity allowance 1/cos θ of the reuse distance stops at 4 (θ ≈ 76°).
 pub const MIN_VIEW_COS: f32 = 0.25;
 
@@ -95,8 +100,11 @@ impl PixelNearSums {
             return None;
         }
         let entry = self.pixels[((y - w.y) * w.width + (x - w.x)) as usize].as_ref()?;
-        let close = (v.p - entry.vertex.p).length_squared() <= entry.reach2;
-        let same = entry.vertex.prim == v.prim && entry.vertex.n.dot(v.n) >= REUSE_NORMAL_COS;
+        let d = v.p - entry.vertex.p;
+        let close = d.length_squared() <= entry.reach2;
+        let off_plane = entry.vertex.n.dot(d);
+        let coplanar = off_plane * off_plane <= PLANE_TOLERANCE * PLANE_TOLERANCE * entry.reach2;
+        let same = (entry.vertex.prim == v.prim || coplanar) && entry.vertex.n.dot(v.n) >= REUSE_NORMAL_COS;
         (close && same).then_some(&entry.sum)
     }
 
