@@ -55,10 +55,13 @@ pub(super) fn ladder(method: &'static str, quick: bool, threshold: f32) -> Vec<S
         ("photon", false) => spp(&[4, 16, 64], &[]),
         ("photon", true) => spp(&[1, 4], &[q()]),
         ("irrcache", false) => {
-            let mut steps: Vec<Step> = ["0.5", "0.25", "0.125"]
-                .iter()
-                .map(|a| Step::new(method, format!("accuracy {a}"), 16, &[("accuracy", a.to_string())]))
-                .collect();
+            // 4 spp brackets decomp's cheapest step from below.
+            let mut steps = spp(&[4], &[]);
+            steps.extend(
+                ["0.5", "0.25", "0.125"]
+                    .iter()
+                    .map(|a| Step::new(method, format!("accuracy {a}"), 16, &[("accuracy", a.to_string())])),
+            );
             // Below 16 spp's direct-light noise only more samples help.
             steps.extend(spp(&[64], &[]));
             steps
@@ -95,7 +98,7 @@ pub(super) fn ladder(method: &'static str, quick: bool, threshold: f32) -> Vec<S
     }
 }
 
-/// decomp's default `threshold` for the scene: 1.5% of its bounding-box diagonal, as
+/// decomp's default `threshold` for the scene: 1% of its bounding-box diagonal, as
 /// `DecompIntegrator::threshold_for` computes it (the scene is loaded once, without a BVH).
 pub(super) fn default_threshold(scene: &SceneArgs) -> anyhow::Result<f32> {
     use parallax_core::integrator::decomp::DEFAULT_THRESHOLD_FRACTION;
@@ -117,6 +120,7 @@ mod tests {
         assert!(d.iter().any(|s| s.settings() == "spp=16 threshold=0.05"));
         assert!(d.iter().any(|s| s.settings() == "spp=16 threshold=0.2"));
         assert_eq!(ladder("path", false, 0.1).iter().map(|s| s.spp).collect::<Vec<_>>(), [16, 64, 256]);
+        assert_eq!(ladder("irrcache", false, 0.1).iter().map(|s| s.spp).collect::<Vec<_>>(), [4, 16, 16, 16, 64]);
         for m in METHODS {
             assert_eq!(ladder(m, true, 0.1).len(), 2, "{m}");
         }
