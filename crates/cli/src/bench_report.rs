@@ -1,5 +1,5 @@
 //! `OUT/report.html` of `parallax bench SCENE...` (issue 7, step 2): one self-contained page
-//! (inline CSS, JS and SVG; every image a base64 PNG data URI; no network) built from
+//! (inline CSS, JS and SVG; every image a base64 JPEG data URI; no network) built from
 //! `OUT/results.json` and the images it names.
 //!
 //! The bench rewrites it after every run, right after results.json; `parallax bench
@@ -17,7 +17,9 @@
 //!   `irrcache`, the sample locations of its `samples` / `records` EXR layer in red over the
 //!   dimmed reference.
 //!
-//! Images are tonemapped as `parallax render -o x.png` does (no exposure change, sRGB) and
+//! Images are tonemapped as `parallax render -o x.png` does (no exposure change, sRGB),
+//! stored as JPEG of quality [`JPEG_QUALITY`] (a noisy render is 4-6x smaller than as PNG,
+//! which keeps a five-scene report in a few MB), and
 //! box-downsampled by an integer factor to at most [`THUMB_WIDTH`] pixels wide (the sample
 //! layers are max-pooled so that no sample disappears). Image paths in results.json are
 //! used as written, else looked up in `OUT/<scene>/` (a folder moved or read from another
@@ -25,7 +27,6 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::Context;
 use parallax_core::image::{self, exr_io, metrics, Image, ImageError, ToneMap};
@@ -38,6 +39,8 @@ pub const THUMB_WIDTH: u32 = 320;
 /// Error maps and sample layers are stored at most this wide (shown at the thumbnails'
 /// size, with square pixels): they are noisy and would dominate the file.
 pub const SMALL_WIDTH: u32 = 160;
+/// JPEG quality of the report's images.
+pub const JPEG_QUALITY: u8 = 88;
 
 /// Method colours of the curves and the legend (`mitsuba`: the `--compare-with` peer).
 const COLOURS: [(&str, &str); 5] = [
@@ -572,23 +575,17 @@ fn img_tag(id: &str, img: &Image, alt: &str, display_width: u32) -> anyhow::Resu
     let id = if id.is_empty() { String::new() } else { format!(" id=\"{}\"", esc(id)) };
     let w = display_width.max(1);
     let h = (img.height as u64 * w as u64 / img.width.max(1) as u64).max(1);
-    Ok(format!("<img{id} src=\"{}\" width=\"{w}\" height=\"{h}\" alt=\"{}\">", png_data_uri(img)?, esc(alt)))
+    Ok(format!("<img{id} src=\"{}\" width=\"{w}\" height=\"{h}\" alt=\"{}\">", jpeg_data_uri(img)?, esc(alt)))
 }
 
-/// The image as `data:image/png;base64,...`, through `parallax_core::image::png` and a
-/// temporary file.
-fn png_data_uri(img: &Image) -> anyhow::Result<String> {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let tmp = std::env::temp_dir().join(format!(
-        "parallax-report-{}-{}.png",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let bytes = image::png::write(&tmp, img, &ToneMap::default())
-        .map_err(anyhow::Error::from)
-        .and_then(|()| std::fs::read(&tmp).with_context(|| format!("reading {}", tmp.display())));
-    let _ = std::fs::remove_file(&tmp);
-    Ok(format!("data:image/png;base64,{}", base64(&bytes?)))
+/// The image as `data:image/jpeg;base64,...`, tonemapped by `parallax_core::image::png`.
+fn jpeg_data_uri(img: &Image) -> anyhow::Result<String> {
+    let rgb = image::png::to_rgb8(img, &ToneMap::default());
+    let mut bytes = Vec::new();
+    ::image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, JPEG_QUALITY)
+        .encode_image(&rgb)
+        .context("encoding a report image as JPEG")?;
+    Ok(format!("data:image/jpeg;base64,{}", base64(&bytes)))
 }
 
 fn base64(data: &[u8]) -> String {

@@ -66,16 +66,16 @@ fn bench_writes_a_self_contained_report() {
     assert!(count(&dom, "<svg") >= 2, "{}", head(&dom));
     assert!(count(&dom, "<img") >= count(&html, "<img"), "{}", head(&dom));
     // The slider's images get their sources from the script.
-    assert!(count(&dom, "data:image/png") > count(&html, "data:image/png"), "{}", head(&dom));
+    assert!(count(&dom, "data:image/jpeg") > count(&html, "data:image/jpeg"), "{}", head(&dom));
 }
 
-/// What every report must hold: images as PNG data URIs, inline SVG per scene, no URLs.
+/// What every report must hold: images as JPEG data URIs, inline SVG per scene, no URLs.
 fn check_static(html: &str, scenes: usize) {
     assert!(html.starts_with("<!DOCTYPE html>"), "{}", head(html));
     // Reference + 8 runs, error maps of the 8 runs, samples/records layers of the 4
     // decomp and irrcache runs.
-    let images = html.matches("<img id=").count() + html.matches("<img src=\"data:image/png").count();
-    assert!(html.matches("src=\"data:image/png;base64,").count() >= 9 + 8 + 4, "{}", head(html));
+    let images = html.matches("<img id=").count() + html.matches("<img src=\"data:image/jpeg").count();
+    assert!(html.matches("src=\"data:image/jpeg;base64,").count() >= 9 + 8 + 4, "{}", head(html));
     assert!(images >= 21, "{images} images");
     assert!(html.matches("<svg").count() >= 2 * scenes);
     assert!(html.matches("<polyline").count() >= 8, "one curve per method and metric");
