@@ -31,44 +31,78 @@
 //!   culls a box the ray touches, and entry distances are clamped to the ray's own `t_min`
 //!   only. This keeps hits at `t` of 1e-4 and less (contact rays over a floor), which
 //!   obvhs' CWBVH loses. A zero direction component is replaced by `±1e-30` (sign kept) so
-//!   no slab distance is NaN.
+//!   no slab distance is NaN;
+//! * prefetch (`prefetcht0`, through `pulp`'s safe wrapper, so AVX path only): on entering
+//!   a node, the line of its child references, which are read only after the box test
+//!   (the test's loads fetch the other three lines); and when a node has several hit
+//!   children, every line of each child pushed on the stack (node or leaf block), so
+//!   those loads overlap the descent into the nearest child instead of starting when the
+//!   child is popped.
 //!
 //! The near-field query ([`Accelerator::triangles_within`]) walks the same tree, visiting
 //! nodes whose boxes meet the query ball's padded bounding box and testing the centroids of
 //! the leaf triangles (portable lanes only: it is not a hot loop).
 //!
-//! Parameters: `build::WIDTH` (8), `build::BINS` (32), `build::LEAF_SIZE` (4), `STACK`
-//! (64 inline stack entries; more spill to the heap).
+//! Parameters: `build::WIDTH` (8), `build::BINS` (32), `build::LEAF_SIZE` (4),
+//! `stack::STACK` (64 inline stack entries; more spill to the heap).
 //!
 //! Measured (`parallax bench rays --rays 262144 --repetitions 5 --threads 1 --accel
 //! embree,bvh`, generated 1M-triangle interior, 1 thread, against Embree 3 robust with its
-//! run-time AVX-512 kernels; ratio of Mrays per CPU-second within each run, medians of 8
-//! runs interleaved with 8 of the previous build, load average 3-6 on 2 cores):
+//! run-time AVX-512 kernels; ratio of Mrays per CPU-second within each run; medians of 10
+//! runs of this build and 21 of the previous one, interleaved, load average 1.1-3.5 on 2
+//! shared cores, where one run's diffuse ratio spreads by about +-0.05):
 //!
-//! | rays    | SSE2 only (before) | AVX dispatch | bvh Mrays/CPU-s after |
-//! |---------|--------------------|--------------|-----------------------|
-//! | camera  | 0.74x              | 0.87x        | 3.9                   |
-//! | diffuse | 0.74x              | 0.73x        | 1.6                   |
-//! | shadow  | 0.79x              | 0.91x        | 4.1                   |
+//! | rays    | SSE2 only | AVX | + prefetch pushed | + child line (now) | Mrays/CPU-s now |
+//! |---------|-----------|-----|-------------------|--------------------|-----------------|
+//! | camera  | 0.74x | 0.83x | 0.87x | 0.88x | 4.1 |
+//! | diffuse | 0.74x | 0.70x | 0.77x | 0.86x | 1.8 |
+//! | shadow  | 0.79x | 0.91x | 0.93x | 0.95x | 4.3 |
 //!
-//! Camera and shadow rays are bound by the box test and gain from one AVX instruction per
-//! operation; diffuse bounce rays are bound by the first loads of nodes and leaf blocks
-//! (cache and TLB misses: a node is four cache lines, a leaf block three) and do not gain.
-//! A whole-crate `-C target-feature=+avx2,+fma` build (`wide::f32x8` in AVX, not
-//! portable) measured the same: 0.90x, 0.70x, 0.86x (4 runs). The next step for diffuse
-//! rays is smaller nodes (8-bit child planes relative to the node box, as in Embree's
-//! compressed nodes and Ylitie et al.'s CWBVH: two cache lines instead of four). Build
-//! 0.8 s CPU (Embree 0.5 s, obvhs 1.4 s). Plain `[f32; 8]` loops instead of explicit
-//! intrinsics were tried first: see [`lanes`].
+//! Camera and shadow rays are bound by the box test and gained from AVX; diffuse bounce
+//! rays are bound by the latency of the loads of nodes and leaf blocks: per ray they visit
+//! about as many nodes as camera rays (13.3 nodes and 2.5 leaf blocks, against 14.7 and
+//! 1.7; shadow rays 11.0 and 1.4) but took 2.6 times as long. Prefetching shortens that
+//! dependent chain of loads; camera and shadow figures moved within the noise. On the
+//! 1M-triangle mesh the tree is 82,905 nodes (21.2 MB) and 266,197 leaf blocks (42.6 MB,
+//! 94% of the lanes used), plus 12.0 MB of centroids for the near-field query: 75.8 MB.
+//!
+//! Tried and not kept, on the same benchmark:
+//! * compressed nodes (each child plane 8 bits relative to the node box, per-axis origin
+//!   and power-of-two scale, decoded to a float box checked at build to contain the child box,
+//!   so the robust test stays as it is; 128 bytes, two lines, 10.6 MB of nodes): diffuse
+//!   unchanged (1.51 against 1.50 Mrays/CPU-s), camera -19%, shadow -31%; with the decode
+//!   as one FMA (exact, since the product is): diffuse +4%, camera -16%, shadow -28%; on
+//!   top of prefetching: diffuse 0.76x against 0.79x, camera 0.70x, shadow 0.71x (6 runs).
+//!   Halving the node saves no misses here (the L3 holds the whole tree either way, the
+//!   2 MB L2 the upper levels either way), while the decode lengthens every step of the
+//!   dependent chain of loads. Embree's quantized nodes decode straight to slab
+//!   distances, which is shorter but needs its own error bound;
+//! * prefetching pushed children every 128 bytes only (relying on the adjacent-line
+//!   prefetcher): no better.
+//!
+//! Huge pages, the larger lever left: Embree `madvise`s its allocations into transparent
+//! huge pages (64 MB of `AnonHugePages` during its run; this machine's THP mode is
+//! `madvise`), while these `Vec`s get 4 KB pages, so nearly every node or block load of a
+//! diffuse ray also misses the TLB. Run with `GLIBC_TUNABLES=glibc.malloc.hugetlb=1`
+//! (glibc then advises its large allocations), diffuse rays measure 0.91x with both
+//! prefetches (3 runs; the build without them 0.76x, 10 runs). Doing it in the code needs
+//! `madvise` (an `unsafe` call, or a crate such as `memmap2` with its safe `advise`), so
+//! it is not done here.
+//!
+//! A whole-crate `-C target-feature=+avx2,+fma` build measured as the AVX dispatch (0.90x,
+//! 0.70x, 0.86x, 4 runs). Build 0.8 s CPU (Embree 0.5 s, obvhs 1.4 s). Plain `[f32; 8]`
+//! loops instead of explicit intrinsics were tried first: see [`lanes`].
 
 mod build;
 mod lanes;
+mod stack;
 mod tri4;
 
 use glam::{Vec3, Vec3A};
 
 use self::build::{Aabb, BuildNode, PrimRef, WIDTH};
 use self::lanes::{Lanes8, Portable, Row, N};
+use self::stack::Stack;
 use self::tri4::{Shear4, Tri4};
 use super::Accelerator;
 use crate::geometry::{Geometry, Hit, Ray};
@@ -77,9 +111,6 @@ use crate::geometry::{Geometry, Hit, Ray};
 const LEAF: u32 = 1 << 31;
 /// An unused child slot (its box is empty, so it is never entered).
 const EMPTY: u32 = u32::MAX;
-/// Traversal stack entries kept inline; deeper stacks (possible only on degenerate trees)
-/// spill to the heap.
-const STACK: usize = 64;
 /// `gamma(n) = n u / (1 - n u)`, `u = 2^-24`: the relative error bound of `n` roundings.
 const fn gamma(n: f32) -> f32 {
     n * (f32::EPSILON * 0.5) / (1.0 - n * (f32::EPSILON * 0.5))
@@ -239,48 +270,27 @@ impl WideBvh {
     }
 }
 
-/// A traversal stack of `(child reference, entry distance)`: `STACK` entries inline,
-/// the rest on the heap.
-struct Stack {
-    items: [(u32, f32); STACK],
-    len: usize,
-    spill: Vec<(u32, f32)>,
-}
-
-impl Stack {
-    #[inline(always)]
-    fn new() -> Self {
-        Stack { items: [(0, 0.0); STACK], len: 0, spill: Vec::new() }
-    }
-
-    #[inline(always)]
-    fn push(&mut self, child: u32, t: f32) {
-        if self.len < STACK {
-            self.items[self.len] = (child, t);
-            self.len += 1;
-        } else {
-            self.spill.push((child, t));
-        }
-    }
-
-    #[inline(always)]
-    fn pop(&mut self) -> Option<(u32, f32)> {
-        if self.len == STACK {
-            if let Some(item) = self.spill.pop() {
-                return Some(item);
-            }
-        }
-        if self.len == 0 {
-            return None;
-        }
-        self.len -= 1;
-        Some(self.items[self.len])
-    }
+/// The most 64-byte cache lines a `T` can touch (a 256-byte node four, a 160-byte,
+/// 32-byte aligned leaf block three), counted from the line of its first byte.
+const fn lines_spanned<T>() -> usize {
+    let align = if std::mem::align_of::<T>() < 64 { std::mem::align_of::<T>() } else { 64 };
+    (64 - align + std::mem::size_of::<T>()).div_ceil(64)
 }
 
 /// The traversals, generic over the instruction set of the box test and
 /// `#[inline(always)]` so that each is compiled whole inside the dispatching function.
 impl WideBvh {
+    /// Starts loading the node or leaf block `child` refers to.
+    #[inline(always)]
+    fn prefetch<L: Lanes8>(&self, l: L, child: u32) {
+        if child & LEAF == 0 {
+            l.prefetch(self.nodes.as_ptr().wrapping_add(child as usize).cast(), lines_spanned::<Node>());
+        } else {
+            let block = (child & !LEAF) as usize;
+            l.prefetch(self.blocks.as_ptr().wrapping_add(block).cast(), lines_spanned::<Tri4>());
+        }
+    }
+
     #[inline(always)]
     fn closest<L: Lanes8>(&self, l: L, ray: &Ray) -> Option<Hit> {
         if self.nodes.is_empty() {
@@ -302,6 +312,8 @@ impl WideBvh {
             // Descend through inner nodes, keeping the nearest hit child.
             while cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
+                // The child references are read only after the box test: start their line now.
+                l.prefetch(node.children.as_ptr().cast(), 1);
                 let (t_near, mut mask) = boxes.test(node, t_min, t_box);
                 if mask == 0 {
                     continue 'pop;
@@ -318,6 +330,7 @@ impl WideBvh {
                 if mask == 0 {
                     let (near, far) =
                         if t_near[first] <= t_near[second] { (first, second) } else { (second, first) };
+                    self.prefetch(l, node.children[far]);
                     stack.push(node.children[far], t_near[far]);
                     cur = node.children[near];
                     continue;
@@ -343,6 +356,7 @@ impl WideBvh {
                     }
                 }
                 for &(child, t) in &hits[..n - 1] {
+                    self.prefetch(l, child);
                     stack.push(child, t);
                 }
                 cur = hits[n - 1].0;
@@ -375,6 +389,7 @@ impl WideBvh {
         'pop: while let Some((mut cur, _)) = stack.pop() {
             while cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
+                l.prefetch(node.children.as_ptr().cast(), 1);
                 let (_, mut mask) = boxes.test(node, t_min, t_max);
                 if mask == 0 {
                     continue 'pop;
@@ -384,6 +399,7 @@ impl WideBvh {
                 while mask != 0 {
                     let lane = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
+                    self.prefetch(l, node.children[lane]);
                     stack.push(node.children[lane], 0.0);
                 }
                 cur = node.children[first];

@@ -10,12 +10,15 @@
 //! Why not plain `[f32; 8]` loops: LLVM's SLP vectorizer turned them into a mix of scalar
 //! inserts and misaligned 4-lane loads (seen in the disassembly), slower than either.
 //!
+//! Besides the arithmetic, [`Lanes8::prefetch`] issues cache hints: `prefetcht0` in the AVX
+//! set (pulp's wrapper is safe: a hint never reads memory), nothing in the portable one.
+//!
 //! Exactness: both sets compute `(plane - origin) * reciprocal` (no FMA) and the SSE/AVX
 //! `min`/`max` (the second operand when either is NaN), so the two builds decide every
 //! box bit for bit alike.
 
 #[cfg(target_arch = "x86_64")]
-use std::arch::x86_64::{__m256, _CMP_LE_OQ};
+use std::arch::x86_64::{__m256, _CMP_LE_OQ, _MM_HINT_T0};
 
 use wide::{f32x8, CmpLe};
 
@@ -41,6 +44,10 @@ pub(super) trait Lanes8: Copy {
     /// Bit `i` set where lane `i` of `a` is `<=` that of `b` (false for NaN).
     fn le_mask(self, a: Self::V, b: Self::V) -> u32;
     fn to_array(self, v: Self::V) -> [f32; N];
+    /// Hints that the cache lines of `p`, `p + 64`, ..., `p + 64 (lines - 1)` will be read
+    /// soon (a no-op where the instruction set has no prefetch). The addresses are only
+    /// hints, never read, so any value is fine (`wrapping_add` keeps this safe code).
+    fn prefetch(self, p: *const u8, lines: usize);
 }
 
 /// `wide::f32x8`, whatever the build's target features are.
@@ -81,6 +88,10 @@ impl Lanes8 for Portable {
     fn to_array(self, v: f32x8) -> [f32; N] {
         v.to_array()
     }
+    /// None: `std`'s `_mm_prefetch` needs `unsafe` outside a function compiled with the
+    /// feature, and this path only runs on CPUs older than AVX2.
+    #[inline(always)]
+    fn prefetch(self, _: *const u8, _: usize) {}
 }
 
 /// AVX through `pulp`'s x86-64-v3 token.
@@ -122,6 +133,12 @@ impl Lanes8 for Avx {
     #[inline(always)]
     fn to_array(self, v: __m256) -> [f32; N] {
         pulp::bytemuck::cast(v)
+    }
+    #[inline(always)]
+    fn prefetch(self, p: *const u8, lines: usize) {
+        for line in 0..lines {
+            self.0.sse._mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line).cast());
+        }
     }
 }
 
