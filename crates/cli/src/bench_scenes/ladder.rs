@@ -120,7 +120,10 @@ mod tests {
         assert!(d.iter().any(|s| s.settings() == "spp=16 threshold=0.05"));
         assert!(d.iter().any(|s| s.settings() == "spp=16 threshold=0.2"));
         assert_eq!(ladder("path", false, 0.1).iter().map(|s| s.spp).collect::<Vec<_>>(), [16, 64, 256]);
-        assert_eq!(ladder("irrcache", false, 0.1).iter().map(|s| s.spp).collect::<Vec<_>>(), [4, 16, 16, 16, 64]);
+        assert_eq!(
+            ladder("irrcache", false, 0.1).iter().map(|s| s.spp).collect::<Vec<_>>(),
+            [4, 16, 16, 16, 64]
+        );
         for m in METHODS {
             assert_eq!(ladder(m, true, 0.1).len(), 2, "{m}");
         }
