@@ -80,14 +80,14 @@
 //! * prefetching pushed children every 128 bytes only (relying on the adjacent-line
 //!   prefetcher): no better.
 //!
-//! Huge pages, the larger lever left: Embree `madvise`s its allocations into transparent
-//! huge pages (64 MB of `AnonHugePages` during its run; this machine's THP mode is
-//! `madvise`), while these `Vec`s get 4 KB pages, so nearly every node or block load of a
-//! diffuse ray also misses the TLB. Run with `GLIBC_TUNABLES=glibc.malloc.hugetlb=1`
-//! (glibc then advises its large allocations), diffuse rays measure 0.91x with both
-//! prefetches (3 runs; the build without them 0.76x, 10 runs). Doing it in the code needs
-//! `madvise` (an `unsafe` call, or a crate such as `memmap2` with its safe `advise`), so
-//! it is not done here.
+//! Huge pages: Embree `madvise`s its allocations into transparent huge pages (64 MB of
+//! `AnonHugePages` during its run; this machine's THP mode is `madvise`), while these
+//! `Vec`s get 4 KB pages. The node, leaf and centroid arrays were put in 2 MB pages
+//! (`memmap2` with `Advice::HugePage`, typed through `bytemuck`, no `unsafe`; 38 huge pages
+//! seen in `smaps_rollup`) and measured against this build, 16 interleaved runs: diffuse
+//! 0.907x → 0.918x of Embree, camera 0.889x → 0.907x, shadow unchanged, and the two-thread
+//! scaling unchanged (diffuse 2T/1T 1.86 → 1.84; Embree's own 1.87). Not worth two
+//! dependencies, so not kept; `GLIBC_TUNABLES=glibc.malloc.hugetlb=1` gives the same.
 //!
 //! A whole-crate `-C target-feature=+avx2,+fma` build measured as the AVX dispatch (0.90x,
 //! 0.70x, 0.86x, 4 runs). Build 0.8 s CPU (Embree 0.5 s, obvhs 1.4 s). Plain `[f32; 8]`
