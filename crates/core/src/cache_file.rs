@@ -66,6 +66,13 @@ pub enum CacheFileError {
     Malformed { path: PathBuf, kind: &'static str, message: String },
 }
 
+impl CacheFileError {
+    /// A payload of `kind` at `path` that does not parse, and why.
+    pub fn malformed(kind: &FileKind, path: &Path, message: &str) -> Self {
+        CacheFileError::Malformed { path: path.to_path_buf(), kind: kind.name, message: message.to_string() }
+    }
+}
+
 /// FNV-1a 64 (Fowler, Noll, Vo): a stable, unkeyed hash.
 #[derive(Clone, Copy, Debug)]
 pub struct Fnv64(u64);

@@ -67,11 +67,7 @@ pub fn load(path: &Path, scene: &Scene) -> Result<FarField, CacheFileError> {
 /// Parses a file's bytes (`path` only names it in errors).
 pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<FarField, CacheFileError> {
     let payload = cache_file::decode(&KIND, path, bytes, scene_hash)?;
-    let malformed = |message: &str| CacheFileError::Malformed {
-        path: path.to_path_buf(),
-        kind: KIND.name,
-        message: message.to_string(),
-    };
+    let malformed = |message: &str| CacheFileError::malformed(&KIND, path, message);
     let mut r = Reader::new(payload);
     let settings = (|| {
         let threshold = r.f32()?;

@@ -422,7 +422,7 @@ impl Integrator for DecompIntegrator {
                     scene,
                     self.near_reuse,
                     |x, y| pixel_shading_point(scene, x, y, 0, per_pixel, settings.seed),
-                    |v| indirect.near_sum(v).1,
+                    |v| indirect.near_sum(v, &indirect.far_sh(v)),
                 )
             });
             report.count("pixel_near_sums", table.len() as f64);
@@ -541,11 +541,18 @@ struct DecompEstimator<'a> {
 }
 
 impl DecompEstimator<'_> {
-    /// The far field's SH at `v` and the near sums there.
-    fn near_sum(&self, v: &DiffuseVertex) -> (Sh9, NearSum) {
-        let sh = if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(v.p, v.n) };
-        let near = self.near.gather(v.p, v.n, v.prim, &|w| sh.radiance(w), self.irradiance);
-        (sh, near)
+    /// The far field's interpolated SH at `v` (none in `near` mode).
+    fn far_sh(&self, v: &DiffuseVertex) -> Sh9 {
+        if self.params.mode == DecompMode::Near {
+            Sh9::ZERO
+        } else {
+            self.far.lookup(v.p, v.n)
+        }
+    }
+
+    /// The near sums at `v`, with `sh` as the far field they subtract.
+    fn near_sum(&self, v: &DiffuseVertex, sh: &Sh9) -> NearSum {
+        self.near.gather(v.p, v.n, v.prim, &|w| sh.radiance(w), self.irradiance)
     }
 }
 
@@ -559,21 +566,21 @@ impl IndirectIrradiance for DecompEstimator<'_> {
         _sampler: &mut Sampler,
         counters: &mut TraceCounters,
     ) -> (Color, [Color; AUX_LAYERS]) {
-        let (e_far, near) = match self.pixel_near.and_then(|table| table.get(pixel, v)) {
+        let sh = self.far_sh(v);
+        let near = match self.pixel_near.and_then(|table| table.get(pixel, v)) {
             Some(stored) => {
                 counters.near_reused += 1;
-                let sh =
-                    if self.params.mode == DecompMode::Near { Sh9::ZERO } else { self.far.lookup(v.p, v.n) };
-                (sh.irradiance(v.n), *stored)
+                *stored
             }
             None => {
-                let (sh, near) = self.near_sum(v);
+                let near = self.near_sum(v, &sh);
                 counters.near_sums += 1;
                 counters.near_viable += near.viable as u64;
                 counters.near_examined += near.examined as u64;
-                (sh.irradiance(v.n), near)
+                near
             }
         };
+        let e_far = sh.irradiance(v.n);
         let e = combine(self.params.near_combine, e_far, &near);
         (e, [e_far, e - e_far])
     }

@@ -71,11 +71,7 @@ pub fn load(path: &Path, scene: &Scene) -> Result<IrrCache, CacheFileError> {
 /// must have been built for.
 pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<IrrCache, CacheFileError> {
     let payload = cache_file::decode(&KIND, path, bytes, scene_hash)?;
-    let malformed = |message: &str| CacheFileError::Malformed {
-        path: path.to_path_buf(),
-        kind: KIND.name,
-        message: message.to_string(),
-    };
+    let malformed = |message: &str| CacheFileError::malformed(&KIND, path, message);
     let mut r = Reader::new(payload);
     if r.remaining() < SETTINGS_BYTES {
         return Err(malformed("settings cut short"));
