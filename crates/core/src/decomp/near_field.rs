@@ -16,9 +16,12 @@
 //! ```
 //!
 //! from the coarse solution at the centroid (the back side is black unless the material
-//! is two-sided), is read the first time a sum needs the piece and kept (Pixie does the
-//! same): most pieces of a large scene are never near a shading point, and a photon
-//! lookup costs far more than a form factor. The value is a pure function of the piece,
+//! is two-sided), is read the first time a sum needs that side of the piece and kept
+//! (Pixie does the same per piece): most pieces of a large scene are never near a
+//! shading point, and a photon lookup costs far more than a form factor. Sides are read
+//! apart because the back of a two-sided wall is rarely seen and its lookup is the
+//! dearest: with no photons behind it the k-nearest search cannot shrink its radius and
+//! visits every photon within the map's maximum radius. The value is a pure function of the piece,
 //! so the order in which threads fill the cache does not matter. Pieces are made in
 //! parallel and collected in source order: deterministic.
 //!
@@ -97,8 +100,8 @@ pub struct NearStats {
 #[derive(Debug, Default)]
 pub struct NearField {
     triangles: Vec<NearTriangle>,
-    /// Radiosity leaving the front and the back of each piece, once read.
-    radiosity: Vec<OnceLock<[Color; 2]>>,
+    /// Radiosity leaving the front and the back of each piece, each side once read.
+    radiosity: Vec<[OnceLock<Color>; 2]>,
     tree: KdTree,
     threshold: f32,
 }
@@ -162,7 +165,7 @@ impl NearField {
             triangles: triangles.len() as u64,
             seconds: start.elapsed().as_secs_f64(),
         };
-        let radiosity = (0..triangles.len()).map(|_| OnceLock::new()).collect();
+        let radiosity = (0..triangles.len()).map(|_| [OnceLock::new(), OnceLock::new()]).collect();
         (NearField { triangles, radiosity, tree, threshold }, stats)
     }
 
@@ -179,19 +182,22 @@ impl NearField {
         self.threshold
     }
 
-    /// Radiosity [front, back] of piece `i`, read from `irradiance` on first use.
-    pub fn radiosity(&self, i: usize, irradiance: Irradiance<'_>) -> [Color; 2] {
-        *self.radiosity[i].get_or_init(|| {
+    /// Radiosity of piece `i` on its front (`back` false) or back, read from
+    /// `irradiance` on first use of that side.
+    pub fn radiosity(&self, i: usize, back: bool, irradiance: Irradiance<'_>) -> Color {
+        *self.radiosity[i][back as usize].get_or_init(|| {
             let t = &self.triangles[i];
-            let front = t.albedo * irradiance(t.centre, t.n);
-            let back = if t.two_sided { t.albedo * irradiance(t.centre, -t.n) } else { Color::ZERO };
-            [front, back]
+            match (back, t.two_sided) {
+                (false, _) => t.albedo * irradiance(t.centre, t.n),
+                (true, true) => t.albedo * irradiance(t.centre, -t.n),
+                (true, false) => Color::ZERO,
+            }
         })
     }
 
-    /// Pieces whose radiosity has been read so far.
+    /// Pieces with at least one side's radiosity read so far.
     pub fn radiosities_read(&self) -> usize {
-        self.radiosity.iter().filter(|r| r.get().is_some()).count()
+        self.radiosity.iter().filter(|r| r.iter().any(|side| side.get().is_some())).count()
     }
 
     /// The near sums at `p` with unit normal `n` on scene triangle `prim` (whose pieces
@@ -226,7 +232,7 @@ impl NearField {
             if !(f > 0.0) {
                 return;
             }
-            let b = self.radiosity(i, irradiance)[if front { 0 } else { 1 }];
+            let b = self.radiosity(i, !front, irradiance);
             let w = (clipped.centre() - p).normalize_or_zero();
             sum.fb += b * f;
             sum.f += f;

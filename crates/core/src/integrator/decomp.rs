@@ -354,9 +354,11 @@ impl Integrator for DecompIntegrator {
                     PhotonMap::build(scene, &self.photon.photon_settings(scene, settings.seed))
                 });
                 tracing::info!(
-                    "photon map: {} emitted, {} stored, {} radiance photons",
+                    "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building, {} radiance photons",
                     stats.emitted,
                     stats.stored,
+                    stats.trace_seconds,
+                    stats.build_seconds,
                     stats.radiance_photons
                 );
                 report.count("photons_emitted", stats.emitted as f64);

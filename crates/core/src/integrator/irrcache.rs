@@ -267,9 +267,11 @@ impl IrrCacheIntegrator {
                 progress.end();
                 report.phases.push(("photons".to_string(), start.elapsed().as_secs_f64()));
                 tracing::info!(
-                    "photon map: {} emitted, {} stored, {} radiance photons",
+                    "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building, {} radiance photons",
                     stats.emitted,
                     stats.stored,
+                    stats.trace_seconds,
+                    stats.build_seconds,
                     stats.radiance_photons
                 );
                 report.counts.push(("photons_emitted".into(), stats.emitted as f64));
