@@ -5,7 +5,9 @@
 //! `[lo, hi)` has its splitting item at `(lo + hi) / 2`, the left subtree before it and the
 //! right subtree after it; only one split axis per item is stored. Construction splits at
 //! the median along the axis of largest extent with `select_nth_unstable_by`, which is
-//! deterministic, so the same items in the same order give the same tree.
+//! deterministic, so the same items in the same order give the same tree. The selections
+//! run over (point, item index) keys, large halves on two threads, and the items are
+//! permuted into tree order once at the end.
 //!
 //! The interface is deliberately tiny (`build`, `nearest`) so a crate such as `kiddo` can
 //! replace it without touching the photon map.
@@ -14,6 +16,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// One neighbour found by a query: squared distance and index (in tree order).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,10 +48,16 @@ pub struct KdTree {
 impl KdTree {
     /// Reorders `items` into tree order and builds the tree over `position(item)`; query
     /// results index the reordered slice.
-    pub fn build<T>(items: &mut [T], position: impl Fn(&T) -> Vec3 + Copy) -> KdTree {
+    pub fn build<T: Clone + Send + Sync>(items: &mut [T], position: impl Fn(&T) -> Vec3 + Copy) -> KdTree {
+        assert!(items.len() <= u32::MAX as usize, "a kd-tree indexes at most 2^32 items");
+        // The median selections move 16-byte keys instead of the items (photons are 48
+        // bytes), and the items are permuted once at the end.
+        let mut keys: Vec<Key> =
+            items.iter().enumerate().map(|(i, t)| Key { p: position(t), item: i as u32 }).collect();
         let mut axis = vec![0u8; items.len()];
-        build_range(items, &mut axis, position);
-        let points = items.iter().map(position).collect();
+        build_range(&mut keys, &mut axis);
+        permute(items, &keys);
+        let points = keys.iter().map(|k| k.p).collect();
         KdTree { points, axis }
     }
 
@@ -187,15 +196,25 @@ impl KdTree {
     }
 }
 
-fn build_range<T>(items: &mut [T], axis: &mut [u8], position: impl Fn(&T) -> Vec3 + Copy) {
-    if items.len() <= 1 {
+/// A point and the index of its item before reordering.
+#[derive(Clone, Copy)]
+struct Key {
+    p: Vec3,
+    item: u32,
+}
+
+/// Ranges at least this long build their two halves on two threads (the result does
+/// not depend on it: the halves are disjoint and each is built the same either way).
+const PARALLEL_BUILD: usize = 1 << 15;
+
+fn build_range(keys: &mut [Key], axis: &mut [u8]) {
+    if keys.len() <= 1 {
         return;
     }
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for item in items.iter() {
-        let p = position(item);
-        lo = lo.min(p);
-        hi = hi.max(p);
+    for k in keys.iter() {
+        lo = lo.min(k.p);
+        hi = hi.max(k.p);
     }
     let extent = hi - lo;
     let a = if extent.x >= extent.y && extent.x >= extent.z {
@@ -205,13 +224,30 @@ fn build_range<T>(items: &mut [T], axis: &mut [u8], position: impl Fn(&T) -> Vec
     } else {
         2
     };
-    let mid = items.len() / 2;
-    items.select_nth_unstable_by(mid, |x, y| position(x)[a].total_cmp(&position(y)[a]));
+    let mid = keys.len() / 2;
+    // One comparison per axis, so the selection's inner loop does not index by a variable.
+    match a {
+        0 => keys.select_nth_unstable_by(mid, |u, v| u.p.x.total_cmp(&v.p.x)),
+        1 => keys.select_nth_unstable_by(mid, |u, v| u.p.y.total_cmp(&v.p.y)),
+        _ => keys.select_nth_unstable_by(mid, |u, v| u.p.z.total_cmp(&v.p.z)),
+    };
     axis[mid] = a as u8;
-    let (left, rest) = items.split_at_mut(mid);
+    let (left, rest) = keys.split_at_mut(mid);
     let (axis_left, axis_rest) = axis.split_at_mut(mid);
-    build_range(left, axis_left, position);
-    build_range(&mut rest[1..], &mut axis_rest[1..], position);
+    let (right, axis_right) = (&mut rest[1..], &mut axis_rest[1..]);
+    if left.len() >= PARALLEL_BUILD {
+        rayon::join(|| build_range(left, axis_left), || build_range(right, axis_right));
+    } else {
+        build_range(left, axis_left);
+        build_range(right, axis_right);
+    }
+}
+
+/// Puts `items` into the order of `keys` (`items[i]` becomes the old `items[keys[i].item]`)
+/// by a gather: independent reads, which overlap, unlike swaps along the permutation's cycles.
+fn permute<T: Clone + Send + Sync>(items: &mut [T], keys: &[Key]) {
+    let ordered: Vec<T> = keys.par_iter().map(|k| items[k.item as usize].clone()).collect();
+    items.clone_from_slice(&ordered);
 }
 
 struct Query<'a, F> {
@@ -318,6 +354,46 @@ mod tests {
             assert_eq!(found, brute, "query {j}");
             assert!(examined < pts.len() / 10, "query {j} examined {examined} points");
         }
+    }
+
+    #[test]
+    fn build_orders_the_items_with_their_points_whatever_the_thread_count() {
+        let n = 3 * PARALLEL_BUILD + 17;
+        let make = || -> Vec<(Vec3, usize)> {
+            (0..n)
+                .map(|i| {
+                    let mut s = Sampler::for_domain(5, i as u64, 7);
+                    (Vec3::new(s.next_1d(), s.next_1d(), s.next_1d()), i)
+                })
+                .collect()
+        };
+        let build = |threads: usize| {
+            let mut items = make();
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let tree = pool.install(|| KdTree::build(&mut items, |it| it.0));
+            (items, tree)
+        };
+        let (items, tree) = build(2);
+        let mut ids: Vec<usize> = items.iter().map(|it| it.1).collect();
+        ids.sort_unstable();
+        assert!(ids.iter().enumerate().all(|(i, &id)| i == id), "build lost or duplicated items");
+        assert!(items.iter().zip(&tree.points).all(|(it, p)| it.0 == *p), "items and points disagree");
+        // Every split item separates its range by its axis.
+        fn check(tree: &KdTree, lo: usize, hi: usize) {
+            if hi - lo <= 1 {
+                return;
+            }
+            let mid = (lo + hi) / 2;
+            let a = tree.axis[mid] as usize;
+            let m = tree.points[mid][a];
+            assert!(tree.points[lo..mid].iter().all(|p| p[a] <= m));
+            assert!(tree.points[mid + 1..hi].iter().all(|p| p[a] >= m));
+            check(tree, lo, mid);
+            check(tree, mid + 1, hi);
+        }
+        check(&tree, 0, n);
+        let (items_1, tree_1) = build(1);
+        assert!(items == items_1 && tree.axis == tree_1.axis, "the tree depends on the thread count");
     }
 
     #[test]
