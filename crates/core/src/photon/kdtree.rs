@@ -9,6 +9,14 @@
 //! run over (point, item index) keys, large halves on two threads, and the items are
 //! permuted into tree order once at the end.
 //!
+//! Queries treat ranges of at most `LEAF` (16) items as leaves and test their points in
+//! memory order rather than descending to each. Measured on 2M points on the faces of
+//! a box with a normal test per point, against descending to every item: k-nearest with
+//! k = 16 and 50 in 0.55–0.6 of the time, range queries in 0.23, nearest-one in 0.9
+//! (leaves of 8 and 32 were slower for k-nearest). Arya and Mount's incremental cell
+//! distance was tried too and was slower here: on points spread over planes the split
+//! plane alone prunes almost as well, and the bookkeeping costs more.
+//!
 //! The interface is deliberately tiny (`build`, `nearest`) so a crate such as `kiddo` can
 //! replace it without touching the photon map.
 
@@ -128,7 +136,14 @@ impl KdTree {
         while top > 0 {
             top -= 1;
             let (lo, hi) = (stack[top].0 as usize, stack[top].1 as usize);
-            if lo >= hi {
+            if hi - lo <= LEAF {
+                examined += hi - lo;
+                for (i, p) in self.points[lo..hi].iter().enumerate() {
+                    let d2 = (*p - q).length_squared();
+                    if d2 < r2 {
+                        visit(lo + i, d2);
+                    }
+                }
                 continue;
             }
             let mid = (lo + hi) / 2;
@@ -138,18 +153,16 @@ impl KdTree {
             if d2 < r2 {
                 visit(mid, d2);
             }
-            if hi - lo > 1 {
-                let a = self.axis[mid] as usize;
-                let d = q[a] - p[a];
-                // The median split makes the depth at most log2(n) + 1 < 64.
-                if d < 0.0 || d * d < r2 {
-                    stack[top] = (lo as u32, mid as u32);
-                    top += 1;
-                }
-                if d >= 0.0 || d * d < r2 {
-                    stack[top] = (mid as u32 + 1, hi as u32);
-                    top += 1;
-                }
+            let a = self.axis[mid] as usize;
+            let d = q[a] - p[a];
+            // The median split makes the depth at most log2(n) + 1 < 64.
+            if d < 0.0 || d * d < r2 {
+                stack[top] = (lo as u32, mid as u32);
+                top += 1;
+            }
+            if d >= 0.0 || d * d < r2 {
+                stack[top] = (mid as u32 + 1, hi as u32);
+                top += 1;
             }
         }
         examined
@@ -164,34 +177,40 @@ impl KdTree {
         r2: &mut f32,
         best: &mut Option<Neighbour>,
     ) {
-        if lo >= hi {
+        if hi - lo <= LEAF {
+            for i in lo..hi {
+                self.consider_one(i, q, accept, r2, best);
+            }
             return;
         }
         let mid = (lo + hi) / 2;
-        let p = self.points[mid];
-        let split = if hi - lo > 1 {
-            let a = self.axis[mid] as usize;
-            let d = q[a] - p[a];
-            let (near, far) = if d < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
-            self.visit_one(near.0, near.1, q, accept, r2, best);
-            Some((d, far))
-        } else {
-            None
-        };
-        let d2 = (p - q).length_squared();
-        let candidate = Neighbour { d2, index: mid as u32 };
+        let a = self.axis[mid] as usize;
+        let d = q[a] - self.points[mid][a];
+        let (near, far) = if d < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
+        self.visit_one(near.0, near.1, q, accept, r2, best);
+        self.consider_one(mid, q, accept, r2, best);
+        if d * d <= *r2 {
+            self.visit_one(far.0, far.1, q, accept, r2, best);
+        }
+    }
+
+    fn consider_one(
+        &self,
+        i: usize,
+        q: Vec3,
+        accept: &impl Fn(usize) -> bool,
+        r2: &mut f32,
+        best: &mut Option<Neighbour>,
+    ) {
+        let d2 = (self.points[i] - q).length_squared();
+        let candidate = Neighbour { d2, index: i as u32 };
         let better = match best {
             Some(b) => candidate < *b,
             None => d2 < *r2,
         };
-        if better && accept(mid) {
+        if better && accept(i) {
             *best = Some(candidate);
             *r2 = d2;
-        }
-        if let Some((d, far)) = split {
-            if d * d <= *r2 {
-                self.visit_one(far.0, far.1, q, accept, r2, best);
-            }
         }
     }
 }
@@ -202,6 +221,10 @@ struct Key {
     p: Vec3,
     item: u32,
 }
+
+/// Ranges this short are leaves: queries test all their points in memory order instead
+/// of descending to each (the tree itself is unchanged).
+const LEAF: usize = 16;
 
 /// Ranges at least this long build their two halves on two threads (the result does
 /// not depend on it: the halves are disjoint and each is built the same either way).
@@ -262,33 +285,37 @@ struct Query<'a, F> {
 
 impl<F: Fn(usize) -> bool> Query<'_, F> {
     fn visit(&mut self, lo: usize, hi: usize) {
-        if lo >= hi {
+        if hi - lo <= LEAF {
+            for i in lo..hi {
+                self.consider(i);
+            }
             return;
         }
         let mid = (lo + hi) / 2;
-        let p = self.tree.points[mid];
-        let diff = if hi - lo > 1 {
-            let a = self.tree.axis[mid] as usize;
-            let d = self.q[a] - p[a];
-            let (near, far) = if d < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
-            self.visit(near.0, near.1);
-            Some((d, far))
-        } else {
-            None
-        };
-        let d2 = (p - self.q).length_squared();
-        if d2 < self.r2 && (self.accept)(mid) {
-            self.heap.push(Neighbour { d2, index: mid as u32 });
-            if self.heap.len() > self.k {
-                self.heap.pop();
+        let a = self.tree.axis[mid] as usize;
+        let d = self.q[a] - self.tree.points[mid][a];
+        let (near, far) = if d < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
+        self.visit(near.0, near.1);
+        self.consider(mid);
+        if d * d < self.r2 {
+            self.visit(far.0, far.1);
+        }
+    }
+
+    fn consider(&mut self, i: usize) {
+        let d2 = (self.tree.points[i] - self.q).length_squared();
+        if d2 < self.r2 && (self.accept)(i) {
+            let candidate = Neighbour { d2, index: i as u32 };
+            if self.heap.len() < self.k {
+                self.heap.push(candidate);
+            } else if let Some(mut farthest) = self.heap.peek_mut() {
+                // One sift-down instead of a push and a pop.
+                if candidate < *farthest {
+                    *farthest = candidate;
+                }
             }
             if self.heap.len() == self.k {
                 self.r2 = self.heap.peek().map_or(self.r2, |n| n.d2);
-            }
-        }
-        if let Some((d, far)) = diff {
-            if d * d < self.r2 {
-                self.visit(far.0, far.1);
             }
         }
     }
