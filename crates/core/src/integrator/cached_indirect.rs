@@ -13,6 +13,7 @@ use glam::Vec3;
 use super::direct::{
     bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint,
 };
+use super::mask::MaskPassThroughs;
 use super::{PixelEstimator, TraceCounters};
 use crate::bsdf::Bsdf;
 use crate::decomp::FarPoint;
@@ -29,8 +30,6 @@ use crate::Color;
 pub const MAX_DEPTH: u32 = 16;
 /// Vertex from which Russian roulette may end glossy chains.
 pub const RR_DEPTH: u32 = 5;
-/// Most opacity pass-throughs along one path.
-pub const MAX_PASS_THROUGHS: u32 = 64;
 
 /// A diffuse vertex as the cache sees it.
 #[derive(Clone, Copy, Debug)]
@@ -113,7 +112,7 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
         let mut prev_p = ray.o;
         let mut prev_pdf = 0.0f32;
         let mut prev_delta = true;
-        let mut pass_throughs = 0u32;
+        let mut masks = MaskPassThroughs::default();
         let mut layers_done = false;
         while depth < MAX_DEPTH {
             counters.rays += 1;
@@ -132,13 +131,10 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
                 radiance += throughput * le * w;
             }
             let material = scene.material(si.prim);
-            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
-                pass_throughs += 1;
-                if sampler.next_1d() >= material.opacity_at(si.uv) {
-                    prev_delta = true;
-                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
-                    continue;
-                }
+            if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
+                prev_delta = true;
+                ray = beyond;
+                continue;
             }
             let bsdf = material.at(si.uv);
             if depth == 0 {

@@ -69,8 +69,8 @@ use rayon::prelude::*;
 
 use super::cached_indirect::{
     visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance, MAX_DEPTH,
-    MAX_PASS_THROUGHS,
 };
+use super::mask::MaskPassThroughs;
 use super::photon::{PhotonEstimator, PhotonIntegrator};
 use super::pixel_near::PixelNearSums;
 use super::{Integrator, ParamError, Params, TraceCounters};
@@ -495,17 +495,14 @@ pub(crate) fn first_diffuse_vertex(
     mut ray: Ray,
     sampler: &mut Sampler,
 ) -> Option<DiffuseVertex> {
-    let mut pass_throughs = 0;
+    let mut masks = MaskPassThroughs::default();
     for _ in 0..MAX_DEPTH {
         let hit = scene.intersect(&ray)?;
         let si = scene.geometry.surface(&hit);
         let material = scene.material(si.prim);
-        if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
-            pass_throughs += 1;
-            if sampler.next_1d() >= material.opacity_at(si.uv) {
-                ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
-                continue;
-            }
+        if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
+            ray = beyond;
+            continue;
         }
         let wo = -ray.d;
         let bsdf = material.at(si.uv);

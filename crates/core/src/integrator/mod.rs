@@ -13,6 +13,7 @@ pub mod cached_indirect;
 pub mod decomp;
 pub mod direct;
 pub mod irrcache;
+pub mod mask;
 pub mod params;
 pub mod path;
 pub mod photon;

@@ -16,6 +16,7 @@
 //! Scene snippet: `<integrator type="path"><integer name="max_depth" value="-1"/></integrator>`
 
 use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::mask::MaskPassThroughs;
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
 use crate::film::PixelSample;
 use crate::geometry::ray::offset_origin;
@@ -25,9 +26,6 @@ use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
-
-/// Most opacity pass-throughs along one path (then masked surfaces count as opaque).
-const MAX_PASS_THROUGHS: u32 = 256;
 
 #[derive(Clone, Debug)]
 pub struct PathIntegrator {
@@ -125,7 +123,7 @@ impl PixelEstimator for PathIntegrator {
         let mut prev_pdf = 0.0f32;
         let mut prev_delta = true;
         // Surfaces a ray passed through by their opacity (`mask`), bounded for safety.
-        let mut pass_throughs = 0u32;
+        let mut masks = MaskPassThroughs::default();
         loop {
             counters.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
@@ -153,17 +151,11 @@ impl PixelEstimator for PathIntegrator {
             }
 
             let material = scene.material(si.prim);
-            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
-                let u_mask = sampler.next_1d();
-                if u_mask >= material.opacity_at(si.uv) {
-                    // The surface is absent here: continue without a bounce. Shadow rays see
-                    // masked surfaces as opaque, so what lies behind is reached only by this
-                    // path and counted without MIS (as after a delta lobe, like Mitsuba's null).
-                    pass_throughs += 1;
-                    prev_delta = true;
-                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
-                    continue;
-                }
+            if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
+                // Reached only by passing (shadow rays see masks as opaque): no MIS.
+                prev_delta = true;
+                ray = beyond;
+                continue;
             }
             let bsdf = material.at(si.uv);
             if depth == 0 {

@@ -54,6 +54,7 @@ use std::time::Instant;
 use super::direct::{
     bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint,
 };
+use super::mask::MaskPassThroughs;
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
 use crate::bsdf::{Bsdf, SurfaceBsdf};
 use crate::film::PixelSample;
@@ -75,8 +76,6 @@ pub const AUTO_RADIUS_DIVISOR: f32 = 40.0;
 const MAX_SPECULAR_DEPTH: u32 = 16;
 /// Most delta bounces a gather ray follows before reading the map.
 const GATHER_SPECULAR_BOUNCES: u32 = 4;
-/// Most opacity pass-throughs along one ray.
-const MAX_PASS_THROUGHS: u32 = 64;
 
 #[derive(Clone, Debug)]
 pub struct PhotonIntegrator {
@@ -369,7 +368,7 @@ impl PixelEstimator for PhotonEstimator<'_> {
         let mut radiance = Color::ZERO;
         let mut throughput = Color::ONE;
         let mut depth = 0u32;
-        let mut pass_throughs = 0u32;
+        let mut masks = MaskPassThroughs::default();
         while depth <= MAX_SPECULAR_DEPTH {
             counters.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
@@ -383,13 +382,9 @@ impl PixelEstimator for PhotonEstimator<'_> {
                 radiance += throughput * le;
             }
             let material = scene.material(si.prim);
-            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
-                let u_mask = sampler.next_1d();
-                if u_mask >= material.opacity_at(si.uv) {
-                    pass_throughs += 1;
-                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
-                    continue;
-                }
+            if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
+                ray = beyond;
+                continue;
             }
             let bsdf = material.at(si.uv);
             if depth == 0 {
@@ -522,7 +517,7 @@ impl PhotonEstimator<'_> {
         let mut throughput = Color::ONE;
         let mut acc = Color::ZERO;
         let mut bounces = 0u32;
-        let mut pass_throughs = 0u32;
+        let mut masks = MaskPassThroughs::default();
         let mut close_left = self.close_bounces;
         let min_dist = self.fg_min_dist();
         // Emission from the gather origin's direction is its next-event estimate's.
@@ -556,12 +551,9 @@ impl PhotonEstimator<'_> {
                 }
             }
             let material = scene.material(si.prim);
-            if material.opacity.is_some() && pass_throughs < MAX_PASS_THROUGHS {
-                pass_throughs += 1;
-                if sampler.next_1d() >= material.opacity_at(si.uv) {
-                    ray = Ray::new(offset_origin(si.p, si.ng, ray.d), ray.d);
-                    continue;
-                }
+            if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
+                ray = beyond;
+                continue;
             }
             let bsdf = material.at(si.uv);
             let frame = Frame::from_normal(si.ns);
