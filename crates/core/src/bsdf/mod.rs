@@ -139,6 +139,17 @@ impl Bsdf {
         }
     }
 
+    /// Whether the BSDF is a rough conductor or dielectric whose roughness is below
+    /// `alpha` along either axis: a glossy lobe so narrow (f up to about 1/(π α²)) that an
+    /// estimate summing f over a few photons is mostly fireflies.
+    pub fn sharper_than(&self, alpha: f32) -> bool {
+        match self {
+            Bsdf::RoughConductor(b) => b.distribution.alpha_u.min(b.distribution.alpha_v) < alpha,
+            Bsdf::RoughDielectric(b) => b.distribution.alpha_u.min(b.distribution.alpha_v) < alpha,
+            _ => false,
+        }
+    }
+
     /// Whether the BSDF transmits light to the other side (then `twosided` is refused).
     pub fn transmits(&self) -> bool {
         matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_))

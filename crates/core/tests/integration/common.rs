@@ -78,8 +78,14 @@ pub fn furnace_box(rho: f32, le: f32, width: u32, height: u32, accel: AccelKind)
 
 /// A small Cornell-like room: white walls, a red and a green wall, a ceiling light, a box.
 pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
+    little_room_with_block(width, height, accel, diffuse(0.75))
+}
+
+/// [`little_room`] with the block made of `block`.
+pub fn little_room_with_block(width: u32, height: u32, accel: AccelKind, block: Material) -> Scene {
     let mut b = SceneBuilder::new();
     let white = b.add_material(diffuse(0.75));
+    let block = b.add_material(block);
     let red = b.add_material(Material::diffuse(Color::new(0.6, 0.05, 0.05)));
     let green = b.add_material(Material::diffuse(Color::new(0.1, 0.5, 0.1)));
     let (pos, tris) = box_triangles(Vec3::ZERO, Vec3::ONE, true);
@@ -105,7 +111,7 @@ pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
         normals: &[],
         uvs: &[],
         triangles: &bt,
-        material: white,
+        material: block,
         emission: None,
         sphere: None,
         emission_texture: None,

@@ -234,6 +234,48 @@ fn final_gather_image_is_close_to_the_path_tracer() {
 }
 
 #[test]
+fn gathers_reach_a_near_mirror_as_exactly_as_a_mirror() {
+    use parallax_core::bsdf::MicrofacetKind;
+    use parallax_core::material::{Material, MaterialModel, Roughness};
+    use parallax_core::texture::Texture;
+    // The block of the little room is a silver-like near-mirror (α = 0.001): the gather
+    // rays that meet it must not read the photon map through its lobe, where a few
+    // photons weigh 10⁵ times the rest.
+    let alpha = Texture::Constant(Color::splat(0.001));
+    let near_mirror = Material::new(
+        MaterialModel::RoughConductor {
+            specular_reflectance: Texture::Constant(Color::ONE),
+            eta: Vec3::new(0.155, 0.117, 0.138),
+            k: Vec3::new(4.83, 3.12, 2.15),
+            roughness: Roughness {
+                kind: MicrofacetKind::Ggx,
+                alpha_u: alpha.clone(),
+                alpha_v: alpha,
+                sample_visible: true,
+            },
+        },
+        false,
+    );
+    let scene = crate::common::little_room_with_block(24, 24, AccelKind::Obvhs, near_mirror);
+    let render = |integrator: &dyn Integrator, spp: u32, seed: u64| {
+        integrator
+            .render(&scene, &RenderSettings { spp, seed, ..Default::default() }, &NoProgress, &Cancel::new())
+            .film
+            .develop()
+            .beauty
+    };
+    let reference = render(&PathIntegrator::default(), 512, 1);
+    let photon = PhotonIntegrator { photons: 40_000, fg_samples: 16, ..Default::default() };
+    let image = render(&photon, 8, 2);
+    let err = rel_mse(&image, &reference).unwrap();
+    let mean = |im: &parallax_core::image::Image| im.pixels.iter().map(|p| p.x as f64).sum::<f64>();
+    let ratio = mean(&image) / mean(&reference);
+    eprintln!("little room with a near-mirror block: photon vs path 512 spp: relMSE {err:.4}, mean ratio {ratio:.4}");
+    assert!(err < 0.05, "relMSE {err}");
+    assert!((ratio - 1.0).abs() < 0.03, "mean ratio {ratio}");
+}
+
+#[test]
 fn close_gather_hits_shaded_exactly_keep_the_furnace_exact() {
     // Every gather hit is "close" (fg_min_dist larger than the box): gather paths take two
     // next-event-estimated bounces with MIS on the emitting walls before reading the map.
