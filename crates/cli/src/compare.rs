@@ -34,6 +34,8 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             "rmse": c.rmse, "rel_mse": c.rel_mse, "robust_rel_mse": c.robust_rel_mse,
             "mean_luminance_ratio": c.mean_luminance_ratio,
             "mean_luminance_difference": c.mean_luminance_ratio - 1.0,
+            "mean_luminance_ratio_unlit": c.mean_luminance_ratio_unlit,
+            "bright_pixels": c.bright_pixels,
             "nonfinite_pixels": c.nonfinite_pixels,
         });
         outln!("{}", serde_json::to_string_pretty(&v)?);
@@ -49,6 +51,15 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             c.mean_luminance_ratio,
             (c.mean_luminance_ratio - 1.0) * 100.0
         );
+        if c.bright_pixels > 0 {
+            outln!(
+                "  without emitters   {:.5}   ({:+.3}%; {} pixels at or beside reference pixels over {}x its mean left out)",
+                c.mean_luminance_ratio_unlit,
+                (c.mean_luminance_ratio_unlit - 1.0) * 100.0,
+                c.bright_pixels,
+                metrics::BRIGHT_FACTOR
+            );
+        }
         if c.nonfinite_pixels > 0 {
             outln!("non-finite pixels    {}", c.nonfinite_pixels);
         }

@@ -476,6 +476,8 @@ mod tests {
             rel_mse: 0.01,
             robust_rel_mse: 0.005,
             mean_luminance_ratio: 1.0,
+            mean_luminance_ratio_unlit: 1.0,
+            bright_pixels: 0,
             nonfinite_pixels: 0,
         };
         let r = run_from(&job, &m, 2.2, "a.exr".into(), "a.json".into(), cmp);

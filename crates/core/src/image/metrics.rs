@@ -3,7 +3,12 @@
 //! - relMSE = mean over pixels and channels of (x − r)² / (r² + ε), ε = 0.01;
 //! - robust relMSE: both images box-downsampled 4x, then the per-block relMSE averaged over
 //!   all blocks but the worst 0.1% (residual fireflies in references would swamp it);
-//! - mean-luminance ratio mean(Y(x)) / mean(Y(r)), Y = 0.2126 R + 0.7152 G + 0.0722 B.
+//! - mean-luminance ratio mean(Y(x)) / mean(Y(r)), Y = 0.2126 R + 0.7152 G + 0.0722 B;
+//! - the same ratio without the pixels at visible emitters: those whose reference Y exceeds
+//!   `BRIGHT_FACTOR` times the reference's mean Y, and their 8 neighbours. A few such
+//!   pixels can hold most of an image's luminance (the bathroom's 10 bulb-edge pixels put
+//!   +3.3% on its mean at 4 spp by antialiasing noise alone), so this ratio is the one that
+//!   shows a method's bias in the light it computes.
 
 use glam::Vec3;
 
@@ -11,6 +16,9 @@ use super::{Image, ImageError};
 use crate::math::luminance;
 
 pub const REL_MSE_EPSILON: f32 = 0.01;
+/// Reference pixels brighter than this many times the reference's mean luminance are
+/// left out (with their neighbours) of `mean_luminance_ratio_unlit`.
+pub const BRIGHT_FACTOR: f32 = 20.0;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Comparison {
@@ -18,6 +26,11 @@ pub struct Comparison {
     pub rel_mse: f64,
     pub robust_rel_mse: f64,
     pub mean_luminance_ratio: f64,
+    /// The mean-luminance ratio over the pixels not at or beside a very bright reference
+    /// pixel (see the module docs).
+    pub mean_luminance_ratio_unlit: f64,
+    /// Pixels left out of `mean_luminance_ratio_unlit`.
+    pub bright_pixels: usize,
     /// Pixels of the image that are NaN or infinite.
     pub nonfinite_pixels: usize,
 }
@@ -78,13 +91,42 @@ pub fn compare(image: &Image, reference: &Image) -> Result<Comparison, ImageErro
         ly += luminance(xs) as f64;
         lr += luminance(*r) as f64;
     }
+    let bright = bright_mask(reference, (lr / n) as f32 * BRIGHT_FACTOR);
+    let (mut ly_unlit, mut lr_unlit) = (0.0f64, 0.0f64);
+    for ((x, r), &b) in image.pixels.iter().zip(&reference.pixels).zip(&bright) {
+        if !b {
+            ly_unlit += if x.is_finite() { luminance(*x) as f64 } else { 0.0 };
+            lr_unlit += luminance(*r) as f64;
+        }
+    }
     Ok(Comparison {
         rmse: (se / n).sqrt(),
         rel_mse: rel_mse(image, reference)?,
         robust_rel_mse: robust_rel_mse(image, reference)?,
         mean_luminance_ratio: if lr > 0.0 { ly / lr } else { f64::NAN },
+        mean_luminance_ratio_unlit: if lr_unlit > 0.0 { ly_unlit / lr_unlit } else { f64::NAN },
+        bright_pixels: bright.iter().filter(|&&b| b).count(),
         nonfinite_pixels: nonfinite,
     })
+}
+
+/// Pixels whose luminance in `reference` exceeds `threshold`, grown by one pixel in each
+/// direction (8-neighbourhood), row-major.
+fn bright_mask(reference: &Image, threshold: f32) -> Vec<bool> {
+    let (w, h) = (reference.width as usize, reference.height as usize);
+    let mut mask = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            if luminance(reference.pixels[y * w + x]) > threshold {
+                for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                    for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                        mask[yy * w + xx] = true;
+                    }
+                }
+            }
+        }
+    }
+    mask
 }
 
 /// A false-colour map of per-pixel relMSE on a log scale from 1e-4 (black) through blue,
@@ -129,6 +171,28 @@ mod tests {
         let x = Image::from_pixels(1, 1, vec![Vec3::new(1.1, 0.1, 0.5)]);
         let expected = (0.01 / 1.01 + 0.01 / 0.01 + 0.0) / 3.0;
         assert!((rel_mse(&x, &r).unwrap() - expected).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_unlit_ratio_leaves_out_bright_reference_pixels_and_their_neighbours() {
+        // A dim 5x5 reference with one emitter pixel in the middle; the image gets the
+        // emitter 50% too bright and everything else 10% too bright.
+        let mut r = Image::from_pixels(5, 5, vec![Vec3::splat(1.0); 25]);
+        r.pixels[12] = Vec3::splat(1000.0);
+        let mut x = Image::from_pixels(5, 5, vec![Vec3::splat(1.1); 25]);
+        x.pixels[12] = Vec3::splat(1500.0);
+        let c = compare(&x, &r).unwrap();
+        assert_eq!(c.bright_pixels, 9);
+        assert!((c.mean_luminance_ratio_unlit - 1.1).abs() < 1e-6, "{}", c.mean_luminance_ratio_unlit);
+        assert!(c.mean_luminance_ratio > 1.4);
+        // Nothing bright: the two ratios agree.
+        let flat = compare(
+            &Image::from_pixels(2, 2, vec![Vec3::splat(2.0); 4]),
+            &Image::from_pixels(2, 2, vec![Vec3::ONE; 4]),
+        )
+        .unwrap();
+        assert_eq!(flat.bright_pixels, 0);
+        assert!((flat.mean_luminance_ratio_unlit - flat.mean_luminance_ratio).abs() < 1e-12);
     }
 
     #[test]
