@@ -36,6 +36,8 @@ fn run_json(r: &Run, floor: Option<&NoiseFloor>) -> Value {
         "robust_rel_mse": r.cmp.robust_rel_mse,
         "mean_lum_ratio": r.cmp.mean_luminance_ratio,
         "mean_lum_error": r.cmp.mean_luminance_ratio - 1.0,
+        "mean_lum_ratio_unlit": r.cmp.mean_luminance_ratio_unlit,
+        "bright_pixels": r.cmp.bright_pixels,
         "nonfinite_pixels": r.cmp.nonfinite_pixels,
         "on_noise_floor": floor.map(|f| r.cmp.rel_mse < FLOOR_FACTOR * f.rel_mse),
         "robust_on_noise_floor": floor.map(|f| r.cmp.robust_rel_mse < FLOOR_FACTOR * f.robust_rel_mse),
@@ -85,7 +87,7 @@ pub(super) fn scene_json(s: &SceneResult) -> Value {
 }
 
 const CSV_HEADER: &str = "scene,method,settings,spp,seconds_total,seconds_preprocess,seconds_render,rel_mse,\
-robust_rel_mse,mean_lum_ratio,on_noise_floor,far_samples,records,photons_stored,mean_viable_triangles,run";
+robust_rel_mse,mean_lum_ratio,mean_lum_ratio_unlit,on_noise_floor,far_samples,records,photons_stored,mean_viable_triangles,run";
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
@@ -117,6 +119,7 @@ fn csv_rows(s: &SceneResult, out: &mut String) {
             csv_number(r.cmp.rel_mse),
             csv_number(r.cmp.robust_rel_mse),
             csv_number(r.cmp.mean_luminance_ratio),
+            csv_number(r.cmp.mean_luminance_ratio_unlit),
             floor.as_ref().map_or(String::new(), |f| (r.cmp.rel_mse < FLOOR_FACTOR * f.rel_mse).to_string()),
         ];
         for c in CSV_COUNTS {

@@ -51,7 +51,7 @@ pub(super) fn print_summary(results: &[SceneResult]) {
         }
         let w = s.runs.iter().map(|r| r.step.settings().len()).max().unwrap_or(0).max(8);
         outln!(
-            "   {:<12} {:<w$} {:>8} {:>8} {:>8} {:>11} {:>11} {:>8}",
+            "   {:<12} {:<w$} {:>8} {:>8} {:>8} {:>11} {:>11} {:>8} {:>8}",
             "run",
             "settings",
             "time s",
@@ -59,12 +59,13 @@ pub(super) fn print_summary(results: &[SceneResult]) {
             "total s",
             "relMSE",
             "robust",
-            "lum"
+            "lum",
+            "unlit"
         );
         for r in &s.runs {
             let mark = floor.as_ref().is_some_and(|f| r.cmp.rel_mse < FLOOR_FACTOR * f.rel_mse);
             outln!(
-                "   {:<12} {:<w$} {:>8.2} {:>8.2} {:>8.2} {:>11.4e} {:>11.4e} {:>8.4}{}",
+                "   {:<12} {:<w$} {:>8.2} {:>8.2} {:>8.2} {:>11.4e} {:>11.4e} {:>8.4} {:>8.4}{}",
                 r.name,
                 r.step.settings(),
                 r.seconds(),
@@ -73,6 +74,7 @@ pub(super) fn print_summary(results: &[SceneResult]) {
                 r.cmp.rel_mse,
                 r.cmp.robust_rel_mse,
                 r.cmp.mean_luminance_ratio,
+                r.cmp.mean_luminance_ratio_unlit,
                 if mark { " *" } else { "" }
             );
         }
