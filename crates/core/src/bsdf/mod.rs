@@ -24,6 +24,11 @@
 //! Shared pieces: [`fresnel`] (dielectric and conductor Fresnel terms) and [`microfacet`]
 //! (Beckmann and GGX distributions).
 
+/// Rough conductors and dielectrics smoother than this are near-mirrors
+/// ([`Bsdf::is_near_mirror`]): through a lobe of α = 0.001 one photon in the lobe weighs
+/// about 10⁵ times the rest, so no photon estimate is read through them.
+pub const NEAR_MIRROR_ALPHA: f32 = 0.1;
+
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
@@ -148,6 +153,12 @@ impl Bsdf {
             Bsdf::RoughDielectric(b) => b.distribution.alpha_u.min(b.distribution.alpha_v) < alpha,
             _ => false,
         }
+    }
+
+    /// A near-mirror: [`Self::sharper_than`] `NEAR_MIRROR_ALPHA`. Gathers trace it like a
+    /// delta surface and the near field leaves it out, as it does delta surfaces.
+    pub fn is_near_mirror(&self) -> bool {
+        self.sharper_than(NEAR_MIRROR_ALPHA)
     }
 
     /// Whether the BSDF transmits light to the other side (then `twosided` is refused).

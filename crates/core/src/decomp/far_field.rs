@@ -20,8 +20,9 @@
 //! keeps one-point sets usable). Its coefficients are the Monte Carlo projection of the
 //! rays' radiances read from the coarse solution, L_lm = (2π/N) Σ L_i Y_lm(ω_i)
 //! (hemisphere-uniform pdf 1/2π). A hit closer than x on a surface the near field holds
-//! (a scattering side of a non-delta material; a mirror, glass, or the black back of a
-//! one-sided surface is seen as it is, since no near sum adds it back) is, per `far_rays`: `discard`ed
+//! (a scattering side of a non-delta material other than a near-mirror; a mirror, glass,
+//! a near-mirror or the black back of a one-sided surface is seen as it is, since no near
+//! sum adds it back) is, per `far_rays`: `discard`ed
 //! (its direction counts with the mean radiance of the kept rays: a neutral
 //! extrapolation of the far field behind near geometry, which the near field then
 //! subtracts), or `skip`ped (the ray is traced again from t = x on: the literal
@@ -402,11 +403,12 @@ impl Builder<'_> {
 impl Builder<'_> {
     /// Whether the near field represents the surface `ray` meets at `hit`: the side hit
     /// scatters (front, or either side of a two-sided material) and the material has a
-    /// non-delta component (`near_field` keeps only those).
+    /// non-delta component and is not a near-mirror (`near_field` keeps only those).
     fn near_field_holds(&self, ray: &Ray, hit: &Hit) -> bool {
         let material = self.scene.material(hit.prim);
         let front = ray.d.dot(self.scene.geometry.face_normal(hit.prim)) < 0.0;
-        (front || material.two_sided) && material.at(Vec2::ZERO).bsdf.has_smooth_component()
+        let bsdf = material.at(Vec2::ZERO).bsdf;
+        (front || material.two_sided) && bsdf.has_smooth_component() && !bsdf.is_near_mirror()
     }
 }
 

@@ -6,10 +6,12 @@
 //! x/2 (Pixie's `TRIANGLE_TO_ALPHA`; a centroid query of radius x then finds every piece
 //! closer than about x/2 and none farther than 3x/2). Split rule (Pixie's, simplified): if
 //! the longest edge exceeds 1.5× the second, halve it; otherwise split into four at the
-//! edge midpoints. Pure-delta triangles (mirror, smooth glass) are left out: their light is
-//! a caustic, not diffuse radiosity. Each piece stores its corners, centroid, front normal
-//! (the winding's, which is the side a one-sided material scatters on), its source triangle,
-//! the opacity and the BSDF's albedo ρ at its centroid. Its radiosity on each side,
+//! edge midpoints. Pure-delta triangles (mirror, smooth glass) and near-mirrors (rough
+//! conductors and dielectrics with α < `bsdf::NEAR_MIRROR_ALPHA`) are left out: their
+//! light is a caustic, not diffuse radiosity, and the far field sees them as they are.
+//! Each piece stores its corners, centroid, front normal (the winding's, which is the side
+//! a one-sided material scatters on), its source triangle, the opacity and the BSDF's
+//! albedo ρ at its centroid. Its radiosity on each side,
 //!
 //! ```text
 //! B = ρ(uv_c) · E_photon(c, ±n)    (W/m², reflected exitance; emission excluded),
@@ -123,7 +125,7 @@ impl NearField {
                 let mut pieces = Vec::new();
                 let probe = material.at(glam::Vec2::ZERO);
                 let n = geometry.face_normal(prim);
-                if probe.bsdf.has_smooth_component() && n != Vec3::ZERO {
+                if probe.bsdf.has_smooth_component() && !probe.bsdf.is_near_mirror() && n != Vec3::ZERO {
                     split(geometry.vertices(prim), max_corner, &mut pieces);
                 }
                 let [ia, ib, ic] = geometry.triangles[prim as usize].map(|i| i as usize);

@@ -11,7 +11,7 @@
 //!    read the photon map's outgoing-radiance estimate (Σ f Φ / πr²); a gather ray that
 //!    meets a delta surface follows it (up to `GATHER_SPECULAR_BOUNCES`), adding emission
 //!    seen through it, since next-event estimation cannot see lights behind glass. A
-//!    near-mirror (rough conductor or dielectric with α < `MAP_MIN_ALPHA` = 0.1) is
+//!    near-mirror (rough conductor or dielectric with α < `bsdf::NEAR_MIRROR_ALPHA` = 0.1) is
 //!    followed the same way, after next-event estimation there, instead of being read
 //!    through the map, whose few photons in so narrow a lobe are fireflies.
 //!    With `radiance_lookup = true` a gather hit on a `diffuse` surface reads instead the
@@ -79,14 +79,6 @@ pub const AUTO_RADIUS_DIVISOR: f32 = 40.0;
 const MAX_SPECULAR_DEPTH: u32 = 16;
 /// Most delta bounces a gather ray follows before reading the map.
 const GATHER_SPECULAR_BOUNCES: u32 = 4;
-/// Gather hits on rough conductors and dielectrics smoother than this roughness are not
-/// read through the photon map but shaded exactly (next-event estimation) and followed by
-/// BSDF sampling, like delta surfaces: through a lobe of α = 0.001 one photon in the lobe
-/// weighs about 10⁵ times the rest. On the bathroom, decomp's far-field rays that read the
-/// map on its α = 0.001 mirror averaged 0.066 with 64 rays per sample and 1.09 with 256
-/// (98% of it from a few rays above 100); traced, the far field's total E moves 2.7%
-/// between 64 and 256 rays instead of 40%.
-const MAP_MIN_ALPHA: f32 = 0.1;
 
 #[derive(Clone, Debug)]
 pub struct PhotonIntegrator {
@@ -571,8 +563,11 @@ impl PhotonEstimator<'_> {
             let wo_local = frame.to_local(wo);
             let smooth = bsdf.bsdf.has_smooth_component();
             // A near-mirror is not read through the map: it is shaded exactly and the path
-            // goes on, as through a delta surface (with the same bounce budget).
-            let sharp = smooth && bsdf.bsdf.sharper_than(MAP_MIN_ALPHA);
+            // goes on, as through a delta surface (with the same bounce budget). On the
+            // bathroom, decomp's far-field rays that read the map on its α = 0.001 mirror
+            // averaged 0.066 with 64 rays per sample and 1.09 with 256 (98% from a few rays
+            // above 100); traced, the far field's total E moves 2.7% between 64 and 256.
+            let sharp = smooth && bsdf.bsdf.is_near_mirror();
             // YafaRay's fg_bounces: a hit closer than fg_min_dist is shaded exactly (direct
             // light) and the path goes on, instead of reading the map's blur right where
             // it is worst (corners, contact).
