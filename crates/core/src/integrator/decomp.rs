@@ -33,7 +33,7 @@
 //! | `split_reach` | 4 | far-field sets larger than x split when a ray hits within this many set radii of the centroid (1: the seed's bounding-sphere rule, which leaves a ceiling one sample per ~100 px on the Cornell box; measured 1/2/4/8: relMSE 0.00078/0.00066/0.00052/0.00051, robust 0.00035/0.00026/0.00014/0.00011, samples 2001/2960/4853/7554; veach-ajar unchanged within noise) |
 //! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
 //! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
-//! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served |
+//! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served. A sample that reuses them also reuses the far field's SH interpolated there if it lies within `FAR_REUSE_REACH` = x/2 of that point (16 spp, same binary, medians of 3: Cornell box render 2.79 → 1.64 s, relMSE 0.001591 → 0.001589; veach-ajar 5.58 → 4.41 s, 0.051634 → 0.051644; at x/4 the same errors, at 2x Cornell 0.001605) |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
 //! | `photons` | 1000000 | photons of the coarse solution |
 //! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them): about as many as `photon`'s 1/8 of its 200k-photon map. Measured at 16 spp against 1/8: Cornell box 3.3 s instead of 4.9 s at equal relMSE (0.00150) and mean luminance 0.9998 instead of 0.9975; veach-ajar relMSE 0.0516 instead of 0.0511, mean luminance 0.9975 instead of 0.9884, same time |
@@ -99,6 +99,11 @@ pub const DEFAULT_PHOTONS: u64 = 1_000_000;
 pub const DEFAULT_RADIANCE_PHOTONS: f32 = 0.031_25;
 /// Pixel footprints within which a sample reuses its pixel's near sums (`near_reuse`).
 pub const DEFAULT_NEAR_REUSE: f32 = 1.5;
+/// A sample that reuses its pixel's near sums reuses its far SH too if it lies within this
+/// fraction of x of the pixel's point: the far field varies over x (its samples' radii),
+/// which a pixel spans only in a coarse image (the 24×24 little room with a mirror block:
+/// relMSE 0.0265 → 0.0319 if every reusing sample took the pixel's SH).
+pub const FAR_REUSE_REACH: f32 = 0.5;
 /// Domain tag of the shading-point pass's random streams.
 const POINTS_DOMAIN: u64 = 0x5350_5453; // "SPTS"
 
@@ -424,7 +429,10 @@ impl Integrator for DecompIntegrator {
                     scene,
                     self.near_reuse,
                     |x, y| pixel_shading_point(scene, x, y, 0, per_pixel, settings.seed),
-                    |v| indirect.near_sum(v, &indirect.far_sh(v)),
+                    |v| {
+                        let sh = indirect.far_sh(v);
+                        (indirect.near_sum(v, &sh), sh)
+                    },
                 )
             });
             report.count("pixel_near_sums", table.len() as f64);
@@ -438,6 +446,7 @@ impl Integrator for DecompIntegrator {
         let c = outcome.counters;
         report.count("near_sums", c.near_sums as f64);
         report.count("near_reused", c.near_reused as f64);
+        report.count("far_reused", c.far_reused as f64);
         report.count("mean_viable_triangles", c.near_viable as f64 / c.near_sums.max(1) as f64);
         report.count("mean_examined_points", c.near_examined as f64 / c.near_sums.max(1) as f64);
         report.phases.append(&mut outcome.phases);
@@ -535,8 +544,8 @@ struct DecompEstimator<'a> {
     far: &'a FarField,
     /// The coarse solution's irradiance, for the near pieces' radiosities.
     irradiance: Irradiance<'a>,
-    /// Near sums per pixel, when samples reuse them (`near_reuse`).
-    pixel_near: Option<&'a PixelNearSums>,
+    /// Near sums and far SH per pixel, when samples reuse them (`near_reuse`).
+    pixel_near: Option<&'a PixelNearSums<(NearSum, Sh9)>>,
 }
 
 impl DecompEstimator<'_> {
@@ -565,18 +574,24 @@ impl IndirectIrradiance for DecompEstimator<'_> {
         _sampler: &mut Sampler,
         counters: &mut TraceCounters,
     ) -> (Color, [Color; AUX_LAYERS]) {
-        let sh = self.far_sh(v);
-        let near = match self.pixel_near.and_then(|table| table.get(pixel, v)) {
-            Some(stored) => {
+        let (near, sh) = match self.pixel_near.and_then(|table| table.get(pixel, v)) {
+            Some((&(near, sh), d2)) => {
                 counters.near_reused += 1;
-                *stored
+                let reach = FAR_REUSE_REACH * self.near.threshold();
+                if d2 <= reach * reach {
+                    counters.far_reused += 1;
+                    (near, sh)
+                } else {
+                    (near, self.far_sh(v))
+                }
             }
             None => {
+                let sh = self.far_sh(v);
                 let near = self.near_sum(v, &sh);
                 counters.near_sums += 1;
                 counters.near_viable += near.viable as u64;
                 counters.near_examined += near.examined as u64;
-                near
+                (near, sh)
             }
         };
         let e_far = sh.irradiance(v.n);

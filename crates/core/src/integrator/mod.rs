@@ -40,6 +40,8 @@ pub struct TraceCounters {
     pub near_examined: u64,
     /// Samples that used their pixel's near sums instead (`decomp`'s `near_reuse`).
     pub near_reused: u64,
+    /// Of those, samples that used their pixel's far-field SH too.
+    pub far_reused: u64,
     /// Final-gather rays (`photon`), counted apart from the rays they are part of.
     pub gather_rays: u64,
 }
@@ -52,6 +54,7 @@ impl TraceCounters {
         self.near_viable += other.near_viable;
         self.near_examined += other.near_examined;
         self.near_reused += other.near_reused;
+        self.far_reused += other.far_reused;
         self.gather_rays += other.gather_rays;
     }
 }

@@ -14,8 +14,10 @@
 //! eye times one pixel's angle, divided by the cosine between the view ray and the normal,
 //! at most by 4, since a pixel covers more of a surface seen obliquely) and with a normal within `REUSE_NORMAL_COS` of its
 //! normal, uses the stored sums; any other sample (another surface in the pixel, a vertex
-//! seen through a mirror, a silhouette) sums on its own, as without reuse. The far field
-//! is still interpolated at every sample.
+//! seen through a mirror, a silhouette) sums on its own, as without reuse. The table
+//! stores what its caller computes per point (`decomp` keeps the far field's interpolated
+//! SH there too, evaluated at each sample's own normal: the far field varies over x,
+//! not over a pixel).
 //!
 //! The error this adds is the change of the near sums across a pixel, which is below the
 //! image's resolution; the time it saves is most of the render (veach-ajar at 16 spp spends
@@ -25,7 +27,6 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::cached_indirect::DiffuseVertex;
-use crate::decomp::NearSum;
 use crate::filter::CropWindow;
 use crate::irrcache::PixelFootprint;
 use crate::scene::Scene;
@@ -38,31 +39,32 @@ pub const PLANE_TOLERANCE: f32 = 0.05;
 /// The obliquity allowance 1/cos θ of the reuse distance stops at 4 (θ ≈ 76°).
 pub const MIN_VIEW_COS: f32 = 0.25;
 
-/// One pixel's shading point, its near sums and how far they may be reused (squared).
+/// One pixel's shading point, what was computed there and how far it may be reused
+/// (squared).
 #[derive(Clone, Copy, Debug)]
-struct PixelNear {
+struct PixelNear<T> {
     vertex: DiffuseVertex,
-    sum: NearSum,
+    sum: T,
     reach2: f32,
 }
 
-/// The near sums at every pixel's shading point of the film window.
+/// The sums (`T`) at every pixel's shading point of the film window.
 #[derive(Debug)]
-pub struct PixelNearSums {
+pub struct PixelNearSums<T> {
     window: CropWindow,
     width: u64,
-    pixels: Vec<Option<PixelNear>>,
+    pixels: Vec<Option<PixelNear<T>>>,
 }
 
-impl PixelNearSums {
+impl<T: Send + Sync> PixelNearSums<T> {
     /// Sums at `point(x, y)` for every pixel of the film window (`None`: the pixel has no
     /// diffuse vertex), reusable within `reuse_pixels` footprints.
     pub fn build(
         scene: &Scene,
         reuse_pixels: f32,
         point: impl Fn(u32, u32) -> Option<DiffuseVertex> + Sync,
-        sum_at: impl Fn(&DiffuseVertex) -> NearSum + Sync,
-    ) -> PixelNearSums {
+        sum_at: impl Fn(&DiffuseVertex) -> T + Sync,
+    ) -> PixelNearSums<T> {
         let window = scene.film_window();
         let footprint = PixelFootprint::from_camera(&scene.camera);
         let pixels = (window.y..window.y + window.height)
@@ -92,8 +94,9 @@ impl PixelNearSums {
         self.len() == 0
     }
 
-    /// The stored sums of film pixel `pixel` (y·width + x) if `v` may use them.
-    pub fn get(&self, pixel: u64, v: &DiffuseVertex) -> Option<&NearSum> {
+    /// The stored sums of film pixel `pixel` (y·width + x) if `v` may use them, with the
+    /// squared distance from `v` to the point they were computed at.
+    pub fn get(&self, pixel: u64, v: &DiffuseVertex) -> Option<(&T, f32)> {
         let (x, y) = ((pixel % self.width) as u32, (pixel / self.width) as u32);
         let w = &self.window;
         if pixel == super::NO_PIXEL || x < w.x || y < w.y || x >= w.x + w.width || y >= w.y + w.height {
@@ -105,7 +108,7 @@ impl PixelNearSums {
         let off_plane = entry.vertex.n.dot(d);
         let coplanar = off_plane * off_plane <= PLANE_TOLERANCE * PLANE_TOLERANCE * entry.reach2;
         let same = (entry.vertex.prim == v.prim || coplanar) && entry.vertex.n.dot(v.n) >= REUSE_NORMAL_COS;
-        (close && same).then_some(&entry.sum)
+        (close && same).then_some((&entry.sum, d.length_squared()))
     }
 
     /// The shading points (for tests and layers).

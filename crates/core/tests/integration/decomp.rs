@@ -279,8 +279,15 @@ fn pixel_near_sums_serve_most_samples_and_change_the_image_little() {
     // The little room has no glossy surface, so nearly every sample's first diffuse vertex
     // lies on its pixel's shading-point triangle within 1.5 footprints; the image must stay
     // as close to the path tracer as summing at every sample, and close to that image.
-    let scene = little_room(32, 32, AccelKind::Bvh);
-    let reference = render(&PathIntegrator::default(), &scene, 512, 1);
+    // At 32×32 a pixel spans more than x/2, so the far field is interpolated per sample;
+    // at 160×160 most samples lie within x/2 of their pixel's point and reuse its SH too.
+    pixel_sums_serve_samples(32, 512, 16, false);
+    pixel_sums_serve_samples(160, 32, 2, true);
+}
+
+fn pixel_sums_serve_samples(size: u32, reference_spp: u32, spp: u32, far_reused: bool) {
+    let scene = little_room(size, size, AccelKind::Bvh);
+    let reference = render(&PathIntegrator::default(), &scene, reference_spp, 1);
     let base = DecompIntegrator {
         photon: PhotonIntegrator { photons: 60_000, ..Default::default() },
         ..Default::default()
@@ -290,23 +297,28 @@ fn pixel_near_sums_serve_most_samples_and_change_the_image_little() {
         let d = DecompIntegrator { near_reuse, ..base.clone() };
         let out = d.render(
             &scene,
-            &RenderSettings { spp: 16, seed: 2, ..Default::default() },
+            &RenderSettings { spp, seed: 2, ..Default::default() },
             &NoProgress,
             &Cancel::new(),
         );
         let count = |name: &str| out.counts.iter().find(|(n, _)| n == name).map_or(0.0, |c| c.1);
         let (sums, reused) = (count("near_sums"), count("near_reused"));
-        (out.film.develop().beauty, sums, reused)
+        (out.film.develop().beauty, sums, reused, count("far_reused"))
     };
-    let (every, sums_every, reused_none) = go(0.0);
-    let (shared, sums_shared, reused) = go(1.5);
+    let (every, sums_every, reused_none, _) = go(0.0);
+    let (shared, sums_shared, reused, far) = go(1.5);
     let (e_every, e_shared) = (rel_mse(&every, &reference).unwrap(), rel_mse(&shared, &reference).unwrap());
     let between = rel_mse(&shared, &every).unwrap();
     eprintln!(
-        "little room 16 spp: near sums {sums_every} without reuse, {sums_shared} + {reused} reused with; \
-         relMSE vs path {e_every:.5} / {e_shared:.5}, between them {between:.6}"
+        "little room {size}² {spp} spp: near sums {sums_every} without reuse, {sums_shared} + {reused} reused \
+         with ({far} with the far SH); relMSE vs path {e_every:.5} / {e_shared:.5}, between them {between:.6}"
     );
     assert_eq!(reused_none, 0.0);
+    if far_reused {
+        assert!(far >= 0.6 * reused, "only {far} of {reused} reusing samples took the far SH");
+    } else {
+        assert!(far <= 0.1 * reused, "{far} of {reused} reusing samples took the far SH of a coarse pixel");
+    }
     assert!(
         reused >= 0.9 * (sums_shared + reused),
         "only {reused} of {} samples reused",
