@@ -4,7 +4,7 @@
 //!
 //! # Finding Mitsuba
 //!
-//! Once per bench, `PYTHON -c 'import mitsuba'` (`--mitsuba-python`, default `python3`)
+//! Once per bench, `PYTHON -c 'import numpy, mitsuba'` (`--mitsuba-python`, default `python3`)
 //! says whether the pip package is importable and which variant works:
 //!
 //! - `llvm_ad_rgb` (JIT-compiled, the fast one) when `DRJIT_LIBLLVM_PATH` is set, or when it
@@ -106,12 +106,13 @@ pub(super) struct Setup {
     pub(super) startup_seconds: f64,
 }
 
-/// The probe, run as `PYTHON -c PROBE VARIANT`: imports Mitsuba, tries the variant (if
-/// any), prints one JSON line.
+/// The probe, run as `PYTHON -c PROBE VARIANT`: imports NumPy (the render script needs it)
+/// and Mitsuba, tries the variant (if any), prints one JSON line.
 const PROBE: &str = r#"
 import json, sys, time
 t0 = time.time()
 try:
+    import numpy
     import mitsuba as mi
 except Exception as e:
     print(json.dumps({"error": "%s: %s" % (type(e).__name__, e)}))
@@ -153,7 +154,7 @@ pub(super) fn probe(python: &Path, llvm_env: Option<OsString>, llvm_19: &Path) -
     let line = stdout.lines().rev().find(|l| l.trim_start().starts_with('{'));
     let Some(info) = line.and_then(|l| serde_json::from_str::<Value>(l).ok()) else {
         return Err(format!(
-            "mitsuba not importable: `{} -c 'import mitsuba'` {}: {}",
+            "mitsuba not importable: `{} -c 'import numpy, mitsuba'` {}: {}",
             python.display(),
             out.status,
             last_line(&String::from_utf8_lossy(&out.stderr))

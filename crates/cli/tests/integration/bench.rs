@@ -171,11 +171,13 @@ fn bench_compare_with_mitsuba() {
         return;
     };
     let importable = std::process::Command::new("python3")
-        .args(["-c", "import mitsuba"])
+        .args(["-c", "import numpy, mitsuba"])
         .output()
         .is_ok_and(|o| o.status.success());
     if !importable {
-        eprintln!("bench_compare_with_mitsuba: python3 cannot import mitsuba: skipping the real run");
+        eprintln!(
+            "bench_compare_with_mitsuba: python3 cannot import numpy and mitsuba: skipping the real run"
+        );
         return;
     }
     let mi3 = shared.join("references/cornell-box-mitsuba3/scene-mi3.xml");
