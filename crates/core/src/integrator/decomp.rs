@@ -442,6 +442,7 @@ impl Integrator for DecompIntegrator {
         let estimator = CachedIndirectPaths { indirect: &indirect };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
         report.count("near_radiosities_read", near.radiosities_read() as f64);
+        report.count("radiance_photons_computed", map.radiance_photons_computed() as f64);
         outcome.counters.rays += report.rays;
         let c = outcome.counters;
         report.count("near_sums", c.near_sums as f64);
