@@ -81,6 +81,28 @@ pub fn little_room(width: u32, height: u32, accel: AccelKind) -> Scene {
     little_room_with_block(width, height, accel, diffuse(0.75))
 }
 
+/// A silver-like rough conductor as smooth as a mirror (GGX, α = 0.001): a near-mirror.
+pub fn near_mirror_silver() -> Material {
+    use parallax_core::bsdf::MicrofacetKind;
+    use parallax_core::material::{MaterialModel, Roughness};
+    use parallax_core::texture::Texture;
+    let alpha = Texture::Constant(Color::splat(0.001));
+    Material::new(
+        MaterialModel::RoughConductor {
+            specular_reflectance: Texture::Constant(Color::ONE),
+            eta: Vec3::new(0.155, 0.117, 0.138),
+            k: Vec3::new(4.83, 3.12, 2.15),
+            roughness: Roughness {
+                kind: MicrofacetKind::Ggx,
+                alpha_u: alpha.clone(),
+                alpha_v: alpha,
+                sample_visible: true,
+            },
+        },
+        false,
+    )
+}
+
 /// [`little_room`] with the block made of `block`.
 pub fn little_room_with_block(width: u32, height: u32, accel: AccelKind, block: Material) -> Scene {
     let mut b = SceneBuilder::new();

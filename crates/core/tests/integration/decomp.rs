@@ -507,27 +507,10 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
 
 #[test]
 fn a_near_mirror_is_seen_by_the_far_field_not_summed_as_radiosity() {
-    use parallax_core::bsdf::MicrofacetKind;
-    use parallax_core::material::{MaterialModel, Roughness};
-    use parallax_core::texture::Texture;
     // The little room's block is a silver-like near-mirror (α = 0.001). Its light is a
     // reflection, not diffuse radiosity: the near field must leave it out and the far
     // field's rays see it as it is (traced, not read from the map or extrapolated).
-    let alpha = Texture::Constant(Color::splat(0.001));
-    let near_mirror = Material::new(
-        MaterialModel::RoughConductor {
-            specular_reflectance: Texture::Constant(Color::ONE),
-            eta: Vec3::new(0.155, 0.117, 0.138),
-            k: Vec3::new(4.83, 3.12, 2.15),
-            roughness: Roughness {
-                kind: MicrofacetKind::Ggx,
-                alpha_u: alpha.clone(),
-                alpha_v: alpha,
-                sample_visible: true,
-            },
-        },
-        false,
-    );
+    let near_mirror = crate::common::near_mirror_silver();
     let scene = crate::common::little_room_with_block(24, 24, AccelKind::Obvhs, near_mirror);
     // Ten wall triangles, then the block's twelve, then the light's two.
     let block = 10..22u32;

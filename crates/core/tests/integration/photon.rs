@@ -235,27 +235,10 @@ fn final_gather_image_is_close_to_the_path_tracer() {
 
 #[test]
 fn gathers_reach_a_near_mirror_as_exactly_as_a_mirror() {
-    use parallax_core::bsdf::MicrofacetKind;
-    use parallax_core::material::{Material, MaterialModel, Roughness};
-    use parallax_core::texture::Texture;
     // The block of the little room is a silver-like near-mirror (α = 0.001): the gather
     // rays that meet it must not read the photon map through its lobe, where a few
     // photons weigh 10⁵ times the rest.
-    let alpha = Texture::Constant(Color::splat(0.001));
-    let near_mirror = Material::new(
-        MaterialModel::RoughConductor {
-            specular_reflectance: Texture::Constant(Color::ONE),
-            eta: Vec3::new(0.155, 0.117, 0.138),
-            k: Vec3::new(4.83, 3.12, 2.15),
-            roughness: Roughness {
-                kind: MicrofacetKind::Ggx,
-                alpha_u: alpha.clone(),
-                alpha_v: alpha,
-                sample_visible: true,
-            },
-        },
-        false,
-    );
+    let near_mirror = crate::common::near_mirror_silver();
     let scene = crate::common::little_room_with_block(24, 24, AccelKind::Obvhs, near_mirror);
     let render = |integrator: &dyn Integrator, spp: u32, seed: u64| {
         integrator
