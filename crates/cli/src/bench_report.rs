@@ -342,7 +342,8 @@ fn runs_table(h: &mut String, runs: &[Value]) {
     }
     h.push_str(
         "<table class=\"runs\">\n<tr><th>run</th><th>settings</th><th>method s</th><th>preprocess s</th>\
-         <th>total s</th><th>relMSE</th><th>robust relMSE</th><th>mean lum.</th></tr>\n",
+         <th>total s</th><th>relMSE</th><th>robust relMSE</th><th>mean lum.</th>\
+         <th title=\"without reference pixels over 20x its mean, grown by one pixel\">mean lum. without emitters</th></tr>\n",
     );
     for r in runs {
         let mark = |key: &str| if r[key] == true { " *" } else { "" };
@@ -350,7 +351,7 @@ fn runs_table(h: &mut String, runs: &[Value]) {
             h,
             "<tr><td>{}</td><td>{}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.3}</td>\
              <td class=\"num\">{:.3}</td><td class=\"num\">{}{}</td><td class=\"num\">{}{}</td>\
-             <td class=\"num\">{:.4}</td></tr>",
+             <td class=\"num\">{:.4}</td><td class=\"num\">{}</td></tr>",
             esc(r["run"].as_str().unwrap_or("")),
             esc(r["settings"].as_str().unwrap_or("")),
             r["seconds_method"].as_f64().unwrap_or(f64::NAN),
@@ -360,7 +361,9 @@ fn runs_table(h: &mut String, runs: &[Value]) {
             mark("on_noise_floor"),
             fmt_e(r["robust_rel_mse"].as_f64()),
             mark("robust_on_noise_floor"),
-            r["mean_lum_ratio"].as_f64().unwrap_or(f64::NAN)
+            r["mean_lum_ratio"].as_f64().unwrap_or(f64::NAN),
+            // Results written before the column existed have no such key.
+            r["mean_lum_ratio_unlit"].as_f64().map_or("&ndash;".into(), |v| format!("{v:.4}"))
         );
     }
     h.push_str("</table>\n");

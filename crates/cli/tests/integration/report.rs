@@ -80,6 +80,7 @@ fn check_static(html: &str, scenes: usize) {
     assert!(html.matches("<svg").count() >= 2 * scenes);
     assert!(html.matches("<polyline").count() >= 8, "one curve per method and metric");
     assert!(html.contains("samples layer") && html.contains("records layer"));
+    assert_eq!(html.matches("mean lum. without emitters</th>").count(), scenes, "one runs table per scene");
     assert!(html.contains("<script>") && html.contains("irrcache / decomp"));
     assert!(!html.contains("http://") && !html.contains("https://"), "the report must not reach the network");
     assert!(html.len() < 2_000_000, "{} bytes", html.len());
