@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::Vec3;
+use image::ColorType;
 use parallax_core::bsdf::{MicrofacetKind, RoughCoating};
 use parallax_core::material::{Material, MaterialModel, Roughness};
 use parallax_core::texture::{Bitmap, Texture};
@@ -42,8 +43,7 @@ pub(crate) fn load_bitmap(path: &Path, raw: bool) -> Result<Bitmap, String> {
     }
     let img = image::open(path).map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
     let decode = |v: f32| if raw { v } else { srgb_to_linear(v) };
-    use image::ColorType::{La8, Rgb8, Rgba8, L8};
-    if matches!(img.color(), L8 | La8 | Rgb8 | Rgba8) {
+    if matches!(img.color(), ColorType::L8 | ColorType::La8 | ColorType::Rgb8 | ColorType::Rgba8) {
         // 8 bits per channel: one decode per code value instead of a powf per texel
         // (veach-ajar's scene load 1.09 -> 0.62 s, the same image bit for bit).
         let table: [f32; 256] = std::array::from_fn(|i| decode(i as f32 / 255.0));

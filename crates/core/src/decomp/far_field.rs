@@ -402,13 +402,12 @@ impl Builder<'_> {
 
 impl Builder<'_> {
     /// Whether the near field represents the surface `ray` meets at `hit`: the side hit
-    /// scatters (front, or either side of a two-sided material) and the material has a
-    /// non-delta component and is not a near-mirror (`near_field` keeps only those).
+    /// scatters (front, or either side of a two-sided material) and the near field holds
+    /// the material ([`super::near_field::holds`]).
     fn near_field_holds(&self, ray: &Ray, hit: &Hit) -> bool {
         let material = self.scene.material(hit.prim);
         let front = ray.d.dot(self.scene.geometry.face_normal(hit.prim)) < 0.0;
-        let bsdf = material.at(Vec2::ZERO).bsdf;
-        (front || material.two_sided) && bsdf.has_smooth_component() && !bsdf.is_near_mirror()
+        (front || material.two_sided) && super::near_field::holds(&material.at(Vec2::ZERO).bsdf)
     }
 }
 

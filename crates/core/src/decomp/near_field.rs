@@ -125,7 +125,7 @@ impl NearField {
                 let mut pieces = Vec::new();
                 let probe = material.at(glam::Vec2::ZERO);
                 let n = geometry.face_normal(prim);
-                if probe.bsdf.has_smooth_component() && !probe.bsdf.is_near_mirror() && n != Vec3::ZERO {
+                if holds(&probe.bsdf) && n != Vec3::ZERO {
                     split(geometry.vertices(prim), max_corner, &mut pieces);
                 }
                 let [ia, ib, ic] = geometry.triangles[prim as usize].map(|i| i as usize);
@@ -244,6 +244,12 @@ impl NearField {
         sum.examined = examined as u32;
         sum
     }
+}
+
+/// Whether the near field represents surfaces of `bsdf`: it has a non-delta component
+/// and is not a near-mirror (see the module docs).
+pub fn holds(bsdf: &crate::bsdf::Bsdf) -> bool {
+    bsdf.has_smooth_component() && !bsdf.is_near_mirror()
 }
 
 /// Barycentric (b1, b2) of `x` in triangle (a, b, c) (x in its plane).

@@ -104,11 +104,12 @@ impl<T: Send + Sync> PixelNearSums<T> {
         }
         let entry = self.pixels[((y - w.y) * w.width + (x - w.x)) as usize].as_ref()?;
         let d = v.p - entry.vertex.p;
-        let close = d.length_squared() <= entry.reach2;
+        let d2 = d.length_squared();
+        let close = d2 <= entry.reach2;
         let off_plane = entry.vertex.n.dot(d);
         let coplanar = off_plane * off_plane <= PLANE_TOLERANCE * PLANE_TOLERANCE * entry.reach2;
         let same = (entry.vertex.prim == v.prim || coplanar) && entry.vertex.n.dot(v.n) >= REUSE_NORMAL_COS;
-        (close && same).then_some((&entry.sum, d.length_squared()))
+        (close && same).then_some((&entry.sum, d2))
     }
 
     /// The shading points (for tests and layers).
