@@ -19,7 +19,20 @@
 //! Otherwise S becomes one sample at c with normal n̄ and radius max(r, x/4) (the floor
 //! keeps one-point sets usable). Its coefficients are the Monte Carlo projection of the
 //! rays' radiances read from the coarse solution, L_lm = (2π/N) Σ L_i Y_lm(ω_i)
-//! (hemisphere-uniform pdf 1/2π). A hit closer than x on a surface the near field holds
+//! (hemisphere-uniform pdf 1/2π).
+//!
+//! **Rays per sample** ([`sample_rays`]): once every set is split or a sample, a sample
+//! whose set holds n points, when sets hold n̄ on average, gets `rays` × √(n / n̄) rays,
+//! rounded to a power-of-two multiple, between `rays` and `ray_growth` × `rays`. A
+//! sample's noise is a blotch over the points it serves, so its share of the image error
+//! is n·σ²/N; for a fixed total of rays that is least with N ∝ √n. On the Cornell box the
+//! ceiling's few large sets, not the many small ones along edges, made the far field's
+//! error. A sample owed more than the `rays` its split test traced is built again from
+//! one pattern of that many: two rotated Hammersley patterns are not stratified as one,
+//! and in a test crowd of points 16 rays plus a second pattern of 9 had 29% more squared
+//! error than the 16 alone.
+//!
+//! A hit closer than x on a surface the near field holds
 //! (a scattering side of a non-delta material other than a near-mirror; a mirror, glass,
 //! a near-mirror or the black back of a one-sided surface is seen as it is, since no near
 //! sum adds it back) is, per `far_rays`: `discard`ed
@@ -43,6 +56,7 @@ use std::f32::consts::PI;
 use std::time::Instant;
 
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
 use super::sh::Sh9;
 use crate::geometry::ray::offset_origin;
@@ -57,6 +71,8 @@ use crate::Color;
 
 /// Domain tag of the far-field sets' random streams.
 pub const FAR_DOMAIN: u64 = 0x4641_5246; // "FARF"
+/// Domain tag of the rays of a sample owed more than `rays`.
+pub const FAR_GROWTH_DOMAIN: u64 = 0x4641_5247; // "FARG"
 /// cos 60°: the normal spread beyond which `normal_split` splits a set.
 pub const NORMAL_SPREAD_COS: f32 = 0.5;
 /// A sample's radius is at least this fraction of the threshold.
@@ -103,6 +119,8 @@ pub struct FarSettings {
     /// A set larger than x splits when a ray hits within this many set radii of its
     /// centroid (the seed's rule is 1: inside the bounding sphere).
     pub split_reach: f32,
+    /// The most rays a sample gets, as a multiple of `rays` (1: every sample gets `rays`).
+    pub ray_growth: f32,
     pub seed: u64,
 }
 
@@ -119,6 +137,9 @@ pub struct FarStats {
     pub sample_rays: u64,
     /// Rays dropped (`discard`) or re-traced (`skip`) for hitting closer than x.
     pub near_hits: u64,
+    /// Samples built from more than `rays` rays (see [`sample_rays`]); their split
+    /// test's rays count in `sample_rays` too.
+    pub grown_samples: u64,
     pub seconds: f64,
 }
 
@@ -129,6 +150,7 @@ impl FarStats {
         self.probe_rays += o.probe_rays;
         self.sample_rays += o.sample_rays;
         self.near_hits += o.near_hits;
+        self.grown_samples += o.grown_samples;
     }
 }
 
@@ -181,8 +203,16 @@ impl FarField {
     ) -> (FarField, FarStats) {
         let start = Instant::now();
         let builder = Builder { scene, settings, coarse };
-        let (samples, mut stats) =
+        let (leaves, mut stats) =
             if points.is_empty() { (Vec::new(), FarStats::default()) } else { builder.set(points, 0) };
+        let mean_len = points.len() as f32 / leaves.len().max(1) as f32;
+        let finished: Vec<(FarSample, FarStats)> =
+            leaves.into_par_iter().map(|leaf| builder.finish(points, leaf, mean_len)).collect();
+        let mut samples = Vec::with_capacity(finished.len());
+        for (sample, sample_stats) in finished {
+            samples.push(sample);
+            stats.merge(&sample_stats);
+        }
         stats.points = points.len() as u64;
         let field = FarField::from_samples(samples, settings.clone());
         stats.seconds = start.elapsed().as_secs_f64();
@@ -272,9 +302,143 @@ fn radical_inverse_2(i: u32) -> f32 {
     (i.reverse_bits() as f64 / 4_294_967_296.0) as f32
 }
 
+/// A set that became a sample, with its split test's rays projected.
+struct Leaf {
+    /// Its range in the (reordered) point array.
+    offset: usize,
+    len: usize,
+    centroid: Vec3,
+    normal: Vec3,
+    radius: f32,
+    projection: Projection,
+}
+
+/// The running Monte Carlo projection of one sample's rays.
+#[derive(Default)]
+struct Projection {
+    /// Σ L_i Y_lm(ω_i) over the kept rays.
+    sh: Sh9,
+    kept: u32,
+    kept_sum: Color,
+    /// Directions of the `discard`ed rays.
+    discarded: Vec<Vec3>,
+}
+
+impl Projection {
+    /// L_lm = (2π/N) Σ L_i Y_lm(ω_i) over all N directions, a discarded one counting as
+    /// the mean of the kept ones: a neutral guess for the far radiance behind near
+    /// geometry. Leaving it out would tilt the order-2 fit away from the near geometry, and
+    /// the near field would then subtract too little there (+2% in the furnace).
+    fn finish(mut self) -> Sh9 {
+        if self.kept == 0 {
+            return Sh9::ZERO;
+        }
+        let fill = self.kept_sum / self.kept as f32;
+        for d in &self.discarded {
+            self.sh.add_sample(*d, fill, 1.0);
+        }
+        self.sh.scaled(2.0 * PI / (self.kept as usize + self.discarded.len()) as f32)
+    }
+}
+
+/// The number of rays of a sample whose set holds `len` points when sets hold `mean_len`
+/// on average: `rays` × √(len / mean_len) rounded to `rays` × a power of two (a Hammersley
+/// pattern of 2^k points is stratified in both coordinates; one of 1.2 × 2^k is not, and
+/// can be worse than 2^k), between `rays` and `rays` × `ray_growth` (rounded down to a
+/// power of two).
+pub fn sample_rays(rays: u32, ray_growth: f32, len: usize, mean_len: f32) -> u32 {
+    let most = ray_growth.max(1.0).log2().floor() as i32;
+    let doublings = (0.5 * (len as f32 / mean_len).log2()).round().clamp(0.0, most as f32) as u32;
+    rays << doublings
+}
+
 impl Builder<'_> {
-    /// Builds the samples of the set `points` (at `offset` in the whole array).
-    fn set(&self, points: &mut [FarPoint], offset: usize) -> (Vec<FarSample>, FarStats) {
+    /// Traces `n_rays` rays from `points`: members stratified over the set (round robin
+    /// when it has fewer points), directions a Hammersley pattern over each member's
+    /// hemisphere rotated by the sampler. `visit` sees each ray and its hit and returns
+    /// whether to go on.
+    fn trace_rays(
+        &self,
+        points: &[FarPoint],
+        n_rays: usize,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+        mut visit: impl FnMut(Ray, Option<Hit>) -> bool,
+    ) {
+        let len = points.len();
+        let rotation = sampler.next_2d();
+        let jitter = sampler.next_1d();
+        for j in 0..n_rays {
+            let member = if len >= n_rays {
+                (((j as f32 + jitter) * len as f32 / n_rays as f32) as usize).min(len - 1)
+            } else {
+                j % len
+            };
+            let q = &points[member];
+            let u = Vec2::new(
+                ((j as f32 + 0.5) / n_rays as f32 + rotation.x).fract(),
+                (radical_inverse_2(j as u32) + rotation.y).fract(),
+            );
+            let d = Frame::from_normal(q.ng).to_world(square_to_uniform_hemisphere(u));
+            let ray = Ray::new(offset_origin(q.p, q.ng, d), d);
+            let hit = self.scene.intersect(&ray);
+            counters.rays += 1;
+            if !visit(ray, hit) {
+                break;
+            }
+        }
+    }
+
+    /// Adds one ray's radiance, read from the coarse solution at its hit, to `projection`.
+    fn project(
+        &self,
+        projection: &mut Projection,
+        ray: Ray,
+        hit: Option<Hit>,
+        sampler: &mut Sampler,
+        counters: &mut TraceCounters,
+        stats: &mut FarStats,
+    ) {
+        let x = self.settings.threshold;
+        let Some(h) = hit else {
+            projection.kept += 1;
+            return;
+        };
+        // Only what the near field adds back can be left out of the far field: a
+        // pure-delta surface or the black back of a one-sided one is seen as it is.
+        let (ray, hit) = if h.t < x && self.near_field_holds(&ray, &h) {
+            stats.near_hits += 1;
+            match self.settings.far_rays {
+                FarRays::Discard => {
+                    projection.discarded.push(ray.d);
+                    return;
+                }
+                FarRays::Skip => {
+                    let far = Ray { t_min: x, ..ray };
+                    counters.rays += 1;
+                    match self.scene.intersect(&far) {
+                        Some(h2) => (far, h2),
+                        None => {
+                            projection.kept += 1;
+                            return;
+                        }
+                    }
+                }
+            }
+        } else {
+            (ray, h)
+        };
+        projection.kept += 1;
+        let l = self.coarse.incident(self.scene, &ray, hit, sampler, counters);
+        if l.is_finite() {
+            projection.sh.add_sample(ray.d, l, 1.0);
+            projection.kept_sum += l;
+        }
+    }
+
+    /// Splits the set `points` (at `offset` in the whole array) and returns its leaves,
+    /// each with its first `rays` rays projected.
+    fn set(&self, points: &mut [FarPoint], offset: usize) -> (Vec<Leaf>, FarStats) {
         let x = self.settings.threshold;
         let len = points.len();
         let inv = 1.0 / len as f32;
@@ -291,36 +455,16 @@ impl Builder<'_> {
             Sampler::for_domain(FAR_DOMAIN, ((offset as u64) << 32) | len as u64, self.settings.seed);
         let mut counters = TraceCounters::default();
         if !split {
-            let n_rays = self.settings.rays as usize;
-            let rotation = sampler.next_2d();
-            let jitter = sampler.next_1d();
             let test_inside = len > 1 && r > x;
-            for j in 0..n_rays {
-                let member = if len >= n_rays {
-                    (((j as f32 + jitter) * len as f32 / n_rays as f32) as usize).min(len - 1)
-                } else {
-                    j % len
-                };
-                let q = &points[member];
-                let u = Vec2::new(
-                    ((j as f32 + 0.5) / n_rays as f32 + rotation.x).fract(),
-                    (radical_inverse_2(j as u32) + rotation.y).fract(),
-                );
-                let d = Frame::from_normal(q.ng).to_world(square_to_uniform_hemisphere(u));
-                let ray = Ray::new(offset_origin(q.p, q.ng, d), d);
-                let hit = self.scene.intersect(&ray);
-                counters.rays += 1;
-                if test_inside {
-                    if let Some(h) = &hit {
-                        let reach = r * self.settings.split_reach;
-                        if (ray.at(h.t) - c).length_squared() < reach * reach {
-                            split = true;
-                            break;
-                        }
-                    }
+            let reach = r * self.settings.split_reach;
+            self.trace_rays(points, self.settings.rays as usize, &mut sampler, &mut counters, |ray, hit| {
+                if test_inside && hit.is_some_and(|h| (ray.at(h.t) - c).length_squared() < reach * reach) {
+                    split = true;
+                    return false;
                 }
                 rays.push((ray, hit));
-            }
+                true
+            });
         }
         if split && len > 1 {
             stats.probe_rays += counters.rays;
@@ -330,73 +474,58 @@ impl Builder<'_> {
                 coordinate(a, axis, x).total_cmp(&coordinate(b, axis, x))
             });
             let (left, right) = points.split_at_mut(mid);
-            let ((mut samples, left_stats), (right_samples, right_stats)) = if len >= PARALLEL_SET {
+            let ((mut leaves, left_stats), (right_leaves, right_stats)) = if len >= PARALLEL_SET {
                 rayon::join(|| self.set(left, offset), || self.set(right, offset + mid))
             } else {
                 (self.set(left, offset), self.set(right, offset + mid))
             };
-            samples.extend(right_samples);
+            leaves.extend(right_leaves);
             stats.merge(&left_stats);
             stats.merge(&right_stats);
-            return (samples, stats);
+            return (leaves, stats);
         }
 
-        // One sample from the rays.
-        let mut sh = Sh9::ZERO;
-        let mut kept = 0u32;
-        let mut kept_sum = Color::ZERO;
-        let mut discarded: Vec<Vec3> = Vec::new();
+        let mut projection = Projection::default();
         for (ray, hit) in rays {
-            let Some(h) = hit else {
-                kept += 1;
-                continue;
-            };
-            // Only what the near field adds back can be left out of the far field: a
-            // pure-delta surface or the black back of a one-sided one is seen as it is.
-            let (ray, hit) = if h.t < x && self.near_field_holds(&ray, &h) {
-                stats.near_hits += 1;
-                match self.settings.far_rays {
-                    FarRays::Discard => {
-                        discarded.push(ray.d);
-                        continue;
-                    }
-                    FarRays::Skip => {
-                        let far = Ray { t_min: x, ..ray };
-                        counters.rays += 1;
-                        match self.scene.intersect(&far) {
-                            Some(h2) => (far, h2),
-                            None => {
-                                kept += 1;
-                                continue;
-                            }
-                        }
-                    }
-                }
-            } else {
-                (ray, h)
-            };
-            kept += 1;
-            let l = self.coarse.incident(self.scene, &ray, hit, &mut sampler, &mut counters);
-            if l.is_finite() {
-                sh.add_sample(ray.d, l, 1.0);
-                kept_sum += l;
-            }
+            self.project(&mut projection, ray, hit, &mut sampler, &mut counters, &mut stats);
         }
         stats.sample_rays += counters.rays;
-        // A discarded direction counts as the mean of the kept ones: a neutral guess for
-        // the far radiance behind near geometry. Leaving it out would tilt the order-2 fit
-        // away from the near geometry, and the near field would then subtract too little
-        // there (+2% in the furnace).
-        if kept > 0 {
-            let fill = kept_sum / kept as f32;
-            for d in &discarded {
-                sh.add_sample(*d, fill, 1.0);
+        let leaf = Leaf { offset, len, centroid: c, normal: n_mean, radius: r, projection };
+        (vec![leaf], stats)
+    }
+
+    /// Makes `leaf` a sample; one that is owed more rays than its split test traced (see
+    /// [`sample_rays`]) is built again from one pattern of that many.
+    fn finish(&self, points: &[FarPoint], leaf: Leaf, mean_len: f32) -> (FarSample, FarStats) {
+        let x = self.settings.threshold;
+        let mut stats = FarStats { samples: 1, ..Default::default() };
+        let rays = self.settings.rays;
+        let total = sample_rays(rays, self.settings.ray_growth, leaf.len, mean_len);
+        let mut projection = leaf.projection;
+        if total > rays {
+            stats.grown_samples = 1;
+            let key = ((leaf.offset as u64) << 32) | leaf.len as u64;
+            let mut sampler = Sampler::for_domain(FAR_GROWTH_DOMAIN, key, self.settings.seed);
+            let mut counters = TraceCounters::default();
+            let members = &points[leaf.offset..leaf.offset + leaf.len];
+            let mut batch = Vec::with_capacity(total as usize);
+            self.trace_rays(members, total as usize, &mut sampler, &mut counters, |ray, hit| {
+                batch.push((ray, hit));
+                true
+            });
+            projection = Projection::default();
+            for (ray, hit) in batch {
+                self.project(&mut projection, ray, hit, &mut sampler, &mut counters, &mut stats);
             }
-            sh = sh.scaled(2.0 * PI / (kept as usize + discarded.len()) as f32);
+            stats.sample_rays += counters.rays;
         }
-        stats.samples = 1;
-        let sample = FarSample { p: c, n: n_mean, radius: r.max(x * MIN_RADIUS_FRACTION), sh };
-        (vec![sample], stats)
+        let sample = FarSample {
+            p: leaf.centroid,
+            n: leaf.normal,
+            radius: leaf.radius.max(x * MIN_RADIUS_FRACTION),
+            sh: projection.finish(),
+        };
+        (sample, stats)
     }
 }
 

@@ -6,7 +6,7 @@
 //!
 //! Payload: the settings that built the cache (threshold f32, rays u32, far_rays u8
 //! (0 discard, 1 skip), normal_split u8, falloff f32, split_reach f32 (since version 2),
-//! seed u64), the sample count n
+//! ray_growth f32 (since version 3), seed u64), the sample count n
 //! (u64) and n samples in build order (p, n: 6 f32, radius f32, 27 SH coefficients
 //! channel-interleaved per coefficient: 34 f32). The index is rebuilt from the samples in
 //! that order, so the loaded cache is the same cache bit for bit.
@@ -19,7 +19,7 @@ use crate::cache_file::{self, scene_hash, CacheFileError, FileKind, Reader, Writ
 use crate::scene::Scene;
 
 /// The far-field cache's file kind.
-pub const KIND: FileKind = FileKind { magic: *b"PLXFARSH", version: 2, name: "far-field cache" };
+pub const KIND: FileKind = FileKind { magic: *b"PLXFARSH", version: 3, name: "far-field cache" };
 const SAMPLE_BYTES: usize = (7 + 3 * SH_COEFFICIENTS) * 4;
 
 /// The file's bytes for `far` for a scene of hash `scene_hash`; `None` for an empty
@@ -36,6 +36,7 @@ pub fn encode(scene_hash: u64, far: &FarField) -> Option<Vec<u8>> {
     w.u8(s.normal_split as u8);
     w.f32(s.falloff);
     w.f32(s.split_reach);
+    w.f32(s.ray_growth);
     w.u64(s.seed);
     w.u64(far.samples().len() as u64);
     for sample in far.samples() {
@@ -84,8 +85,9 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<FarField, Ca
         };
         let falloff = r.f32()?;
         let split_reach = r.f32()?;
+        let ray_growth = r.f32()?;
         let seed = r.u64()?;
-        Some(FarSettings { threshold, rays, far_rays, normal_split, falloff, split_reach, seed })
+        Some(FarSettings { threshold, rays, far_rays, normal_split, falloff, split_reach, ray_growth, seed })
     })()
     .ok_or_else(|| malformed("bad settings"))?;
     if !(settings.threshold > 0.0 && settings.threshold.is_finite()) {

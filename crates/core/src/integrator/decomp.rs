@@ -25,12 +25,13 @@
 //! | parameter | default | meaning |
 //! |---|---|---|
 //! | `threshold` | 0 | near/far distance x, world units; 0 = 1% (`DEFAULT_THRESHOLD_FRACTION`) of the scene's bounding-box diagonal (printed) |
-//! | `rays` | 128 | rays per far-field sample |
+//! | `rays` | 128 | rays per far-field sample (samples serving many shading points get more: `ray_growth`) |
 //! | `far_rays` | `discard` | hits closer than x: `discard` (drop the ray) or `skip` (trace on from t = x) |
 //! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)); `scale`: ΣFB + max(0, 1 − ΣF)E_far |
 //! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
 //! | `falloff` | 1.5 | far-field influence radius / set radius (Pixie uses 3) |
 //! | `split_reach` | 4 | far-field sets larger than x split when a ray hits within this many set radii of the centroid (1: the seed's bounding-sphere rule, which leaves a ceiling one sample per ~100 px on the Cornell box; measured 1/2/4/8: relMSE 0.00078/0.00066/0.00052/0.00051, robust 0.00035/0.00026/0.00014/0.00011, samples 2001/2960/4853/7554; veach-ajar unchanged within noise) |
+//! | `ray_growth` | 8 | the most rays a far-field sample gets, as a multiple of `rays`: a sample whose set holds n shading points, n̄ on average, gets `rays` × √(n / n̄) rays rounded to a power-of-two multiple, at least `rays` (1: every sample gets `rays`; `far_field::sample_rays`). Measured 1 → 8 at 16 spp: Cornell box relMSE 0.001589 → 0.001471, robust 0.000299 → 0.000185, far-field rays 623k → 801k; at 64 spp 0.000609 → 0.000493, robust 0.000213 → 0.000106; veach-ajar 0.05164 → 0.05110, robust 0.00742 → 0.00712, far-field phase about +0.3 s |
 //! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
 //! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
 //! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served. A sample that reuses them also reuses the far field's SH interpolated there if it lies within `FAR_REUSE_REACH` = x/2 of that point (16 spp, same binary, medians of 3: Cornell box render 2.79 → 1.64 s, relMSE 0.001591 → 0.001589; veach-ajar 5.58 → 4.41 s, 0.051634 → 0.051644; at x/4 the same errors, at 2x Cornell 0.001605) |
@@ -99,6 +100,8 @@ pub const DEFAULT_PHOTONS: u64 = 1_000_000;
 pub const DEFAULT_RADIANCE_PHOTONS: f32 = 0.031_25;
 /// Pixel footprints within which a sample reuses its pixel's near sums (`near_reuse`).
 pub const DEFAULT_NEAR_REUSE: f32 = 1.5;
+/// The default most rays a far-field sample gets, as a multiple of `rays`.
+pub const DEFAULT_RAY_GROWTH: f32 = 8.0;
 /// A sample that reuses its pixel's near sums reuses its far SH too if it lies within this
 /// fraction of x of the pixel's point: the far field varies over x (its samples' radii),
 /// which a pixel spans only in a coarse image (the 24×24 little room with a mirror block:
@@ -127,6 +130,8 @@ pub struct DecompIntegrator {
     pub falloff: f32,
     /// Far-field sets split when a ray hits within this many set radii (seed: 1).
     pub split_reach: f32,
+    /// The most rays a far-field sample gets, as a multiple of `rays`.
+    pub ray_growth: f32,
     pub points_per_pixel: u32,
     /// Photons per radiosity estimate of a near-field piece (k).
     pub near_lookup: usize,
@@ -152,6 +157,7 @@ impl Default for DecompIntegrator {
             normal_split: true,
             falloff: 1.5,
             split_reach: 4.0,
+            ray_growth: DEFAULT_RAY_GROWTH,
             points_per_pixel: 1,
             near_lookup: 16,
             near_reuse: DEFAULT_NEAR_REUSE,
@@ -192,6 +198,10 @@ impl DecompIntegrator {
         if !(1.0..=1000.0).contains(&split_reach) {
             return Err(params.out_of_range("split_reach", "must be between 1 and 1000"));
         }
+        let ray_growth = params.float("ray_growth", d.ray_growth as f64)?;
+        if !(1.0..=1000.0).contains(&ray_growth) {
+            return Err(params.out_of_range("ray_growth", "must be between 1 and 1000"));
+        }
         let points_per_pixel = params.integer("points_per_pixel", d.points_per_pixel as i64)?;
         if !(1..=64).contains(&points_per_pixel) {
             return Err(params.out_of_range("points_per_pixel", "must be between 1 and 64"));
@@ -218,6 +228,7 @@ impl DecompIntegrator {
             normal_split,
             falloff: falloff as f32,
             split_reach: split_reach as f32,
+            ray_growth: ray_growth as f32,
             points_per_pixel: points_per_pixel as u32,
             near_lookup: near_lookup as usize,
             near_reuse: near_reuse as f32,
@@ -309,15 +320,18 @@ impl DecompIntegrator {
             normal_split: self.normal_split,
             falloff: self.falloff,
             split_reach: self.split_reach,
+            ray_growth: self.ray_growth,
             seed,
         };
         let (far, stats) = report
             .phase(progress, "far_field", || FarField::build(scene, &mut points, &far_settings, &coarse));
         tracing::info!(
-            "far field: {} shading points, {} sets, {} samples, {} probe + {} sample rays ({} near hits)",
+            "far field: {} shading points, {} sets, {} samples ({} with more than {} rays), {} probe + {} sample rays ({} near hits)",
             stats.points,
             stats.sets,
             stats.samples,
+            stats.grown_samples,
+            self.rays,
             stats.probe_rays,
             stats.sample_rays,
             stats.near_hits
@@ -327,6 +341,7 @@ impl DecompIntegrator {
         report.count("far_samples", stats.samples as f64);
         report.count("far_probe_rays", stats.probe_rays as f64);
         report.count("far_sample_rays", stats.sample_rays as f64);
+        report.count("far_grown_samples", stats.grown_samples as f64);
         report.rays += stats.probe_rays + stats.sample_rays;
         far
     }

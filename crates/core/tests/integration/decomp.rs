@@ -342,6 +342,8 @@ fn bad_parameters_are_typed_errors() {
         ("near_lookup", ParamValue::Integer(0)),
         ("near_reuse", ParamValue::Float(-1.0)),
         ("near_reuse", ParamValue::Float(f64::NAN)),
+        ("ray_growth", ParamValue::Float(0.5)),
+        ("ray_growth", ParamValue::Float(f64::NAN)),
         ("fg_samples", ParamValue::Integer(8)),
     ] {
         let mut params = Params::new();
@@ -475,6 +477,7 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
         normal_split: true,
         falloff: 1.5,
         split_reach: 1.0,
+        ray_growth: 1.0,
         seed: 1,
     };
     let (far, _) = FarField::build(&scene, &mut [p], &settings, &FrontGlow);
@@ -532,4 +535,137 @@ fn a_near_mirror_is_seen_by_the_far_field_not_summed_as_radiosity() {
     eprintln!("little room with a near-mirror block: decomp 16 spp vs path 512 spp: relMSE {err:.5}, mean ratio {ratio:.4}");
     assert!(err < 0.03, "relMSE {err}");
     assert!((ratio - 1.0).abs() < 0.05, "mean ratio {ratio}");
+}
+
+#[test]
+fn far_samples_serving_many_points_get_more_rays_and_less_noise() {
+    use parallax_core::decomp::far_field::sample_rays;
+    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
+    use parallax_core::geometry::Hit;
+    use parallax_core::integrator::TraceCounters;
+    use std::f32::consts::PI;
+
+    // The rule: √(n / n̄) times `rays` rounded to a power of two, never fewer than `rays`,
+    // at most `ray_growth` times (rounded down to a power of two).
+    assert_eq!(sample_rays(16, 8.0, 10, 40.0), 16);
+    assert_eq!(sample_rays(16, 8.0, 60, 40.0), 16); // √1.5 = 1.22
+    assert_eq!(sample_rays(16, 8.0, 100, 40.0), 32); // √2.5 = 1.58
+    assert_eq!(sample_rays(16, 8.0, 160, 40.0), 32);
+    assert_eq!(sample_rays(16, 8.0, 40_000, 40.0), 128);
+    assert_eq!(sample_rays(16, 6.0, 40_000, 40.0), 64);
+    assert_eq!(sample_rays(16, 1.0, 160, 40.0), 16);
+
+    // Inside a closed box 6 high, the coarse solution sends L(ω) = 1 + 0.8 ω_x whatever is
+    // hit, so every sample's exact SH is the same. 500 points face down from the middle of
+    // the ceiling, 500 face up from a strip of the floor along a wall. With x = 0.25 and
+    // `split_reach` 2 the ceiling's points stay one set (their rays meet nothing within
+    // twice its radius), like the Cornell box's ceiling, while the strip's sets see the
+    // wall and split down to a few points each.
+    let mut b = SceneBuilder::new();
+    let m = b.add_material(Material::diffuse(Color::splat(0.5)));
+    let (positions, triangles) =
+        crate::common::box_triangles(Vec3::new(-3.0, 0.0, -3.0), Vec3::new(3.0, 6.0, 3.0), true);
+    b.add_mesh(&MeshInput {
+        name: "box",
+        positions: &positions,
+        normals: &[],
+        uvs: &[],
+        triangles: &triangles,
+        material: m,
+        emission: None,
+        sphere: None,
+        emission_texture: None,
+    })
+    .unwrap();
+    let camera = Camera::new(
+        look_at(Vec3::new(0.0, 3.0, -2.9), Vec3::ZERO, Vec3::Y),
+        40.0,
+        FovAxis::X,
+        4,
+        4,
+        1e-3,
+        100.0,
+    )
+    .unwrap();
+    let scene = b.build(camera, AccelKind::Bvh).unwrap();
+    struct Tilted;
+    impl CoarseRadiance for Tilted {
+        fn incident(&self, _: &Scene, ray: &Ray, _: Hit, _: &mut Sampler, _: &mut TraceCounters) -> Color {
+            Color::splat(1.0 + 0.8 * ray.d.x)
+        }
+    }
+    let mut points = Vec::new();
+    for i in 0..20 {
+        for j in 0..25 {
+            let p = Vec3::new(-1.0 + (i as f32 + 0.5) / 10.0, 6.0, -1.0 + (j as f32 + 0.5) / 12.5);
+            points.push(FarPoint { p, n: -Vec3::Y, ng: -Vec3::Y });
+        }
+    }
+    for i in 0..10 {
+        for j in 0..50 {
+            let p = Vec3::new(-2.9 + 0.1 * i as f32, 0.0, -2.45 + 0.1 * j as f32);
+            points.push(FarPoint { p, n: Vec3::Y, ng: Vec3::Y });
+        }
+    }
+    let mut exact = parallax_core::decomp::Sh9::ZERO;
+    let side = 256;
+    for i in 0..side {
+        for j in 0..side {
+            let u = parallax_core::Vec2::new((i as f32 + 0.5) / side as f32, (j as f32 + 0.5) / side as f32);
+            let w = parallax_core::sampling::warp::square_to_uniform_hemisphere(u);
+            let w = Vec3::new(w.x, -w.z, w.y); // the hemisphere about −y
+            exact.add_sample(w, Color::splat(1.0 + 0.8 * w.x), 2.0 * PI / (side * side) as f32);
+        }
+    }
+    // The tilt shows in E at a normal tipped towards +x.
+    let probe = Vec3::new(0.5, -1.0, 0.0).normalize();
+    let expect = exact.irradiance(probe).x;
+
+    let rays = 16;
+    let mut squared_error = [0.0f64; 2];
+    let mut ceiling_samples = 0;
+    const SEEDS: u64 = 16;
+    for seed in 0..SEEDS {
+        let mut built = Vec::new();
+        for (k, growth) in [1.0f32, 8.0].into_iter().enumerate() {
+            let settings = FarSettings {
+                threshold: 0.25,
+                rays,
+                far_rays: FarRays::Discard,
+                normal_split: true,
+                falloff: 1.5,
+                split_reach: 2.0,
+                ray_growth: growth,
+                seed,
+            };
+            let (far, stats) = FarField::build(&scene, &mut points.clone(), &settings, &Tilted);
+            let uniform = rays as u64 * stats.samples;
+            if growth == 1.0 {
+                assert_eq!((stats.grown_samples, stats.sample_rays), (0, uniform), "{stats:?}");
+            } else {
+                assert!(stats.grown_samples > 0, "{stats:?}");
+                assert!(stats.sample_rays > uniform && stats.sample_rays <= 8 * uniform, "{stats:?}");
+            }
+            for s in far.samples() {
+                if s.p.y > 5.0 {
+                    squared_error[k] += (s.sh.irradiance(probe).x - expect).powi(2) as f64;
+                    ceiling_samples += (k == 0) as usize;
+                }
+            }
+            built.push(far.samples().iter().map(|s| (s.p, s.radius)).collect::<Vec<_>>());
+        }
+        assert_eq!(built[0], built[1], "the sets do not depend on the rays they get");
+    }
+    let ratio = squared_error[1] / squared_error[0];
+    let per_sample = |e: f64| e / ceiling_samples as f64;
+    eprintln!(
+        "{ceiling_samples} ceiling samples over {SEEDS} seeds: mean squared E error {:.3e} with {rays} rays \
+         each, {:.3e} with growth (ratio {ratio:.3})",
+        per_sample(squared_error[0]),
+        per_sample(squared_error[1])
+    );
+    assert_eq!(ceiling_samples, SEEDS as usize, "the ceiling's points are one set");
+    // The ceiling's sample gets 4 × 16 rays (√(500 / n̄) ≈ 4.3): Monte Carlo would cut its
+    // squared error to 1/4, the stratified pattern does better.
+    assert!(ratio < 0.25, "growth must cut the large samples' noise: ratio {ratio}");
 }
