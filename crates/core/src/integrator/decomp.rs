@@ -29,7 +29,7 @@
 //! | `far_rays` | `discard` | hits closer than x: `discard` (drop the ray) or `skip` (trace on from t = x) |
 //! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)); `scale`: ΣFB + max(0, 1 − ΣF)E_far |
 //! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
-//! | `falloff` | 1.5 | far-field influence radius / set radius (Pixie uses 3) |
+//! | `falloff` | 2 | far-field influence radius / set radius (Pixie uses 3). Chosen 1.5 when the far field was noisier; with `ray_growth`, 16 spp relMSE / robust for 1.5 / 2 / 2.5: Cornell box 0.001471 / 0.000185, 0.001435 / 0.000177, 0.001426 / 0.000181 (64 spp 0.000493, 0.000457, 0.000447); veach-ajar 0.05110 / 0.00712, 0.05021 / 0.00697, 0.04995 / 0.00711 |
 //! | `split_reach` | 4 | far-field sets larger than x split when a ray hits within this many set radii of the centroid (1: the seed's bounding-sphere rule, which leaves a ceiling one sample per ~100 px on the Cornell box; measured 1/2/4/8: relMSE 0.00078/0.00066/0.00052/0.00051, robust 0.00035/0.00026/0.00014/0.00011, samples 2001/2960/4853/7554; veach-ajar unchanged within noise) |
 //! | `ray_growth` | 8 | the most rays a far-field sample gets, as a multiple of `rays`: a sample whose set holds n shading points, n̄ on average, gets `rays` × √(n / n̄) rays rounded to a power-of-two multiple, at least `rays` (1: every sample gets `rays`; `far_field::sample_rays`). Measured 1 → 8 at 16 spp: Cornell box relMSE 0.001589 → 0.001471, robust 0.000299 → 0.000185, far-field rays 623k → 801k; at 64 spp 0.000609 → 0.000493, robust 0.000213 → 0.000106; veach-ajar 0.05164 → 0.05110, robust 0.00742 → 0.00712, far-field phase about +0.3 s |
 //! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
@@ -44,9 +44,9 @@
 //! on the Cornell box, 32–64 spp on veach-ajar; `docs/results/decomp-defaults.md`): the
 //! error falls slowly as the threshold shrinks (0.5/0.75/1/1.5% of the diagonal: Cornell
 //! relMSE 0.00078/0.00079/0.00081/0.00085, veach-ajar 0.051/0.053/0.055/0.063) while the
-//! near-field pieces and far-field samples grow, so 1% is the default; `falloff` 1.5 halves the robust
-//! relMSE of Pixie's 3 (the blend over neighbouring samples is the largest error on the
-//! Cornell box); 128 rays are where the far field's noise stops mattering (64: +60%);
+//! near-field pieces and far-field samples grow, so 1% is the default; `falloff` 1.5 halved the
+//! robust relMSE of Pixie's 3 (the blend over neighbouring samples was the largest error on the
+//! Cornell box), and once `ray_growth` made the large samples less noisy 2 became better; 128 rays are where the far field's noise stops mattering (64: +60%);
 //! one million photons, because on veach-ajar the photon map's bias dominates
 //! (relMSE 0.20 with 200k, 0.048 with 1M); `discard` and `subtract` are the seed's rules
 //! and measured within a few percent of `skip` and `scale` on the Cornell box (`skip` is
@@ -155,7 +155,7 @@ impl Default for DecompIntegrator {
             far_rays: FarRays::Discard,
             near_combine: NearCombine::Subtract,
             normal_split: true,
-            falloff: 1.5,
+            falloff: 2.0,
             split_reach: 4.0,
             ray_growth: DEFAULT_RAY_GROWTH,
             points_per_pixel: 1,
