@@ -407,25 +407,15 @@ fn far_field_cache_round_trips_and_rejects_stale_or_damaged_files() {
     assert!(matches!(io::decode(path, &photon_file, hash).unwrap_err(), CacheFileError::BadMagic { .. }));
 }
 
-#[test]
-fn far_rays_see_what_the_near_field_does_not_hold() {
-    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
-    use parallax_core::geometry::Hit;
-    use parallax_core::integrator::TraceCounters;
-    // P on a floor under a one-sided quad turned away from it (P sees its black back) at
-    // height 0.2, inside a tall box whose walls glow (radiance 1 on their front sides).
+/// A grey diffuse (ρ = 0.5) closed box from (−3, 0, −3) to (3, 6, 3) seen from inside, plus
+/// `extra` meshes of the same material, with a 4 × 4 camera (for far-field tests that build
+/// the cache directly and never render).
+fn grey_box_with(extra: &[(&[Vec3], &[[u32; 3]])]) -> Scene {
     let mut b = SceneBuilder::new();
     let m = b.add_material(Material::diffuse(Color::splat(0.5)));
     let (box_pos, box_tris) =
         crate::common::box_triangles(Vec3::new(-3.0, 0.0, -3.0), Vec3::new(3.0, 6.0, 3.0), true);
-    let quad = [
-        Vec3::new(-0.5, 0.2, -0.5),
-        Vec3::new(-0.5, 0.2, 0.5),
-        Vec3::new(0.5, 0.2, 0.5),
-        Vec3::new(0.5, 0.2, -0.5),
-    ];
-    for (positions, triangles) in [(&box_pos[..], &box_tris[..]), (&quad[..], &[[0u32, 1, 2], [0, 2, 3]][..])]
-    {
+    for &(positions, triangles) in [(&box_pos[..], &box_tris[..])].iter().chain(extra) {
         b.add_mesh(&MeshInput {
             name: "m",
             positions,
@@ -449,7 +439,23 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
         100.0,
     )
     .unwrap();
-    let scene = b.build(camera, AccelKind::Bvh).unwrap();
+    b.build(camera, AccelKind::Bvh).unwrap()
+}
+
+#[test]
+fn far_rays_see_what_the_near_field_does_not_hold() {
+    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
+    use parallax_core::geometry::Hit;
+    use parallax_core::integrator::TraceCounters;
+    // P on a floor under a one-sided quad turned away from it (P sees its black back) at
+    // height 0.2, inside a tall box whose walls glow (radiance 1 on their front sides).
+    let quad = [
+        Vec3::new(-0.5, 0.2, -0.5),
+        Vec3::new(-0.5, 0.2, 0.5),
+        Vec3::new(0.5, 0.2, 0.5),
+        Vec3::new(0.5, 0.2, -0.5),
+    ];
+    let scene = grey_box_with(&[(&quad[..], &[[0u32, 1, 2], [0, 2, 3]][..])]);
     let nq = scene.geometry.face_normal(scene.geometry.triangle_count() as u32 - 1);
     assert!(nq.y > 0.5, "the quad faces up, away from P: {nq}");
     struct FrontGlow;
@@ -561,33 +567,7 @@ fn far_samples_serving_many_points_get_more_rays_and_less_noise() {
     // `split_reach` 2 the ceiling's points stay one set (their rays meet nothing within
     // twice its radius), like the Cornell box's ceiling, while the strip's sets see the
     // wall and split down to a few points each.
-    let mut b = SceneBuilder::new();
-    let m = b.add_material(Material::diffuse(Color::splat(0.5)));
-    let (positions, triangles) =
-        crate::common::box_triangles(Vec3::new(-3.0, 0.0, -3.0), Vec3::new(3.0, 6.0, 3.0), true);
-    b.add_mesh(&MeshInput {
-        name: "box",
-        positions: &positions,
-        normals: &[],
-        uvs: &[],
-        triangles: &triangles,
-        material: m,
-        emission: None,
-        sphere: None,
-        emission_texture: None,
-    })
-    .unwrap();
-    let camera = Camera::new(
-        look_at(Vec3::new(0.0, 3.0, -2.9), Vec3::ZERO, Vec3::Y),
-        40.0,
-        FovAxis::X,
-        4,
-        4,
-        1e-3,
-        100.0,
-    )
-    .unwrap();
-    let scene = b.build(camera, AccelKind::Bvh).unwrap();
+    let scene = grey_box_with(&[]);
     struct Tilted;
     impl CoarseRadiance for Tilted {
         fn incident(&self, _: &Scene, ray: &Ray, _: Hit, _: &mut Sampler, _: &mut TraceCounters) -> Color {
