@@ -442,6 +442,22 @@ fn grey_box_with(extra: &[(&[Vec3], &[[u32; 3]])]) -> Scene {
     b.build(camera, AccelKind::Bvh).unwrap()
 }
 
+/// The order-2 SH projection of `radiance` over the hemisphere about `up_y` × (0, 1, 0),
+/// zero below, on a dense 512 × 512 midpoint grid (the exact far field to compare with).
+fn dense_projection(up_y: f32, radiance: impl Fn(Vec3) -> Color) -> parallax_core::decomp::Sh9 {
+    let mut exact = parallax_core::decomp::Sh9::ZERO;
+    let side = 512;
+    for i in 0..side {
+        for j in 0..side {
+            let u = parallax_core::Vec2::new((i as f32 + 0.5) / side as f32, (j as f32 + 0.5) / side as f32);
+            let w = parallax_core::sampling::warp::square_to_uniform_hemisphere(u);
+            let w = Vec3::new(w.x, up_y * w.z, w.y);
+            exact.add_sample(w, radiance(w), 2.0 * std::f32::consts::PI / (side * side) as f32);
+        }
+    }
+    exact
+}
+
 #[test]
 fn far_rays_see_what_the_near_field_does_not_hold() {
     use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
@@ -493,19 +509,15 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
     // quad, 1 elsewhere above the horizon" (projected here densely), not π (the glowing
     // walls' mean filled into the quad's directions).
     let f_quad = parallax_core::decomp::form_factor::polygon_form_factor(p.p, p.n, &quad);
-    let mut exact = parallax_core::decomp::Sh9::ZERO;
-    let side = 512;
-    for i in 0..side {
-        for j in 0..side {
-            let u = parallax_core::Vec2::new((i as f32 + 0.5) / side as f32, (j as f32 + 0.5) / side as f32);
-            let w = parallax_core::sampling::warp::square_to_uniform_hemisphere(u);
-            let w = Vec3::new(w.x, w.z, w.y); // the hemisphere about +y
-            let t = (0.2 / w.y.max(1e-9)) * w;
-            let under_quad = t.x.abs() < 0.5 && t.z.abs() < 0.5;
-            let l = if under_quad { Color::ZERO } else { Color::ONE };
-            exact.add_sample(w, l, 2.0 * std::f32::consts::PI / (side * side) as f32);
+    let exact = dense_projection(1.0, |w| {
+        let t = (0.2 / w.y.max(1e-9)) * w;
+        let under_quad = t.x.abs() < 0.5 && t.z.abs() < 0.5;
+        if under_quad {
+            Color::ZERO
+        } else {
+            Color::ONE
         }
-    }
+    });
     let expect = exact.irradiance(p.n).x;
     eprintln!(
         "far field under a black back: E = {e:.4}, its order-2 projection {expect:.4}, true π(1 − F) = {:.4}",
@@ -549,7 +561,6 @@ fn far_samples_serving_many_points_get_more_rays_and_less_noise() {
     use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
     use parallax_core::geometry::Hit;
     use parallax_core::integrator::TraceCounters;
-    use std::f32::consts::PI;
 
     // The rule: √(n / n̄) times `rays` rounded to a power of two, never fewer than `rays`,
     // at most `ray_growth` times (rounded down to a power of two).
@@ -587,16 +598,7 @@ fn far_samples_serving_many_points_get_more_rays_and_less_noise() {
             points.push(FarPoint { p, n: Vec3::Y, ng: Vec3::Y });
         }
     }
-    let mut exact = parallax_core::decomp::Sh9::ZERO;
-    let side = 256;
-    for i in 0..side {
-        for j in 0..side {
-            let u = parallax_core::Vec2::new((i as f32 + 0.5) / side as f32, (j as f32 + 0.5) / side as f32);
-            let w = parallax_core::sampling::warp::square_to_uniform_hemisphere(u);
-            let w = Vec3::new(w.x, -w.z, w.y); // the hemisphere about −y
-            exact.add_sample(w, Color::splat(1.0 + 0.8 * w.x), 2.0 * PI / (side * side) as f32);
-        }
-    }
+    let exact = dense_projection(-1.0, |w| Color::splat(1.0 + 0.8 * w.x));
     // The tilt shows in E at a normal tipped towards +x.
     let probe = Vec3::new(0.5, -1.0, 0.0).normalize();
     let expect = exact.irradiance(probe).x;
