@@ -347,8 +347,8 @@ impl Projection {
 /// can be worse than 2^k), between `rays` and `rays` × `ray_growth` (rounded down to a
 /// power of two).
 pub fn sample_rays(rays: u32, ray_growth: f32, len: usize, mean_len: f32) -> u32 {
-    let most = ray_growth.max(1.0).log2().floor() as i32;
-    let doublings = (0.5 * (len as f32 / mean_len).log2()).round().clamp(0.0, most as f32) as u32;
+    let most = ray_growth.max(1.0).log2().floor();
+    let doublings = (0.5 * (len as f32 / mean_len).log2()).round().clamp(0.0, most) as u32;
     rays << doublings
 }
 
