@@ -2,13 +2,15 @@
 //! method of `method.md`, pieces in `crate::decomp`).
 //!
 //! **Preprocess**, each phase timed and shown in the progress display:
-//! 1. `photons`: the global photon map, the coarse solution (as for `photon`; its
-//!    parameters pass through).
-//! 2. `near_field`: the scene's triangles split to x/2 and each piece's radiosity
-//!    B = ρ E_photon at its centroid (`decomp::near_field`).
-//! 3. `shading_points`: `points_per_pixel` camera paths per pixel, each followed through
+//! 1. `shading_points`: `points_per_pixel` camera paths per pixel, each followed through
 //!    delta and glossy vertices (by BSDF sampling) to its first diffuse vertex: the
-//!    points the far field must serve.
+//!    points the far field must serve, and where the photon count is judged.
+//! 2. `photons`: the global photon map, the coarse solution (as for `photon`; its
+//!    parameters pass through). By default its count is automatic
+//!    (`photon::auto_count`): photons are shot in rounds until half of (up to 4096 of)
+//!    the shading points see `near_lookup` photons within `auto_photon_radius` × x.
+//! 3. `near_field`: the scene's triangles split to x/2 and each piece's radiosity
+//!    B = ρ E_photon at its centroid (`decomp::near_field`).
 //! 4. `far_field`: the seed's recursive bounding-sphere splitting and one SH sample per
 //!    final set (`decomp::far_field`).
 //! 5. `pixel_near` (when `near_reuse` > 0): the near sums at each pixel's first shading
@@ -36,7 +38,9 @@
 //! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
 //! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served. A sample that reuses them also reuses the far field's SH interpolated there if it lies within `FAR_REUSE_REACH` = x/2 of that point (16 spp, same binary, medians of 3: Cornell box render 2.79 → 1.64 s, relMSE 0.001591 → 0.001589; veach-ajar 5.58 → 4.41 s, 0.051634 → 0.051644; at x/4 the same errors, at 2x Cornell 0.001605) |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
-//! | `photons` | 1000000 | photons of the coarse solution |
+//! | `photons` | 0 | photons of the coarse solution; 0 = automatic (`auto_photon_radius`). Was 1000000, which veach-ajar needs (relMSE 0.060 / 0.052 / 0.050 with 250k / 500k / 1M at 16 spp, no gain at 2M or 4M) and the Cornell box does not (0.00148 / 0.00144 with 200k / 1M, 0.13 s against 0.74 s of photons) |
+//! | `auto_photon_radius` | 0.7 | the automatic count's goal: half the shading points see `near_lookup` photons within this many x. At 0.7 the count is 180k on the Cornell box and 1.03M on veach-ajar: at 16 spp the median radius of 16 photons was 0.63 x at 200k and 0.28 x at 1M on the Cornell box, 0.95 x at 500k and 0.67 x at 1M on veach-ajar; Cornell box at 24 spp with the automatic count: relMSE 0.00115, robust 0.000168 in 1.4–1.8 s, against 0.00144, 0.000171 in 2.0–2.2 s at 16 spp with 1M |
+//! | `max_photons` | 8000000 | the most photons the automatic count shoots (a warning says when it stops there) |
 //! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them): about as many as `photon`'s 1/8 of its 200k-photon map. Measured at 16 spp against 1/8: Cornell box 3.3 s instead of 4.9 s at equal relMSE (0.00150) and mean luminance 0.9998 instead of 0.9975; veach-ajar relMSE 0.0516 instead of 0.0511, mean luminance 0.9975 instead of 0.9884, same time |
 //! | `lookup`, `radius`, `radiance_lookup` | as `photon` | the coarse solution's lookups |
 //!
@@ -84,7 +88,8 @@ use crate::film::AUX_LAYERS;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::{Hit, Ray};
 use crate::math::Frame;
-use crate::photon::PhotonMap;
+use crate::photon::auto_count::{build_to_density, CountLimits, DensityGoal, Probe};
+use crate::photon::{PhotonMap, PhotonSettings};
 use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
@@ -92,9 +97,18 @@ use crate::Color;
 
 /// The default threshold as a fraction of the scene's bounding-box diagonal.
 pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.01;
-/// Photons of the coarse solution by default (more than `photon`'s: the near field reads
-/// the map directly, without a final gather to average its noise).
-pub const DEFAULT_PHOTONS: u64 = 1_000_000;
+/// Photons of the coarse solution by default: 0, the automatic count (`photon::auto_count`).
+pub const DEFAULT_PHOTONS: u64 = 0;
+/// The automatic count's goal radius, as a fraction of x (`auto_photon_radius`).
+pub const DEFAULT_AUTO_PHOTON_RADIUS: f32 = 0.7;
+/// The fraction of the probes that must meet the automatic count's goal: the median.
+pub const AUTO_PHOTON_FRACTION: f32 = 0.5;
+/// At most this many shading points are the automatic count's probes (every m-th).
+pub const AUTO_PHOTON_PROBES: usize = 4096;
+/// Photons of the automatic count's first round (32 batches).
+pub const AUTO_PHOTONS_FIRST_ROUND: u64 = 32 * crate::photon::BATCH;
+/// The most photons the automatic count shoots by default (`max_photons`).
+pub const DEFAULT_MAX_PHOTONS: u64 = 8_000_000;
 /// Fraction of stored photons made radiance photons by default: 1/32 of a 1M map is about
 /// as many as `photon`'s 1/8 of 200k.
 pub const DEFAULT_RADIANCE_PHOTONS: f32 = 0.031_25;
@@ -137,6 +151,10 @@ pub struct DecompIntegrator {
     pub near_lookup: usize,
     /// Pixel footprints within which a sample reuses its pixel's near sums (0: never).
     pub near_reuse: f32,
+    /// The automatic photon count's goal radius as a fraction of x (with `photons` = 0).
+    pub auto_photon_radius: f32,
+    /// The most photons the automatic count shoots.
+    pub max_photons: u64,
     pub mode: DecompMode,
     /// A far-field cache to render with instead of building one (`with_far_field`).
     pub preloaded_far: Option<Arc<FarField>>,
@@ -161,6 +179,8 @@ impl Default for DecompIntegrator {
             points_per_pixel: 1,
             near_lookup: 16,
             near_reuse: DEFAULT_NEAR_REUSE,
+            auto_photon_radius: DEFAULT_AUTO_PHOTON_RADIUS,
+            max_photons: DEFAULT_MAX_PHOTONS,
             mode: DecompMode::Full,
             preloaded_far: None,
         }
@@ -214,6 +234,17 @@ impl DecompIntegrator {
         if !(0.0..=1000.0).contains(&near_reuse) {
             return Err(params.out_of_range("near_reuse", "must be between 0 and 1000 pixels"));
         }
+        let auto_photon_radius = params.float("auto_photon_radius", d.auto_photon_radius as f64)?;
+        if !(0.01..=100.0).contains(&auto_photon_radius) {
+            return Err(params.out_of_range(
+                "auto_photon_radius",
+                "must be between 0.01 and 100 (a fraction of the threshold)",
+            ));
+        }
+        let max_photons = params.integer("max_photons", d.max_photons as i64)?;
+        if !(1..=1_000_000_000).contains(&max_photons) {
+            return Err(params.out_of_range("max_photons", "must be between 1 and 10^9"));
+        }
         let mode = match params.choice("mode", &["full", "near", "far"], "full")? {
             "near" => DecompMode::Near,
             "far" => DecompMode::Far,
@@ -232,6 +263,8 @@ impl DecompIntegrator {
             points_per_pixel: points_per_pixel as u32,
             near_lookup: near_lookup as usize,
             near_reuse: near_reuse as f32,
+            auto_photon_radius: auto_photon_radius as f32,
+            max_photons: max_photons as u64,
             mode,
             preloaded_far: None,
         })
@@ -308,11 +341,107 @@ impl DecompIntegrator {
         progress: &dyn ProgressSink,
         report: &mut PhaseReport,
     ) -> FarField {
-        let x = self.threshold_for(scene);
-        let coarse = PhotonEstimator::at_hits(&self.photon, map);
-        let mut points =
+        let mut points = self.shading_point_phase(scene, seed, progress, report);
+        self.build_far_field_at(scene, map, &mut points, seed, progress, report)
+    }
+
+    /// The shading points the far field serves (and the automatic photon count probes),
+    /// a timed phase in `report`.
+    pub fn shading_point_phase(
+        &self,
+        scene: &Scene,
+        seed: u64,
+        progress: &dyn ProgressSink,
+        report: &mut PhaseReport,
+    ) -> Vec<FarPoint> {
+        let points =
             report.phase(progress, "shading_points", || shading_points(scene, self.points_per_pixel, seed));
         report.rays += points.len() as u64;
+        points
+    }
+
+    /// Whether the photon map is shot by the automatic count (`photons` = 0).
+    pub fn automatic_photons(&self) -> bool {
+        self.photon.photons == 0
+    }
+
+    /// The coarse solution's photon map for threshold `x`, a timed phase in `report`:
+    /// `photons` photons, or with `photons` = 0 the automatic count
+    /// (`photon::auto_count`): rounds until half of the probes taken from `points` see
+    /// `near_lookup` photons within `auto_photon_radius` × x, at most `max_photons`.
+    /// Returns the map and the settings it was made with (`photons` = those shot).
+    pub fn build_photon_map(
+        &self,
+        scene: &Scene,
+        seed: u64,
+        x: f32,
+        points: &[FarPoint],
+        progress: &dyn ProgressSink,
+        report: &mut PhaseReport,
+    ) -> (PhotonMap, PhotonSettings) {
+        let mut settings = self.photon.photon_settings(scene, seed);
+        let (map, stats, rounds) = report.phase(progress, "photons", || {
+            if !self.automatic_photons() {
+                let (map, stats) = PhotonMap::build(scene, &settings);
+                return (map, stats, None);
+            }
+            let step = points.len().div_ceil(AUTO_PHOTON_PROBES).max(1);
+            let probes: Vec<Probe> = points.iter().step_by(step).map(|fp| Probe { p: fp.p, n: fp.n }).collect();
+            let goal = DensityGoal {
+                radius: self.auto_photon_radius * x,
+                photons: self.near_lookup,
+                fraction: AUTO_PHOTON_FRACTION,
+            };
+            let limits = CountLimits { min: AUTO_PHOTONS_FIRST_ROUND.min(self.max_photons), max: self.max_photons };
+            let (map, stats, auto) = build_to_density(scene, &settings, &probes, &goal, limits);
+            tracing::info!(
+                "photon map: automatic count {} in {} rounds: {:.0}% of {} probes see {} photons within {:.2} x",
+                stats.emitted,
+                auto.rounds,
+                100.0 * auto.served,
+                auto.probes,
+                goal.photons,
+                self.auto_photon_radius
+            );
+            if !auto.met {
+                tracing::warn!(
+                    "photon map: the automatic count stopped at max_photons = {} with {:.0}% of the shading points dense enough (the goal is {:.0}%); the coarse solution may be blurred",
+                    self.max_photons,
+                    100.0 * auto.served,
+                    100.0 * AUTO_PHOTON_FRACTION
+                );
+            }
+            (map, stats, Some(auto.rounds))
+        });
+        tracing::info!(
+            "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building, {} radiance photons",
+            stats.emitted,
+            stats.stored,
+            stats.trace_seconds,
+            stats.build_seconds,
+            stats.radiance_photons
+        );
+        report.count("photons_emitted", stats.emitted as f64);
+        if let Some(rounds) = rounds {
+            report.count("photon_rounds", rounds as f64);
+        }
+        report.rays += stats.rays;
+        settings.photons = stats.emitted;
+        (map, settings)
+    }
+
+    /// The far-field cache over `points` (reordered), a timed phase in `report`.
+    pub fn build_far_field_at(
+        &self,
+        scene: &Scene,
+        map: &PhotonMap,
+        points: &mut [FarPoint],
+        seed: u64,
+        progress: &dyn ProgressSink,
+        report: &mut PhaseReport,
+    ) -> FarField {
+        let x = self.threshold_for(scene);
+        let coarse = PhotonEstimator::at_hits(&self.photon, map);
         let far_settings = FarSettings {
             threshold: x,
             rays: self.rays,
@@ -323,8 +452,8 @@ impl DecompIntegrator {
             ray_growth: self.ray_growth,
             seed,
         };
-        let (far, stats) = report
-            .phase(progress, "far_field", || FarField::build(scene, &mut points, &far_settings, &coarse));
+        let (far, stats) =
+            report.phase(progress, "far_field", || FarField::build(scene, points, &far_settings, &coarse));
         tracing::info!(
             "far field: {} shading points, {} sets, {} samples ({} with more than {} rays), {} probe + {} sample rays ({} near hits)",
             stats.points,
@@ -366,24 +495,25 @@ impl Integrator for DecompIntegrator {
         cancel: &Cancel,
     ) -> RenderOutcome {
         let mut report = PhaseReport::default();
+        // A loaded cache was built for its own threshold; the photon count and the near
+        // field must use the same.
+        let x = self
+            .preloaded_far
+            .as_ref()
+            .and_then(|f| f.settings())
+            .map_or_else(|| self.threshold_for(scene), |s| s.threshold);
+        let builds_far = self.preloaded_far.is_none() && self.mode != DecompMode::Near;
+        let counts_photons = self.photon.preloaded.is_none() && self.automatic_photons();
+        let mut points = if builds_far || counts_photons {
+            self.shading_point_phase(scene, settings.seed, progress, &mut report)
+        } else {
+            Vec::new()
+        };
         let owned_map;
         let map: &PhotonMap = match &self.photon.preloaded {
             Some(map) => map,
             None => {
-                let (map, stats) = report.phase(progress, "photons", || {
-                    PhotonMap::build(scene, &self.photon.photon_settings(scene, settings.seed))
-                });
-                tracing::info!(
-                    "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building, {} radiance photons",
-                    stats.emitted,
-                    stats.stored,
-                    stats.trace_seconds,
-                    stats.build_seconds,
-                    stats.radiance_photons
-                );
-                report.count("photons_emitted", stats.emitted as f64);
-                report.rays += stats.rays;
-                owned_map = map;
+                owned_map = self.build_photon_map(scene, settings.seed, x, &points, progress, &mut report).0;
                 &owned_map
             }
         };
@@ -400,12 +530,11 @@ impl Integrator for DecompIntegrator {
                 &owned_far
             }
             (None, _) => {
-                owned_far = self.build_far_field(scene, map, settings.seed, progress, &mut report);
+                owned_far =
+                    self.build_far_field_at(scene, map, &mut points, settings.seed, progress, &mut report);
                 &owned_far
             }
         };
-        // A loaded cache was built for its own threshold; the near field must use the same.
-        let x = far.settings().map_or_else(|| self.threshold_for(scene), |s| s.threshold);
         if self.threshold > 0.0 && self.threshold != x {
             tracing::warn!(
                 "decomp: the far-field cache was built with threshold {x}, not {}; using {x}",

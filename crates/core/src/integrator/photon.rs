@@ -175,7 +175,8 @@ impl PhotonIntegrator {
     }
 
     /// [`Self::map_from_params`] with other defaults for `photons` and `radiance_photons`
-    /// (taken from `defaults`).
+    /// (taken from `defaults`). A default of 0 photons means the caller counts them
+    /// automatically, and then 0 is also accepted as a value.
     pub fn map_from_params_with(
         params: &mut Params,
         defaults: &PhotonIntegrator,
@@ -186,7 +187,10 @@ impl PhotonIntegrator {
             ..Self::default()
         };
         let photons = params.integer("photons", d.photons as i64)?;
-        if !(1..=1_000_000_000).contains(&photons) {
+        let automatic = d.photons == 0;
+        if automatic && !(0..=1_000_000_000).contains(&photons) {
+            return Err(params.out_of_range("photons", "must be between 0 (automatic) and 10^9"));
+        } else if !automatic && !(1..=1_000_000_000).contains(&photons) {
             return Err(params.out_of_range("photons", "must be between 1 and 10^9"));
         }
         let lookup = params.integer("lookup", d.lookup as i64)?;

@@ -62,6 +62,7 @@
 //! Estimates weigh photons by a [`Kernel`] (`kernel`: box, the default, or Epanechnikov).
 //! Save/load: [`io`].
 
+pub mod auto_count;
 pub mod caustic;
 pub mod emit;
 pub mod io;
@@ -220,6 +221,20 @@ impl PhotonMap {
         let start = Instant::now();
         let (photons, rays) = shoot(scene, settings.photons, settings.seed);
         let trace_seconds = start.elapsed().as_secs_f64();
+        PhotonMap::finish(
+            photons,
+            settings,
+            PhotonStats { emitted: settings.photons, rays, trace_seconds, ..PhotonStats::default() },
+        )
+    }
+
+    /// The map over photons already shot (powers divided by the emitted count), its
+    /// radiance photons placed; `stats` brings the shooting's figures and gets the build's.
+    pub(crate) fn finish(
+        photons: Vec<Photon>,
+        settings: &PhotonSettings,
+        mut stats: PhotonStats,
+    ) -> (PhotonMap, PhotonStats) {
         let start = Instant::now();
         let mut map = PhotonMap::from_photons(photons, settings.lookup, settings.radius);
         map.kernel = settings.kernel;
@@ -227,15 +242,10 @@ impl PhotonMap {
         if let Some(stride) = radiance_stride(settings.radiance_photons) {
             map.precompute_radiance_photons(stride);
         }
-        let stats = PhotonStats {
-            emitted: settings.photons,
-            stored: map.photons.len() as u64,
-            rays,
-            trace_seconds,
-            build_seconds: start.elapsed().as_secs_f64(),
-            radiance_photons: map.radiance_photon_count() as u64,
-            radiance_seconds: radiance_start.elapsed().as_secs_f64(),
-        };
+        stats.stored = map.photons.len() as u64;
+        stats.build_seconds = start.elapsed().as_secs_f64();
+        stats.radiance_photons = map.radiance_photon_count() as u64;
+        stats.radiance_seconds = radiance_start.elapsed().as_secs_f64();
         (map, stats)
     }
 
@@ -499,17 +509,35 @@ pub(crate) fn shoot_with<F>(scene: &Scene, count: u64, seed: u64, domain: u64, t
 where
     F: Fn(&Scene, &BoundingSphere, &mut Sampler, f32, &mut Vec<Photon>) -> u64 + Sync,
 {
-    let bounds = BoundingSphere::of_scene(scene);
     let inv_count = if count > 0 { 1.0 / count as f64 } else { 0.0 } as f32;
-    let batches = count.div_ceil(BATCH);
+    shoot_range_with(scene, 0..count, inv_count, seed, domain, trace)
+}
+
+/// Traces photons `range` (their powers multiplied by `scale`) as [`shoot_with`] does:
+/// photon i's stream depends only on (`domain`, i, `seed`), so shooting 0..a then a..b
+/// gives the photons of shooting 0..b (up to the rounding of where `scale` is applied).
+pub(crate) fn shoot_range_with<F>(
+    scene: &Scene,
+    range: std::ops::Range<u64>,
+    scale: f32,
+    seed: u64,
+    domain: u64,
+    trace: F,
+) -> (Vec<Photon>, u64)
+where
+    F: Fn(&Scene, &BoundingSphere, &mut Sampler, f32, &mut Vec<Photon>) -> u64 + Sync,
+{
+    let bounds = BoundingSphere::of_scene(scene);
+    let (start, end) = (range.start, range.end.max(range.start));
+    let batches = (end - start).div_ceil(BATCH);
     let results: Vec<(Vec<Photon>, u64)> = (0..batches)
         .into_par_iter()
         .map(|b| {
             let mut out = Vec::new();
             let mut rays = 0;
-            for i in b * BATCH..((b + 1) * BATCH).min(count) {
+            for i in start + b * BATCH..(start + (b + 1) * BATCH).min(end) {
                 let mut sampler = Sampler::for_domain(domain, i, seed);
-                rays += trace(scene, &bounds, &mut sampler, inv_count, &mut out);
+                rays += trace(scene, &bounds, &mut sampler, scale, &mut out);
             }
             (out, rays)
         })

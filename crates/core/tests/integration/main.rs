@@ -1,6 +1,7 @@
 //! Integration tests of the renderer core: one binary, one module per concern.
 
 mod accel;
+mod auto_photons;
 mod bsdfs;
 mod caustic;
 mod chi2;
