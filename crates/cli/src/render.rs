@@ -233,7 +233,8 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
                 .as_ref()
                 .and_then(|f| f.settings())
                 .map_or_else(|| d.threshold_for(scene), |s| s.threshold);
-            let (map, made_with) = d.build_photon_map(scene, args.seed, x, &points, &progress, &mut report);
+            let (map, made_with) =
+                d.build_photon_map(scene, args.seed, spp, x, &points, &progress, &mut report);
             photon_phases.extend(report.phases);
             photon_rays = report.rays;
             photon_map_json = serde_json::json!({ "source": "built", "emitted": made_with.photons });

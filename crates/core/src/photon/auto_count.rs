@@ -17,9 +17,11 @@
 //!
 //! **Rounds** ([`build_to_density`]): a first round of `min` photons; after each round
 //! the counts at the probes, which grow in proportion to the photons shot, predict the
-//! count that meets the goal; the next round shoots up to that prediction times
-//! [`MARGIN`] (at least [`MIN_GROWTH`] and at most [`MAX_GROWTH`] times the photons so
-//! far), until the goal is met or `max` photons are shot. Photon i is keyed by (i, seed)
+//! count that meets the goal; the next round shoots up to that prediction (at least
+//! [`MIN_GROWTH`] and at most [`MAX_GROWTH`] times the photons so far), until the goal is
+//! met or `max` photons are shot. A prediction just short costs one more small round; a
+//! margin on it cost more: with 1.1 × the prediction veach-ajar at 64 spp got 2.1M
+//! photons where 1.6M met the goal (the prediction from a median count of 4 is coarse). Photon i is keyed by (i, seed)
 //! as in [`super::PhotonMap::build`], so the rounds' photons are those of one shot of the
 //! final count, and the count, the map and the image do not depend on the thread count.
 //! The powers are divided by the final count once the last round is in.
@@ -38,12 +40,9 @@ use super::{
 };
 use crate::scene::Scene;
 
-/// The next round shoots the predicted count times this, so that the goal is usually met
-/// without another round.
-pub const MARGIN: f64 = 1.1;
 /// A round at least multiplies the photons shot so far by this (a prediction just short of
 /// the goal would otherwise give rounds of a few photons).
-pub const MIN_GROWTH: f64 = 1.25;
+pub const MIN_GROWTH: f64 = 1.1;
 /// A round at most multiplies the photons shot so far by this (the prediction from few
 /// counted photons is unreliable).
 pub const MAX_GROWTH: f64 = 4.0;
@@ -118,6 +117,13 @@ pub fn build_to_density(
         let reached = count_reached_by(&counts, goal.fraction);
         report.served = served_fraction(&counts, goal.photons);
         report.met = probes.is_empty() || reached >= goal.photons as u32;
+        tracing::debug!(
+            "photon count: round {} at {shot} photons: {:.1}% of the probes see {}, {:.0}% reach {reached}",
+            report.rounds,
+            100.0 * report.served,
+            goal.photons,
+            100.0 * goal.fraction
+        );
         if report.met || shot >= max {
             break;
         }
@@ -139,11 +145,11 @@ pub fn build_to_density(
 
 /// The photon count of the next round after `shot` photons, when the probe count that
 /// the goal's fraction of probes reaches is `reached` and the goal is `wanted`: the
-/// prediction `shot` × wanted / reached times [`MARGIN`], between [`MIN_GROWTH`] and
-/// [`MAX_GROWTH`] times `shot`, at most `max`, rounded up to whole batches.
+/// prediction `shot` × wanted / reached, between [`MIN_GROWTH`] and [`MAX_GROWTH`] times
+/// `shot`, at most `max`, rounded up to whole batches.
 pub fn next_round_target(shot: u64, reached: u32, wanted: usize, max: u64) -> u64 {
-    let growth = if reached == 0 { MAX_GROWTH } else { MARGIN * wanted as f64 / reached as f64 };
-    let target = (shot as f64 * growth.clamp(MIN_GROWTH, MAX_GROWTH)).ceil() as u64;
+    let growth = if reached == 0 { MAX_GROWTH } else { wanted as f64 / reached as f64 };
+    let target = (shot as f64 * growth.clamp(MIN_GROWTH, MAX_GROWTH)).round() as u64;
     target.div_ceil(BATCH).saturating_mul(BATCH).clamp(shot + 1, max.max(shot + 1))
 }
 
@@ -363,13 +369,13 @@ mod tests {
     #[test]
     fn rounds_grow_by_the_prediction_within_bounds_in_whole_batches() {
         let b = BATCH;
-        // Half the wanted count: twice the photons, times the margin.
-        let t = next_round_target(100 * b, 8, 16, u64::MAX);
-        assert_eq!(t, (100.0 * b as f64 * 2.0 * MARGIN / b as f64).ceil() as u64 * b);
+        // Half the wanted count: twice the photons; a third: three times.
+        assert_eq!(next_round_target(100 * b, 8, 16, u64::MAX), 200 * b);
+        assert_eq!(next_round_target(100 * b + 1, 5, 15, u64::MAX), 301 * b);
         // Nothing counted yet: the largest growth.
         assert_eq!(next_round_target(10 * b, 0, 16, u64::MAX), 40 * b);
         // Nearly there: at least the smallest growth.
-        assert_eq!(next_round_target(100 * b, 15, 16, u64::MAX), 125 * b);
+        assert_eq!(next_round_target(100 * b, 15, 16, u64::MAX), 110 * b);
         // Never beyond the cap, and always more than what was shot below it.
         assert_eq!(next_round_target(100 * b, 1, 16, 150 * b), 150 * b);
         assert_eq!(next_round_target(3, 1, 16, 5), 5);

@@ -139,3 +139,24 @@ fn decomp_counts_photons_by_default_and_reports_the_count() {
     assert!(outcome.counts.iter().any(|(k, v)| k == "photons_emitted" && *v == 5000.0));
     assert!(!outcome.counts.iter().any(|(k, _)| k == "photon_rounds"));
 }
+
+#[test]
+fn more_samples_per_pixel_ask_for_a_denser_map() {
+    // The goal radius shrinks as spp^(-1/4), so the photons grow as the square root of spp.
+    let decomp = DecompIntegrator::default();
+    let at = |spp| decomp.auto_photon_goal_radius(2.0, spp);
+    assert!((at(16) - decomp.auto_photon_radius * 2.0).abs() < 1e-6);
+    assert!((at(16) / at(256) - 2.0).abs() < 1e-5);
+    assert!(at(0) == at(1) && at(1) > at(4));
+    let scene = little_room(16, 16, AccelKind::Bvh);
+    let x = decomp.threshold_for(&scene);
+    let count = |spp: u32| {
+        let goal =
+            DensityGoal { radius: decomp.auto_photon_goal_radius(x, spp) * 2.0, photons: 16, fraction: 0.5 };
+        build(&scene, &goal).1
+    };
+    let (few, many) = (count(4), count(64));
+    eprintln!("little room: {few} photons at 4 spp, {many} at 64 spp");
+    assert!(few > LIMITS.min, "the first round already met the goal at 4 spp");
+    assert!((2.5..6.0).contains(&(many as f64 / few as f64)), "{few} -> {many}");
+}
