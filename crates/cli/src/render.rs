@@ -164,7 +164,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
     let integrator: Box<dyn integrator::Integrator> = if photon_file {
         // Every method reads the same global map; `decomp` and `irrcache` keep their own
         // parameters beside it.
-        let mut decomp = if name == "decomp" {
+        let decomp = if name == "decomp" {
             Some(integrator::decomp::DecompIntegrator::from_params(&mut params)?)
         } else {
             None
@@ -180,20 +180,6 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             _ => integrator::photon::PhotonIntegrator::from_params(&mut params)?,
         };
         params.finish()?;
-        // A far-field cache is loaded first: its threshold sets the automatic photon count's.
-        if let (true, Some(path)) = (decomp.is_some(), &args.load_cache) {
-            let d = decomp.take().expect("checked above");
-            let t = Instant::now();
-            let far = far_io::load(path, scene)?;
-            photon_phases.push(("cache_load".to_string(), t.elapsed().as_secs_f64()));
-            tracing::info!(
-                "loaded far-field cache {} ({} samples), shading-point and far-field phases skipped",
-                path.display(),
-                far.len()
-            );
-            cache_json = serde_json::json!({ "source": "loaded", "file": path, "samples": far.len() });
-            decomp = Some(d.with_far_field(far));
-        }
         let wanted = p.photon_settings(scene, args.seed);
         // `photons` = 0 asks for the automatic count.
         let automatic = decomp.as_ref().is_some_and(|d| d.automatic_photons());
@@ -228,13 +214,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         } else if let Some(d) = decomp.as_ref().filter(|_| automatic) {
             let mut report = integrator::decomp::PhaseReport::default();
             let points = d.shading_point_phase(scene, args.seed, &progress, &mut report);
-            let x = d
-                .preloaded_far
-                .as_ref()
-                .and_then(|f| f.settings())
-                .map_or_else(|| d.threshold_for(scene), |s| s.threshold);
-            let (map, made_with) =
-                d.build_photon_map(scene, args.seed, spp, x, &points, &progress, &mut report);
+            let (map, made_with) = d.build_photon_map(scene, args.seed, spp, &points, &progress, &mut report);
             photon_phases.extend(report.phases);
             photon_rays = report.rays;
             photon_map_json = serde_json::json!({ "source": "built", "emitted": made_with.photons });
@@ -297,7 +277,19 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
                 Box::new(ic.with_map(map))
             }
             (Some(mut d), None) => {
-                if let Some(path) = &args.save_cache {
+                if let Some(path) = &args.load_cache {
+                    let t = Instant::now();
+                    let far = far_io::load(path, scene)?;
+                    photon_phases.push(("cache_load".to_string(), t.elapsed().as_secs_f64()));
+                    tracing::info!(
+                        "loaded far-field cache {} ({} samples), shading-point and far-field phases skipped",
+                        path.display(),
+                        far.len()
+                    );
+                    cache_json =
+                        serde_json::json!({ "source": "loaded", "file": path, "samples": far.len() });
+                    d = d.with_far_field(far);
+                } else if let Some(path) = &args.save_cache {
                     let mut report = integrator::decomp::PhaseReport::default();
                     let far = match decomp_points.as_mut() {
                         Some(points) => {

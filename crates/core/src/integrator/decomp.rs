@@ -8,8 +8,8 @@
 //! 2. `photons`: the global photon map, the coarse solution (as for `photon`; its
 //!    parameters pass through). By default its count is automatic
 //!    (`photon::auto_count`): photons are shot in rounds until half of (up to 4096 of)
-//!    the shading points see `near_lookup` photons within `auto_photon_radius` × x at
-//!    16 spp, a radius that shrinks as spp^(−1/4) for more samples.
+//!    the shading points see `lookup` photons within the map's `radius` (at 16 spp; the
+//!    count asked for grows as √spp).
 //! 3. `near_field`: the scene's triangles split to x/2 and each piece's radiosity
 //!    B = ρ E_photon at its centroid (`decomp::near_field`).
 //! 4. `far_field`: the seed's recursive bounding-sphere splitting and one SH sample per
@@ -39,8 +39,7 @@
 //! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
 //! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served. A sample that reuses them also reuses the far field's SH interpolated there if it lies within `FAR_REUSE_REACH` = x/2 of that point (16 spp, same binary, medians of 3: Cornell box render 2.79 → 1.64 s, relMSE 0.001591 → 0.001589; veach-ajar 5.58 → 4.41 s, 0.051634 → 0.051644; at x/4 the same errors, at 2x Cornell 0.001605) |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
-//! | `photons` | 0 | photons of the coarse solution; 0 = automatic (`auto_photon_radius`). Was 1000000, which veach-ajar needs (relMSE 0.060 / 0.052 / 0.050 with 250k / 500k / 1M at 16 spp, no gain at 2M or 4M) and the Cornell box does not (0.00148 / 0.00144 with 200k / 1M, 0.13 s against 0.74 s of photons) |
-//! | `auto_photon_radius` | 0.7 | the automatic count's goal at 16 spp: half the shading points see `near_lookup` photons within this many x; at n spp within (16/n)^(1/4) times that, so the photons grow as √n (`auto_photon_goal_radius`). At 0.7 the count is 164k on the Cornell box and 934k on veach-ajar at 16 spp (352k and 2.1M at 64 spp): at 16 spp the median radius of 16 photons was 0.63 x at 200k and 0.28 x at 1M on the Cornell box, 0.95 x at 500k and 0.67 x at 1M on veach-ajar; Cornell box at 24 spp with the automatic count: relMSE 0.00115, robust 0.000168 in 1.4–1.8 s, against 0.00144, 0.000171 in 2.0–2.2 s at 16 spp with 1M |
+//! | `photons` | 0 | photons of the coarse solution; 0 = automatic: shot in rounds until half the shading points see `lookup` photons within the map's `radius` at 16 spp, so that the estimates there are k-nearest estimates with their k photons, not starved fixed-radius ones; at n spp they must see `lookup` × √(n/16) (`auto_photon_goal`). 164k photons on the Cornell box and 934k on veach-ajar at 16 spp, 352k and 2.1M at 64 spp. Was 1000000, which veach-ajar needs (16 spp relMSE 0.060 / 0.052 / 0.050 with 250k / 500k / 1M, no gain at 2M or 4M) and the Cornell box does not (0.00148 / 0.00144 with 200k / 1M, 0.13 s against 0.74 s of photons); `docs/results/decomp-defaults.md`, session 7 |
 //! | `max_photons` | 8000000 | the most photons the automatic count shoots (a warning says when it stops there) |
 //! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them): about as many as `photon`'s 1/8 of its 200k-photon map. Measured at 16 spp against 1/8: Cornell box 3.3 s instead of 4.9 s at equal relMSE (0.00150) and mean luminance 0.9998 instead of 0.9975; veach-ajar relMSE 0.0516 instead of 0.0511, mean luminance 0.9975 instead of 0.9884, same time |
 //! | `lookup`, `radius`, `radiance_lookup` | as `photon` | the coarse solution's lookups |
@@ -100,14 +99,12 @@ use crate::Color;
 pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.01;
 /// Photons of the coarse solution by default: 0, the automatic count (`photon::auto_count`).
 pub const DEFAULT_PHOTONS: u64 = 0;
-/// The automatic count's goal radius, as a fraction of x (`auto_photon_radius`).
-pub const DEFAULT_AUTO_PHOTON_RADIUS: f32 = 0.7;
 /// The fraction of the probes that must meet the automatic count's goal: the median.
 pub const AUTO_PHOTON_FRACTION: f32 = 0.5;
 /// At most this many shading points are the automatic count's probes (every m-th).
 pub const AUTO_PHOTON_PROBES: usize = 4096;
-/// The samples per pixel at which the automatic count's goal radius is `auto_photon_radius`
-/// × x; at n spp it is (AUTO_PHOTON_SPP / n)^(1/4) times that, so the photons grow as √n.
+/// The samples per pixel at which the automatic count asks for `lookup` photons within
+/// the map's radius; at n spp it asks for √(n / AUTO_PHOTON_SPP) times as many.
 pub const AUTO_PHOTON_SPP: u32 = 16;
 /// Photons of the automatic count's first round (32 batches).
 pub const AUTO_PHOTONS_FIRST_ROUND: u64 = 32 * crate::photon::BATCH;
@@ -155,8 +152,6 @@ pub struct DecompIntegrator {
     pub near_lookup: usize,
     /// Pixel footprints within which a sample reuses its pixel's near sums (0: never).
     pub near_reuse: f32,
-    /// The automatic photon count's goal radius as a fraction of x (with `photons` = 0).
-    pub auto_photon_radius: f32,
     /// The most photons the automatic count shoots.
     pub max_photons: u64,
     pub mode: DecompMode,
@@ -183,7 +178,6 @@ impl Default for DecompIntegrator {
             points_per_pixel: 1,
             near_lookup: 16,
             near_reuse: DEFAULT_NEAR_REUSE,
-            auto_photon_radius: DEFAULT_AUTO_PHOTON_RADIUS,
             max_photons: DEFAULT_MAX_PHOTONS,
             mode: DecompMode::Full,
             preloaded_far: None,
@@ -238,13 +232,6 @@ impl DecompIntegrator {
         if !(0.0..=1000.0).contains(&near_reuse) {
             return Err(params.out_of_range("near_reuse", "must be between 0 and 1000 pixels"));
         }
-        let auto_photon_radius = params.float("auto_photon_radius", d.auto_photon_radius as f64)?;
-        if !(0.01..=100.0).contains(&auto_photon_radius) {
-            return Err(params.out_of_range(
-                "auto_photon_radius",
-                "must be between 0.01 and 100 (a fraction of the threshold)",
-            ));
-        }
         let max_photons = params.integer("max_photons", d.max_photons as i64)?;
         if !(1..=1_000_000_000).contains(&max_photons) {
             return Err(params.out_of_range("max_photons", "must be between 1 and 10^9"));
@@ -267,7 +254,6 @@ impl DecompIntegrator {
             points_per_pixel: points_per_pixel as u32,
             near_lookup: near_lookup as usize,
             near_reuse: near_reuse as f32,
-            auto_photon_radius: auto_photon_radius as f32,
             max_photons: max_photons as u64,
             mode,
             preloaded_far: None,
@@ -369,19 +355,16 @@ impl DecompIntegrator {
         self.photon.photons == 0
     }
 
-    /// The coarse solution's photon map for threshold `x` and `spp` samples per pixel, a
-    /// timed phase in `report`: `photons` photons, or with `photons` = 0 the automatic
-    /// count (`photon::auto_count`): rounds until half of the probes taken from `points`
-    /// see `near_lookup` photons within [`Self::auto_photon_goal_radius`], at most
-    /// `max_photons`. Returns the map and the settings it was made with (`photons` = those
-    /// shot).
-    #[allow(clippy::too_many_arguments)]
+    /// The coarse solution's photon map for `spp` samples per pixel, a timed phase in
+    /// `report`: `photons` photons, or with `photons` = 0 the automatic count
+    /// (`photon::auto_count`): rounds until half of the probes taken from `points` see
+    /// [`Self::auto_photon_goal`] photons within the map's radius, at most `max_photons`.
+    /// Returns the map and the settings it was made with (`photons` = those shot).
     pub fn build_photon_map(
         &self,
         scene: &Scene,
         seed: u64,
         spp: u32,
-        x: f32,
         points: &[FarPoint],
         progress: &dyn ProgressSink,
         report: &mut PhaseReport,
@@ -395,20 +378,20 @@ impl DecompIntegrator {
             let step = points.len().div_ceil(AUTO_PHOTON_PROBES).max(1);
             let probes: Vec<Probe> = points.iter().step_by(step).map(|fp| Probe { p: fp.p, n: fp.n }).collect();
             let goal = DensityGoal {
-                radius: self.auto_photon_goal_radius(x, spp),
-                photons: self.near_lookup,
+                radius: settings.radius,
+                photons: self.auto_photon_goal(spp),
                 fraction: AUTO_PHOTON_FRACTION,
             };
             let limits = CountLimits { min: AUTO_PHOTONS_FIRST_ROUND.min(self.max_photons), max: self.max_photons };
             let (map, stats, auto) = build_to_density(scene, &settings, &probes, &goal, limits);
             tracing::info!(
-                "photon map: automatic count {} in {} rounds: {:.0}% of {} probes see {} photons within {:.2} x ({} spp)",
+                "photon map: automatic count {} in {} rounds: {:.0}% of {} probes see {} photons within the radius {:.4} ({} spp)",
                 stats.emitted,
                 auto.rounds,
                 100.0 * auto.served,
                 auto.probes,
                 goal.photons,
-                goal.radius / x,
+                goal.radius,
                 spp
             );
             if !auto.met {
@@ -438,16 +421,17 @@ impl DecompIntegrator {
         (map, settings)
     }
 
-    /// The automatic photon count's goal radius for threshold `x` at `spp` samples per
-    /// pixel: `auto_photon_radius` × x × (16 / spp)^(1/4). The photon map's error is a
-    /// fixed pattern that more samples do not average, so a render with more samples needs
-    /// a denser map; with the radius shrinking as spp^(−1/4) the photons grow as √spp and
-    /// the image keeps converging as spp grows. Measured at 64 spp (fixed counts): Cornell
-    /// box relMSE / robust 0.000507 / 0.000136 at 180k photons, 0.000484 / 0.000113 at
-    /// 400k, 0.000461 / 0.000097 at 1M; veach-ajar 0.01817 / 0.00470 at 1M, 0.01843 /
-    /// 0.00456 at 2M (mean luminance 0.9918 → 1.0006), 2.2 s more.
-    pub fn auto_photon_goal_radius(&self, x: f32, spp: u32) -> f32 {
-        self.auto_photon_radius * x * (AUTO_PHOTON_SPP as f32 / spp.max(1) as f32).powf(0.25)
+    /// The photons the automatic count asks half the shading points to see within the
+    /// map's radius at `spp` samples per pixel: `lookup` at 16 spp, times √(spp / 16)
+    /// (rounded, at least 1). The photon map's error is a fixed pattern that more samples
+    /// do not average, so a render with more samples needs a denser map; growing the
+    /// photons as √spp keeps the image converging as spp grows. Measured at 64 spp (fixed
+    /// counts): Cornell box relMSE / robust 0.000507 / 0.000136 at 180k photons, 0.000484 /
+    /// 0.000113 at 400k, 0.000461 / 0.000097 at 1M; veach-ajar 0.01817 / 0.00470 at 1M,
+    /// 0.01843 / 0.00456 at 2M (mean luminance 0.9918 → 1.0006), 2.2 s more.
+    pub fn auto_photon_goal(&self, spp: u32) -> usize {
+        let scale = (spp.max(1) as f64 / AUTO_PHOTON_SPP as f64).sqrt();
+        ((self.photon.lookup as f64 * scale).round() as usize).max(1)
     }
 
     /// The far-field cache over `points` (reordered), a timed phase in `report`.
@@ -515,8 +499,7 @@ impl Integrator for DecompIntegrator {
         cancel: &Cancel,
     ) -> RenderOutcome {
         let mut report = PhaseReport::default();
-        // A loaded cache was built for its own threshold; the photon count and the near
-        // field must use the same.
+        // A loaded cache was built for its own threshold; the near field must use the same.
         let x = self
             .preloaded_far
             .as_ref()
@@ -534,7 +517,7 @@ impl Integrator for DecompIntegrator {
             Some(map) => map,
             None => {
                 owned_map = self
-                    .build_photon_map(scene, settings.seed, settings.spp, x, &points, progress, &mut report)
+                    .build_photon_map(scene, settings.seed, settings.spp, &points, progress, &mut report)
                     .0;
                 &owned_map
             }

@@ -5,9 +5,11 @@
 //! 0.7 s of a 2.0 s render for an error that 200k photons nearly match, while veach-ajar,
 //! whose visible room gets light only through a door, needs about one million (relMSE
 //! 0.060 with 250k, 0.050 with 1M at 16 spp). What the two have in common at their
-//! good counts is the photon density at the surfaces the camera sees: the median radius
-//! of the 16 nearest photons at the shading points is about 0.63 x on the Cornell box at
-//! 200k and 0.67 x on veach-ajar at 1M (x the decomposition threshold).
+//! good counts is that most estimates at the surfaces the camera sees are k-nearest
+//! estimates with their k photons, not fixed-radius ones starved at the map's maximum
+//! radius: at the shading points the median radius of the 50 nearest photons is 0.89 of
+//! the maximum on the Cornell box at 200k and 0.96 on veach-ajar at 1M, while at 500k
+//! veach-ajar's median estimate is starved.
 //!
 //! **The goal** ([`DensityGoal`]): at least `fraction` of the probes (points with the
 //! normal of the side they shade) each see `photons` photons within `radius`, counted

@@ -142,17 +142,16 @@ fn decomp_counts_photons_by_default_and_reports_the_count() {
 
 #[test]
 fn more_samples_per_pixel_ask_for_a_denser_map() {
-    // The goal radius shrinks as spp^(-1/4), so the photons grow as the square root of spp.
+    // The goal's photon count grows as the square root of spp, and so does the map.
     let decomp = DecompIntegrator::default();
-    let at = |spp| decomp.auto_photon_goal_radius(2.0, spp);
-    assert!((at(16) - decomp.auto_photon_radius * 2.0).abs() < 1e-6);
-    assert!((at(16) / at(256) - 2.0).abs() < 1e-5);
-    assert!(at(0) == at(1) && at(1) > at(4));
+    let lookup = decomp.photon.lookup;
+    assert_eq!(decomp.auto_photon_goal(16), lookup);
+    assert_eq!(decomp.auto_photon_goal(256), 4 * lookup);
+    assert!(decomp.auto_photon_goal(0) == decomp.auto_photon_goal(1) && decomp.auto_photon_goal(1) >= 1);
     let scene = little_room(16, 16, AccelKind::Bvh);
-    let x = decomp.threshold_for(&scene);
+    let radius = settings(&scene).radius;
     let count = |spp: u32| {
-        let goal =
-            DensityGoal { radius: decomp.auto_photon_goal_radius(x, spp) * 2.0, photons: 16, fraction: 0.5 };
+        let goal = DensityGoal { radius, photons: decomp.auto_photon_goal(spp) / 3, fraction: 0.5 };
         build(&scene, &goal).1
     };
     let (few, many) = (count(4), count(64));

@@ -346,8 +346,6 @@ fn bad_parameters_are_typed_errors() {
         ("ray_growth", ParamValue::Float(f64::NAN)),
         ("fg_samples", ParamValue::Integer(8)),
         ("photons", ParamValue::Integer(-1)),
-        ("auto_photon_radius", ParamValue::Float(0.0)),
-        ("auto_photon_radius", ParamValue::Float(f64::NAN)),
         ("max_photons", ParamValue::Integer(0)),
     ] {
         let mut params = Params::new();
