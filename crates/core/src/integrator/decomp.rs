@@ -404,14 +404,7 @@ impl DecompIntegrator {
             }
             (map, stats, Some(auto.rounds))
         });
-        tracing::info!(
-            "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building, {} radiance photons",
-            stats.emitted,
-            stats.stored,
-            stats.trace_seconds,
-            stats.build_seconds,
-            stats.radiance_photons
-        );
+        stats.log();
         report.count("photons_emitted", stats.emitted as f64);
         if let Some(rounds) = rounds {
             report.count("photon_rounds", rounds as f64);

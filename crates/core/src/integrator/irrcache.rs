@@ -266,14 +266,7 @@ impl IrrCacheIntegrator {
                 progress.advance(1);
                 progress.end();
                 report.phases.push(("photons".to_string(), start.elapsed().as_secs_f64()));
-                tracing::info!(
-                    "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building, {} radiance photons",
-                    stats.emitted,
-                    stats.stored,
-                    stats.trace_seconds,
-                    stats.build_seconds,
-                    stats.radiance_photons
-                );
+                stats.log();
                 report.counts.push(("photons_emitted".into(), stats.emitted as f64));
                 report.rays += stats.rays;
                 Some(Arc::new(map))

@@ -204,6 +204,20 @@ pub struct PhotonStats {
     pub radiance_seconds: f64,
 }
 
+impl PhotonStats {
+    /// Logs what building the map cost (one info line).
+    pub fn log(&self) {
+        tracing::info!(
+            "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building, {} radiance photons",
+            self.emitted,
+            self.stored,
+            self.trace_seconds,
+            self.build_seconds,
+            self.radiance_photons
+        );
+    }
+}
+
 /// The global photon map with its lookup settings.
 #[derive(Clone, Debug)]
 pub struct PhotonMap {
