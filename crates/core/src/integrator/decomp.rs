@@ -51,8 +51,9 @@
 //! near-field pieces and far-field samples grow, so 1% is the default; `falloff` 1.5 halved the
 //! robust relMSE of Pixie's 3 (the blend over neighbouring samples was the largest error on the
 //! Cornell box), and once `ray_growth` made the large samples less noisy 2 became better; 128 rays are where the far field's noise stops mattering (64: +60%);
-//! one million photons, because on veach-ajar the photon map's bias dominates
-//! (relMSE 0.20 with 200k, 0.048 with 1M); `discard` and `subtract` are the seed's rules
+//! an automatic photon count, because a fixed one is wrong for one scene or the other:
+//! on veach-ajar the photon map's bias dominates (relMSE 0.20 with 200k, 0.048 with 1M at
+//! the defaults of the time) while the Cornell box needs about 200k; `discard` and `subtract` are the seed's rules
 //! and measured within a few percent of `skip` and `scale` on the Cornell box (`skip` is
 //! better on veach-ajar, worse in the furnace).
 //!
