@@ -30,6 +30,11 @@
 //!
 //! Each round's photons are counted against the probes in a uniform grid of cells at
 //! least twice the radius wide, so that a photon's probes lie in at most 2×2×2 cells.
+//!
+//! *Limitation:* a probe that no light reaches counts as not dense enough however many
+//! photons are shot, so a view in which most shading points are unlit drives the count to
+//! `max`. Telling an unlit point from a sparsely lit one (veach-ajar's room sees about one
+//! photon per probe after the first round) would need more than the counts.
 
 use std::time::Instant;
 
