@@ -187,11 +187,12 @@ impl PhotonIntegrator {
             ..Self::default()
         };
         let photons = params.integer("photons", d.photons as i64)?;
-        let automatic = d.photons == 0;
-        if automatic && !(0..=1_000_000_000).contains(&photons) {
-            return Err(params.out_of_range("photons", "must be between 0 (automatic) and 10^9"));
-        } else if !automatic && !(1..=1_000_000_000).contains(&photons) {
-            return Err(params.out_of_range("photons", "must be between 1 and 10^9"));
+        let (fewest, why) = match d.photons {
+            0 => (0, "must be between 0 (automatic) and 10^9"),
+            _ => (1, "must be between 1 and 10^9"),
+        };
+        if !(fewest..=1_000_000_000).contains(&photons) {
+            return Err(params.out_of_range("photons", why));
         }
         let lookup = params.integer("lookup", d.lookup as i64)?;
         if !(1..=10_000).contains(&lookup) {

@@ -30,6 +30,9 @@
 //!
 //! Each round's photons are counted against the probes in a uniform grid of cells at
 //! least twice the radius wide, so that a photon's probes lie in at most 2×2×2 cells.
+//! The photon kd-tree's range query (`KdTree::for_each_within`) over the probes does the
+//! same, but took 1.22 s against the grid's 0.45 s for veach-ajar's 7.3M stored photons at
+//! 64 spp, most of them far from every probe.
 //!
 //! *Limitation:* a probe that no light reaches counts as not dense enough however many
 //! photons are shot, so a view in which most shading points are unlit drives the count to
@@ -42,7 +45,7 @@ use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
 use super::{
-    shoot_range_with, trace_photon, Photon, PhotonMap, PhotonSettings, PhotonStats, BATCH, NORMAL_COS,
+    counts_on_side, shoot_range_with, trace_photon, Photon, PhotonMap, PhotonSettings, PhotonStats, BATCH,
     PHOTON_DOMAIN,
 };
 use crate::scene::Scene;
@@ -183,7 +186,7 @@ fn served_fraction(counts: &[u32], wanted: usize) -> f32 {
 /// Whether `ph` counts at a probe with normal `n` within squared distance `r2` of `p`.
 #[inline]
 fn counts_at(ph: &Photon, p: Vec3, n: Vec3, r2: f32) -> bool {
-    ph.p.distance_squared(p) <= r2 && ph.n.dot(n) > NORMAL_COS && ph.wi.dot(n) > 0.0
+    ph.p.distance_squared(p) <= r2 && counts_on_side(ph, n)
 }
 
 /// The probes sorted into a uniform grid of cells at least 2 × radius wide.

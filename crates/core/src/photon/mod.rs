@@ -455,11 +455,14 @@ pub(crate) fn nearest_front(
     r2_max: f32,
     out: &mut Vec<Neighbour>,
 ) {
-    let accept = |i: usize| {
-        let ph = &photons[i];
-        ph.n.dot(n) > NORMAL_COS && ph.wi.dot(n) > 0.0
-    };
-    tree.nearest(p, k, r2_max, accept, out);
+    tree.nearest(p, k, r2_max, |i: usize| counts_on_side(&photons[i], n), out);
+}
+
+/// Whether `ph` counts for an estimate on the side `n` faces: its stored normal within
+/// `NORMAL_COS` of `n` and arriving from that side (the front-side filter of every estimate).
+#[inline]
+pub(crate) fn counts_on_side(ph: &Photon, n: Vec3) -> bool {
+    ph.n.dot(n) > NORMAL_COS && ph.wi.dot(n) > 0.0
 }
 
 /// A photon leaving a surface after one scattering event.
