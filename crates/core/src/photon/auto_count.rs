@@ -22,10 +22,12 @@
 //! count that meets the goal; the next round shoots up to that prediction (at least
 //! [`MIN_GROWTH`] and at most [`MAX_GROWTH`] times the photons so far), until the goal is
 //! met or `max` photons are shot. A prediction just short costs one more small round; a
-//! margin on it cost more: with 1.1 × the prediction veach-ajar at 64 spp got 2.1M
-//! photons where 1.6M met the goal (the prediction from a median count of 4 is coarse). Photon i is keyed by (i, seed)
-//! as in [`super::PhotonMap::build`], so the rounds' photons are those of one shot of the
-//! final count, and the count, the map and the image do not depend on the thread count.
+//! margin on it cost more: with 1.1 × the prediction the Cornell box at 16 spp got 180k
+//! photons (56% of the probes served) where 164k serve 51%. The prediction from a small
+//! median count is coarse: with a first goal tied to the threshold, veach-ajar at 64 spp
+//! predicted from a median of 4 and, clamped at [`MAX_GROWTH`], ended at 2.1M photons with
+//! 61% served. Photon i is keyed by (i, seed) as in [`super::PhotonMap::build`], so the
+//! rounds' photons are those of one shot of the final count, and the count, the map and the image do not depend on the thread count.
 //! The powers are divided by the final count once the last round is in.
 //!
 //! Each round's photons are counted against the probes in a uniform grid of cells at
