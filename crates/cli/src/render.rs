@@ -11,7 +11,7 @@ use parallax_core::integrator::{self, ParamValue, Params};
 use parallax_core::irrcache::io as irrcache_io;
 use parallax_core::photon::caustic::CausticMap;
 use parallax_core::photon::{io as photon_io, PhotonMap};
-use parallax_core::render::{Cancel, RenderSettings};
+use parallax_core::render::{Cancel, Component, RenderSettings};
 
 use crate::progress::Progress;
 use crate::SceneArgs;
@@ -61,6 +61,15 @@ pub struct RenderArgs {
     /// saved for the same scene; a far-field cache's threshold is used).
     #[arg(long, value_name = "FILE")]
     pub load_cache: Option<PathBuf>,
+    /// Light paths to keep, by length as Mitsuba counts it: `all`; `direct` (emitters seen
+    /// and direct light, Mitsuba's `max_depth` = 2); `indirect` (the rest). With one seed,
+    /// `direct` + `indirect` = `all`.
+    #[arg(long, default_value = "all", value_name = "all|direct|indirect", value_parser = parse_component)]
+    pub component: Component,
+}
+
+pub fn parse_component(s: &str) -> Result<Component, String> {
+    s.parse()
 }
 
 fn peak_memory_bytes() -> Option<u64> {
@@ -323,10 +332,11 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         spp,
         seed: args.seed,
         time_limit: args.time_limit.map(Duration::from_secs_f64),
+        component: args.component,
         ..Default::default()
     };
     tracing::info!(
-        "{}: {} triangles, {} lights, {}x{}, {} spp, integrator {}, accel {} ({:.2} s), {} threads",
+        "{}: {} triangles, {} lights, {}x{}, {} spp, integrator {}{}, accel {} ({:.2} s), {} threads",
         args.scene.scene.display(),
         scene.geometry.triangle_count(),
         scene.lights.lights.len(),
@@ -334,6 +344,10 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
         scene.camera.height,
         spp,
         integrator.name(),
+        match args.component {
+            Component::All => String::new(),
+            c => format!(" ({c} light only)"),
+        },
         scene.accel.name(),
         built.accel_build_seconds,
         threads
@@ -403,6 +417,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             "spp": outcome.spp_done,
             "stopped_early": outcome.stopped_early,
             "seed": args.seed,
+            "component": args.component.name(),
             "triangles": scene.geometry.triangle_count(),
             "seconds": phases,
             "total_seconds": t0.elapsed().as_secs_f64(),

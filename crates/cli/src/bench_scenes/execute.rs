@@ -60,6 +60,7 @@ pub(super) fn execute(
         load_photons: None,
         save_cache: None,
         load_cache: None,
+        component: args.component,
     })?;
     let text =
         std::fs::read_to_string(&stats_path).with_context(|| format!("reading {}", stats_path.display()))?;

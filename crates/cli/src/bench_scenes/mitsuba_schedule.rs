@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use parallax_core::image::ImageError;
+use parallax_core::render::Component;
 use serde_json::json;
 
 use super::execute::Run;
@@ -54,6 +55,14 @@ impl Bench<'_> {
         scene: &SceneArgs,
         dir: &Path,
     ) -> anyhow::Result<()> {
+        if self.args.component != Component::All {
+            let reason = format!(
+                "--component {}: Mitsuba 3's path tracer renders every path length or none \
+                 beyond a maximum, so it has no {} image to time",
+                self.args.component, self.args.component
+            );
+            return self.mitsuba_absent(result, &reason);
+        }
         let setup = match self.mitsuba_setup() {
             Ok(s) => s,
             Err(reason) => return self.mitsuba_absent(result, &reason),

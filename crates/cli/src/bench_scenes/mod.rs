@@ -9,6 +9,13 @@
 //! independent of the `path` ladder) into `OUT/<scene>/reference.exr`; that one is reused
 //! by a later bench whose scene, defines, spp and seed are the same.
 //!
+//! `--component indirect` (`direct`) makes every run keep only those light paths
+//! (`render --component`), and the reference beside the scene becomes `ref.exr` minus
+//! `direct.exr` (`direct.exr`: the scene's direct light, Mitsuba's `max_depth` = 2), written
+//! to `OUT/<scene>/reference-indirect.exr`; a bench-rendered reference is rendered with the
+//! same component, a given `--reference` is used as it is. The Mitsuba peer does not take
+//! part: its path tracer cannot leave out the short paths.
+//!
 //! # Ladders
 //!
 //! Each method runs a ladder of settings, cheapest first (`--quick`: two low-spp steps per
@@ -115,6 +122,7 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use parallax_core::image::{self, ImageError};
+use parallax_core::render::Component;
 use serde_json::{json, Value};
 
 use crate::{AccelArg, SceneArgs};
@@ -184,6 +192,11 @@ pub struct SceneBenchArgs {
     /// The Python that imports `mitsuba`.
     #[arg(long, value_name = "PATH", default_value = "python3")]
     pub mitsuba_python: PathBuf,
+    /// Light paths every run keeps (`render --component`). `indirect` measures the methods
+    /// on what they differ in: the reference is then `ref.exr` minus `direct.exr` beside
+    /// the scene (a given `--reference` must already be an indirect image).
+    #[arg(long, default_value = "all", value_name = "all|direct|indirect", value_parser = crate::render::parse_component)]
+    pub component: Component,
 }
 
 /// Renderers `--compare-with` can add.

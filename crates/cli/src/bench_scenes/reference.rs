@@ -1,11 +1,20 @@
 //! The reference of a scene (given, beside the scene file, or rendered by the bench) and
 //! the noise floor it adds to every comparison (the [`super`] module docs, "Reference" and
 //! "Noise floor").
+//!
+//! With `--component indirect` the reference beside the scene is `ref.exr` minus
+//! `direct.exr` (Mitsuba's `max_depth` = 2 image of the same scene), written to
+//! `OUT/<scene>/reference-indirect.exr`; with `--component direct` it is `direct.exr`. The
+//! indirect floor is the same estimate made on `spp256.exr` minus `direct.exr`: it holds
+//! `ref.exr`'s noise, not `direct.exr`'s, which is left out (it is small beside it when
+//! `direct.exr` has more spp than `ref.exr`, as the shared references do, since direct
+//! light is one part of the full image's variance).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use parallax_core::image::{metrics, Image};
+use parallax_core::image::{self, metrics, Image};
+use parallax_core::render::Component;
 use serde_json::{json, Value};
 
 use super::analysis::Metric;
@@ -45,7 +54,8 @@ impl NoiseFloor {
 
 pub(super) struct Reference {
     pub(super) path: PathBuf,
-    /// `given`, `beside_scene` or `rendered`.
+    /// `given`, `beside_scene`, `beside_scene_minus_direct` (`ref.exr` − `direct.exr`) or
+    /// `rendered`.
     pub(super) source: &'static str,
     pub(super) spp: Option<u64>,
     pub(super) image: Image,
@@ -66,38 +76,103 @@ pub(super) fn find_reference(
     dir: &Path,
 ) -> anyhow::Result<Reference> {
     let beside = scene.scene.parent().map(|d| d.join("ref.exr")).filter(|p| p.is_file());
-    let (path, source, spp) = match (args.reference.get(index), beside) {
-        (Some(r), _) => (r.clone(), "given", meta_spp(r)),
-        (None, Some(r)) => {
-            let spp = meta_spp(&r);
-            (r, "beside_scene", spp)
+    let read =
+        |path: &Path| Image::read(path).with_context(|| format!("reading the reference {}", path.display()));
+    match (args.reference.get(index), beside) {
+        (Some(r), _) => {
+            let image = read(r)?;
+            let spp = meta_spp(r);
+            let floor = independent_floor(r, &image, spp, None);
+            Ok(Reference { path: r.clone(), source: "given", spp, image, floor })
         }
+        (None, Some(r)) => match args.component {
+            Component::All => {
+                let image = read(&r)?;
+                let spp = meta_spp(&r);
+                let floor = independent_floor(&r, &image, spp, None);
+                Ok(Reference { path: r, source: "beside_scene", spp, image, floor })
+            }
+            Component::Direct => {
+                let direct = beside_direct(&r)?;
+                let image = read(&direct)?;
+                Ok(Reference {
+                    spp: meta_spp(&direct),
+                    path: direct,
+                    source: "beside_scene",
+                    image,
+                    floor: None,
+                })
+            }
+            Component::Indirect => {
+                let direct_path = beside_direct(&r)?;
+                let direct = read(&direct_path)?;
+                let image = difference(&read(&r)?, &direct)
+                    .with_context(|| format!("{} minus {}", r.display(), direct_path.display()))?;
+                let path = dir.join("reference-indirect.exr");
+                image::write(&path, &image, &Default::default())
+                    .with_context(|| format!("writing {}", path.display()))?;
+                let spp = meta_spp(&r);
+                let floor = independent_floor(&r, &image, spp, Some(&direct));
+                Ok(Reference { path, source: "beside_scene_minus_direct", spp, image, floor })
+            }
+        },
         (None, None) => {
             let (path, spp) = render_reference(args, scene, dir)?;
-            (path, "rendered", Some(spp))
+            let image = read(&path)?;
+            Ok(Reference { path, source: "rendered", spp: Some(spp), image, floor: None })
         }
-    };
-    let image = Image::read(&path).with_context(|| format!("reading the reference {}", path.display()))?;
-    let floor = if source == "rendered" { None } else { independent_floor(&path, &image, spp) };
-    Ok(Reference { path, source, spp, image, floor })
+    }
 }
 
-/// The floor from `spp256.exr` beside the reference (see the module docs).
-fn independent_floor(reference: &Path, image: &Image, ref_spp: Option<u64>) -> Option<NoiseFloor> {
+/// `direct.exr` beside `ref.exr`, which `--component direct` and `indirect` need.
+fn beside_direct(reference: &Path) -> anyhow::Result<PathBuf> {
+    let direct = reference.with_file_name("direct.exr");
+    if !direct.is_file() {
+        anyhow::bail!(
+            "--component needs {} (the scene's direct light, e.g. Mitsuba's path tracer with max_depth = 2) \
+             beside {}, or a --reference of that component",
+            direct.display(),
+            reference.display()
+        );
+    }
+    Ok(direct)
+}
+
+/// `a − b`, pixel by pixel.
+fn difference(a: &Image, b: &Image) -> anyhow::Result<Image> {
+    if (a.width, a.height) != (b.width, b.height) {
+        anyhow::bail!("the images differ in size: {}x{} and {}x{}", a.width, a.height, b.width, b.height);
+    }
+    Ok(Image::from_pixels(a.width, a.height, a.pixels.iter().zip(&b.pixels).map(|(x, y)| *x - *y).collect()))
+}
+
+/// The floor from `spp256.exr` beside the reference `image` read from `reference` (see the
+/// module docs); for an indirect reference `image` = `reference` − `minus`, and the
+/// independent render gets the same subtraction.
+fn independent_floor(
+    reference: &Path,
+    image: &Image,
+    ref_spp: Option<u64>,
+    minus: Option<&Image>,
+) -> Option<NoiseFloor> {
     let other = reference.with_file_name("spp256.exr");
     if !other.is_file() || other.canonicalize().ok() == reference.canonicalize().ok() {
         return None;
     }
     let m = meta_spp(&other).unwrap_or(256) as f64;
-    let c =
-        match Image::read(&other).map_err(anyhow::Error::from).and_then(|o| Ok(metrics::compare(&o, image)?))
-        {
-            Ok(c) => c,
-            Err(e) => {
-                tracing::warn!("{}: no noise floor from it: {e:#}", other.display());
-                return None;
-            }
+    let c = match Image::read(&other).map_err(anyhow::Error::from).and_then(|o| {
+        let o = match minus {
+            Some(m) => difference(&o, m)?,
+            None => o,
         };
+        Ok(metrics::compare(&o, image)?)
+    }) {
+        Ok(c) => c,
+        Err(e) => {
+            tracing::warn!("{}: no noise floor from it: {e:#}", other.display());
+            return None;
+        }
+    };
     Some(match ref_spp {
         Some(n) => {
             let n = n as f64;
@@ -129,6 +204,7 @@ fn render_reference(args: &SceneBenchArgs, scene: &SceneArgs, dir: &Path) -> any
         "allow_unsupported": scene.allow_unsupported,
         "skip_missing": scene.skip_missing,
         "integrator": "path",
+        "component": args.component.name(),
         "spp": spp,
         "seed": seed,
     });
@@ -152,6 +228,7 @@ fn render_reference(args: &SceneBenchArgs, scene: &SceneArgs, dir: &Path) -> any
         load_photons: None,
         save_cache: None,
         load_cache: None,
+        component: args.component,
     })
     .context("rendering the reference")?;
     write_text(&key_path, &serde_json::to_string_pretty(&key)?)?;

@@ -218,3 +218,91 @@ fn bench_compare_with_mitsuba() {
     assert_eq!(csv.lines().filter(|l| l.split(',').nth(1) == Some("mitsuba")).count(), runs.len(), "{csv}");
     assert!(s["headline"].get("mitsuba_error_target_met").is_some(), "{}", s["headline"]);
 }
+
+/// `--component indirect`: every run renders indirect light only, against `ref.exr` minus
+/// `direct.exr` beside the scene; without `direct.exr` the scene is a clear error, and
+/// Mitsuba's row says why it cannot take part.
+#[test]
+fn bench_component_indirect_uses_the_reference_minus_its_direct_light() {
+    let bundled = workspace_root().join("scenes/cornell-box.xml");
+    let dir = scratch("bench-indirect-refs");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("scene.xml");
+    std::fs::copy(&bundled, &scene).unwrap();
+    let scene = scene.to_str().unwrap();
+    render(scene, "64", "7", &dir.join("ref.exr"));
+    std::fs::write(dir.join("ref.meta.json"), r#"{"spp": 64}"#).unwrap();
+    render(scene, "16", "8", &dir.join("spp256.exr"));
+    std::fs::write(dir.join("spp256.meta.json"), r#"{"spp": 16}"#).unwrap();
+
+    // No direct.exr yet: the scene cannot be benchmarked, and the error says what is missing.
+    let out = scratch("bench-indirect-missing");
+    let bench = |out: &std::path::Path| {
+        parallax(&[
+            "bench",
+            scene,
+            "--quick",
+            "--methods",
+            "path,decomp",
+            "--component",
+            "indirect",
+            "-D",
+            "res=16",
+            "--compare-with",
+            "mitsuba",
+            "--mitsuba-python",
+            "/nonexistent/python3",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let o = bench(&out);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("direct.exr"), "{stderr}");
+
+    let o = parallax(&[
+        "render",
+        scene,
+        "-D",
+        "res=16",
+        "--spp",
+        "64",
+        "--seed",
+        "9",
+        "--component",
+        "direct",
+        "-o",
+        dir.join("direct.exr").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = scratch("bench-indirect-out");
+    let o = bench(&out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let s = &json["scenes"][0];
+    assert_eq!(s["reference"]["source"], "beside_scene_minus_direct");
+    assert_eq!(s["noise_floor"]["kind"], "estimate");
+    let reference =
+        parallax_core::image::Image::read(std::path::Path::new(s["reference"]["path"].as_str().unwrap()))
+            .unwrap();
+    let full = parallax_core::image::Image::read(&dir.join("ref.exr")).unwrap();
+    let direct = parallax_core::image::Image::read(&dir.join("direct.exr")).unwrap();
+    let expected = full.mean() - direct.mean();
+    assert!((reference.mean() - expected).abs().max_element() < 1e-5, "{} vs {expected}", reference.mean());
+    // The bundled box's indirect light is a fifth or so of its light.
+    assert!(expected.min_element() > 0.0 && expected.max_element() < 0.6 * full.mean().max_element());
+    let runs = s["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4);
+    for r in runs {
+        let stats: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(r["stats"].as_str().unwrap()).unwrap()).unwrap();
+        assert_eq!(stats["component"], "indirect", "{r}");
+        // Against the indirect reference a run of indirect light is not off by its direct light.
+        let ratio = r["mean_lum_ratio"].as_f64().unwrap();
+        assert!((0.7..1.3).contains(&ratio), "{r}");
+    }
+    assert_eq!(s["peers"][0]["status"], "absent");
+    assert!(s["peers"][0]["note"].as_str().unwrap().contains("--component indirect"), "{}", s["peers"]);
+}

@@ -5,13 +5,20 @@
 //! a side it scatters on) the path stops and adds (ρ/π)·E_indirect from the method, plus
 //! the MIS-weighted emission its BSDF sample finds (the other half of direct light).
 //! Paths that meet no diffuse surface within `MAX_DEPTH` vertices end there.
+//!
+//! `component` (`render::component`) drops the other component's terms. The `direct`
+//! image still computes the cache's estimates (and throws them away), since a cache that
+//! grows during the render (`irrcache`) draws the sample's random numbers for its new
+//! records; the `indirect` image skips the first vertex's light sample and its BSDF-sampled
+//! emission ray.
 
 use std::f32::consts::PI;
 
 use glam::Vec3;
 
 use super::direct::{
-    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint,
+    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, skip_light_sample,
+    ShadingPoint,
 };
 use super::mask::MaskPassThroughs;
 use super::{PixelEstimator, TraceCounters};
@@ -22,6 +29,7 @@ use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::image::Image;
 use crate::math::Frame;
+use crate::render::Component;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
@@ -94,6 +102,8 @@ pub fn visible_points_layer(scene: &Scene, points: impl Iterator<Item = Vec3>) -
 /// The per-ray estimator over a method's cache.
 pub struct CachedIndirectPaths<'a, I: ?Sized> {
     pub indirect: &'a I,
+    /// The light paths the image keeps.
+    pub component: Component,
 }
 
 impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, I> {
@@ -117,12 +127,16 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
         while depth < MAX_DEPTH {
             counters.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
-                radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
+                if self.component.keeps(depth + 1) {
+                    radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
+                }
                 break;
             };
             let si = scene.geometry.surface(&hit);
             let wo = -ray.d;
-            if let Some((light, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
+            if let Some((light, le)) =
+                scene.emitted(si.prim, si.ng, wo, si.uv).filter(|_| self.component.keeps(depth + 1))
+            {
                 let w = if prev_delta {
                     1.0
                 } else {
@@ -148,7 +162,13 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
             if !sp.sides_agree(wo, wo_local) {
                 break;
             }
-            radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+            // Paths from here have at least depth + 1 segments: a light sample exactly that.
+            let direct_here = self.component.keeps(depth + 1);
+            if direct_here {
+                radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+            } else {
+                skip_light_sample(sampler);
+            }
             let diffuse = match &bsdf.bsdf {
                 Bsdf::Diffuse(d) => Some(d.reflectance),
                 _ => None,
@@ -158,7 +178,8 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
                     let side = wo_local.z.signum();
                     let vertex = DiffuseVertex { p: si.p, n: si.ns * side, ng: si.ng * side, prim: si.prim };
                     let (e, layers) = self.indirect.indirect(scene, pixel, &vertex, sampler, counters);
-                    radiance += throughput * rho * (1.0 / PI) * e;
+                    // Light that reached the vertex after a bounce: at least depth + 2 segments.
+                    radiance += throughput * rho * (self.component.weight(depth + 2) / PI) * e;
                     if !layers_done {
                         out.aux = layers;
                         layers_done = true;
@@ -179,7 +200,10 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
             if diffuse.is_some() {
                 // Indirect light came from the cache; this sample only supplies the
                 // BSDF-sampled half of the MIS direct light.
-                radiance += bsdf_sampled_emission(scene, si.p, &next, bs.pdf, throughput * weight, counters);
+                if direct_here {
+                    radiance +=
+                        bsdf_sampled_emission(scene, si.p, &next, bs.pdf, throughput * weight, counters);
+                }
                 break;
             }
             throughput *= weight;

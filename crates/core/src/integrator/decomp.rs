@@ -582,7 +582,7 @@ impl Integrator for DecompIntegrator {
             table
         });
         indirect.pixel_near = pixel_near.as_ref();
-        let estimator = CachedIndirectPaths { indirect: &indirect };
+        let estimator = CachedIndirectPaths { indirect: &indirect, component: settings.component };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
         report.count("near_radiosities_read", near.radiosities_read() as f64);
         report.count("radiance_photons_computed", map.radiance_photons_computed() as f64);

@@ -35,8 +35,19 @@ impl ShadingPoint<'_> {
     }
 }
 
-/// Reflected radiance toward `wo` from one light sample, MIS-weighted. Uses 3 sampler
-/// dimensions.
+/// Sampler dimensions one light sample draws ([`estimate_direct`]).
+pub const LIGHT_SAMPLE_DIMENSIONS: u32 = 3;
+
+/// Draws the dimensions of a light sample that is not taken (its path length is outside
+/// the image's `Component`), so that the numbers after it stay those of a full render.
+pub fn skip_light_sample(sampler: &mut Sampler) {
+    for _ in 0..LIGHT_SAMPLE_DIMENSIONS {
+        sampler.next_1d();
+    }
+}
+
+/// Reflected radiance toward `wo` from one light sample, MIS-weighted. Uses
+/// [`LIGHT_SAMPLE_DIMENSIONS`] sampler dimensions.
 pub fn estimate_direct(
     scene: &Scene,
     sp: &ShadingPoint<'_>,

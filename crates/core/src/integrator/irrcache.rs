@@ -64,7 +64,7 @@ use rayon::prelude::*;
 
 use super::cached_indirect::{visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance};
 use super::decomp::{first_diffuse_vertex, PhaseReport};
-use super::path::PathIntegrator;
+use super::path::{PathEstimator, PathIntegrator};
 use super::photon::{PhotonEstimator, PhotonIntegrator};
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters, NO_PIXEL};
 use crate::decomp::CoarseRadiance;
@@ -327,7 +327,7 @@ impl Integrator for IrrCacheIntegrator {
             lookups: AtomicU64::new(0),
             final_gathers: AtomicU64::new(0),
         };
-        let paths = CachedIndirectPaths { indirect: &estimator };
+        let paths = CachedIndirectPaths { indirect: &estimator, component: settings.component };
         let mut outcome = render::render_tiles(scene, &paths, settings, progress, cancel);
         outcome.counters.rays += report.rays;
         let mut counts = report.counts;
@@ -386,7 +386,7 @@ impl CoarseRadiance for PathGather {
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
     ) -> Color {
-        self.path.estimate(scene, NO_PIXEL, *ray, sampler, counters).radiance
+        PathEstimator::all(&self.path).estimate(scene, NO_PIXEL, *ray, sampler, counters).radiance
     }
 }
 

@@ -13,16 +13,21 @@
 //! | `hide_emitters` | false | emitters seen directly from the camera are black |
 //! | `strict_normals` | true | accepted for Mitsuba 0.x scenes; Parallax is always strict |
 //!
+//! `RenderSettings::component` (`--component`) keeps only the direct or the indirect light
+//! paths (`render::component`); `max_depth` still bounds them.
+//!
 //! Scene snippet: `<integrator type="path"><integer name="max_depth" value="-1"/></integrator>`
 
-use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint};
+use super::direct::{
+    emission_mis_weight, escaped_radiance, estimate_direct, skip_light_sample, ShadingPoint,
+};
 use super::mask::MaskPassThroughs;
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
 use crate::film::PixelSample;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::math::Frame;
-use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::render::{self, Cancel, Component, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
@@ -101,11 +106,26 @@ impl Integrator for PathIntegrator {
         progress: &dyn ProgressSink,
         cancel: &Cancel,
     ) -> RenderOutcome {
-        render::render_tiles(scene, self, settings, progress, cancel)
+        let estimator = PathEstimator { params: self, component: settings.component };
+        render::render_tiles(scene, &estimator, settings, progress, cancel)
     }
 }
 
-impl PixelEstimator for PathIntegrator {
+/// The path tracer's per-ray estimator: `params` restricted to `component`'s paths.
+#[derive(Clone, Copy, Debug)]
+pub struct PathEstimator<'a> {
+    pub params: &'a PathIntegrator,
+    pub component: Component,
+}
+
+impl<'a> PathEstimator<'a> {
+    /// Every light path (what other methods' gathers read).
+    pub fn all(params: &'a PathIntegrator) -> Self {
+        PathEstimator { params, component: Component::All }
+    }
+}
+
+impl PixelEstimator for PathEstimator<'_> {
     fn estimate(
         &self,
         scene: &Scene,
@@ -127,7 +147,7 @@ impl PixelEstimator for PathIntegrator {
         loop {
             counters.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
-                if depth > 0 || !self.hide_emitters {
+                if (depth > 0 || !self.params.hide_emitters) && self.component.keeps(depth + 1) {
                     radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
                 }
                 break;
@@ -136,9 +156,9 @@ impl PixelEstimator for PathIntegrator {
             let wo = -ray.d;
 
             if let Some((light_index, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
-                if le != Color::ZERO {
+                if le != Color::ZERO && self.component.keeps(depth + 1) {
                     if depth == 0 {
-                        if !self.hide_emitters {
+                        if !self.params.hide_emitters {
                             radiance += throughput * le;
                         }
                     } else if prev_delta {
@@ -163,7 +183,8 @@ impl PixelEstimator for PathIntegrator {
                 out.normal = si.ns;
             }
             depth += 1;
-            if self.max_depth >= 0 && depth >= self.max_depth as u32 {
+            let max_depth = self.params.max_depth;
+            if (max_depth >= 0 && depth >= max_depth as u32) || !self.component.keeps_longer_than(depth) {
                 break;
             }
             let frame = Frame::from_normal(si.ns);
@@ -173,7 +194,11 @@ impl PixelEstimator for PathIntegrator {
                 break;
             }
 
-            radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+            if self.component.keeps(depth + 1) {
+                radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+            } else {
+                skip_light_sample(sampler);
+            }
 
             let u_lobe = sampler.next_1d();
             let u = sampler.next_2d();
@@ -191,7 +216,7 @@ impl PixelEstimator for PathIntegrator {
             ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
 
             let u_rr = sampler.next_1d();
-            if depth >= self.rr_depth {
+            if depth >= self.params.rr_depth {
                 let q = throughput.max_element().min(0.95);
                 if !(u_rr < q) {
                     break;

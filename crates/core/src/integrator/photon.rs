@@ -30,7 +30,12 @@
 //!    caustic map yet) falls back to the gather rays seeing lights through glass.
 //!
 //! With `show_map = true` step 2–4 are replaced by the map's estimate at the first non-
-//! delta camera vertex (plus emission), to inspect the coarse solution.
+//! delta camera vertex (plus emission), to inspect the coarse solution; it ignores
+//! `component`, since the map mixes direct and indirect photons.
+//!
+//! `RenderSettings::component` (`render::component`) drops the other component's terms:
+//! step 2 is direct light, steps 3 and 4 indirect. The gather is traced even for the
+//! `direct` image, so that every later random number is the full render's.
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
@@ -55,7 +60,8 @@
 use std::time::Instant;
 
 use super::direct::{
-    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, ShadingPoint,
+    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, skip_light_sample,
+    ShadingPoint,
 };
 use super::mask::MaskPassThroughs;
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
@@ -66,7 +72,7 @@ use crate::geometry::Ray;
 use crate::math::Frame;
 use crate::photon::caustic::{CausticMap, CausticSettings};
 use crate::photon::{Kernel, PhotonMap, PhotonSettings};
-use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::render::{self, Cancel, Component, ProgressSink, RenderOutcome, RenderSettings};
 use crate::sampling::warp::square_to_cosine_hemisphere;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
@@ -281,7 +287,13 @@ impl Integrator for PhotonIntegrator {
                 map.radiance_photon_count()
             );
             let caustic = self.preloaded_caustic.as_deref();
-            let estimator = PhotonEstimator { params: self, map, caustic, close_bounces: self.fg_bounces };
+            let estimator = PhotonEstimator {
+                params: self,
+                map,
+                caustic,
+                close_bounces: self.fg_bounces,
+                component: settings.component,
+            };
             let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
             outcome.counts = vec![
                 ("photons_stored".to_string(), map.len() as f64),
@@ -332,6 +344,7 @@ impl Integrator for PhotonIntegrator {
             map: &map,
             caustic: caustic.as_ref().map(|c| &c.0),
             close_bounces: self.fg_bounces,
+            component: settings.component,
         };
         let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
         outcome.counters.rays += stats.rays + caustic.as_ref().map_or(0, |c| c.1);
@@ -353,13 +366,15 @@ pub struct PhotonEstimator<'a> {
     /// Close hits a gather path shades exactly before reading the map (`fg_bounces` for
     /// `photon`'s final gather; 0 for methods that read the map at their own rays' hits).
     pub close_bounces: u32,
+    /// The light paths the image keeps.
+    pub component: Component,
 }
 
 impl<'a> PhotonEstimator<'a> {
     /// The map's radiance at ray hits, as other methods read it: no caustic map, no
     /// close-hit paths.
     pub fn at_hits(params: &'a PhotonIntegrator, map: &'a PhotonMap) -> Self {
-        PhotonEstimator { params, map, caustic: None, close_bounces: 0 }
+        PhotonEstimator { params, map, caustic: None, close_bounces: 0, component: Component::All }
     }
 }
 
@@ -380,14 +395,18 @@ impl PixelEstimator for PhotonEstimator<'_> {
         while depth <= MAX_SPECULAR_DEPTH {
             counters.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
-                radiance += throughput * escaped_radiance(scene, ray.d, 0.0, true);
+                if self.component.keeps(depth + 1) {
+                    radiance += throughput * escaped_radiance(scene, ray.d, 0.0, true);
+                }
                 break;
             };
             let si = scene.geometry.surface(&hit);
             let wo = -ray.d;
             // Only the camera and delta vertices reach here: emission counts unweighted.
             if let Some((_, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
-                radiance += throughput * le;
+                if self.component.keeps(depth + 1) {
+                    radiance += throughput * le;
+                }
             }
             let material = scene.material(si.prim);
             if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
@@ -411,10 +430,19 @@ impl PixelEstimator for PhotonEstimator<'_> {
                 radiance += throughput * self.map_radiance(si.p, si.ng, &frame, &bsdf, wo);
                 break;
             }
+            // Paths from here have at least depth + 1 segments: a light sample exactly that,
+            // the gather and the caustic map at least depth + 2.
+            let direct_here = self.component.keeps(depth + 1);
             if smooth {
-                radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
-                radiance += throughput * self.gather(scene, &sp, sampler, counters);
-                if let Some(caustic) = self.caustic {
+                if direct_here {
+                    radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
+                } else {
+                    skip_light_sample(sampler);
+                }
+                // Computed even when dropped: the numbers after it must stay a full render's.
+                let gathered = self.gather(scene, &sp, sampler, counters);
+                radiance += throughput * self.component.weight(depth + 2) * gathered;
+                if let Some(caustic) = self.caustic.filter(|_| self.component.keeps(depth + 2)) {
                     radiance += throughput * caustic.radiance(si.p, si.ng, &frame, &bsdf, wo);
                 }
             }
@@ -436,7 +464,9 @@ impl PixelEstimator for PhotonEstimator<'_> {
             }
             // A non-delta sample only supplies the BSDF-sampled half of the MIS direct
             // light; indirect light came from the gather.
-            radiance += bsdf_sampled_emission(scene, si.p, &next, bs.pdf, throughput * weight, counters);
+            if direct_here {
+                radiance += bsdf_sampled_emission(scene, si.p, &next, bs.pdf, throughput * weight, counters);
+            }
             break;
         }
         out.radiance = radiance;

@@ -5,6 +5,10 @@
 //! number is keyed by (pixel, sample, dimension, seed): the image does not depend on the
 //! number of threads.
 
+pub mod component;
+
+pub use component::Component;
+
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -26,11 +30,13 @@ pub struct RenderSettings {
     pub seed: u64,
     pub tile_size: u32,
     pub time_limit: Option<Duration>,
+    /// The light paths the image holds (`component`); preprocessing does not depend on it.
+    pub component: Component,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        RenderSettings { spp: 16, seed: 0, tile_size: 16, time_limit: None }
+        RenderSettings { spp: 16, seed: 0, tile_size: 16, time_limit: None, component: Component::All }
     }
 }
 

@@ -6,6 +6,7 @@ mod bsdfs;
 mod caustic;
 mod chi2;
 mod common;
+mod component;
 mod decomp;
 mod determinism;
 mod furnace;
