@@ -26,12 +26,65 @@ pub(super) struct Run {
     pub(super) phases: Map<String, Value>,
     pub(super) counts: Map<String, Value>,
     pub(super) cmp: metrics::Comparison,
+    /// With `--repeat`: the times of every repetition, in run order; the fields above hold
+    /// the one with the median method time. Empty for a run made once.
+    pub(super) repeats: Vec<Timing>,
+}
+
+/// The times of one repetition of a run.
+#[derive(Clone, Debug)]
+pub(super) struct Timing {
+    pub(super) seconds_total: f64,
+    pub(super) seconds_preprocess: f64,
+    pub(super) seconds_render: f64,
+    pub(super) phases: Map<String, Value>,
+}
+
+impl Timing {
+    fn seconds(&self) -> f64 {
+        self.seconds_preprocess + self.seconds_render
+    }
 }
 
 impl Run {
     /// Preprocess + render: the time the comparisons use.
     pub(super) fn seconds(&self) -> f64 {
         self.seconds_preprocess + self.seconds_render
+    }
+
+    fn timing(&self) -> Timing {
+        Timing {
+            seconds_total: self.seconds_total,
+            seconds_preprocess: self.seconds_preprocess,
+            seconds_render: self.seconds_render,
+            phases: self.phases.clone(),
+        }
+    }
+
+    /// Method times of every repetition (one for a run made once).
+    pub(super) fn repeat_seconds(&self) -> Vec<f64> {
+        if self.repeats.is_empty() {
+            vec![self.seconds()]
+        } else {
+            self.repeats.iter().map(Timing::seconds).collect()
+        }
+    }
+
+    /// Adds `again`, the same step run once more (same seed, so the same image), and
+    /// takes the repetition with the median method time (the lower of the two middle
+    /// ones for an even count) as the run's times.
+    pub(super) fn add_repeat(&mut self, again: &Run) {
+        if self.repeats.is_empty() {
+            self.repeats.push(self.timing());
+        }
+        self.repeats.push(again.timing());
+        let mut order: Vec<usize> = (0..self.repeats.len()).collect();
+        order.sort_by(|&a, &b| self.repeats[a].seconds().total_cmp(&self.repeats[b].seconds()));
+        let median = self.repeats[order[(order.len() - 1) / 2]].clone();
+        self.seconds_total = median.seconds_total;
+        self.seconds_preprocess = median.seconds_preprocess;
+        self.seconds_render = median.seconds_render;
+        self.phases = median.phases;
     }
 }
 
@@ -87,5 +140,50 @@ pub(super) fn execute(
         counts: stats["counts"].as_object().cloned().unwrap_or_default(),
         phases,
         cmp,
+        repeats: Vec::new(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench_scenes::ladder::ladder;
+
+    fn run(pre: f64, render: f64) -> Run {
+        Run {
+            name: "decomp-1".into(),
+            step: ladder("decomp", true, 0.1)[0].clone(),
+            image: PathBuf::new(),
+            stats: PathBuf::new(),
+            spp_done: 1,
+            seconds_total: pre + render + 0.5,
+            seconds_preprocess: pre,
+            seconds_render: render,
+            phases: Map::new(),
+            counts: Map::new(),
+            cmp: metrics::Comparison {
+                rmse: 0.1,
+                rel_mse: 0.01,
+                robust_rel_mse: 0.001,
+                mean_luminance_ratio: 1.0,
+                mean_luminance_ratio_unlit: 1.0,
+                bright_pixels: 0,
+                nonfinite_pixels: 0,
+            },
+            repeats: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn repeats_take_the_median_repetition_whole() {
+        let mut r = run(1.0, 2.0);
+        assert_eq!(r.repeat_seconds(), [3.0]);
+        r.add_repeat(&run(4.0, 5.0));
+        // Two repetitions: the lower middle one, i.e. the faster.
+        assert_eq!((r.seconds(), r.seconds_preprocess), (3.0, 1.0));
+        r.add_repeat(&run(0.5, 4.0));
+        // 3, 9, 4.5: the median is the third repetition, with its own split and total.
+        assert_eq!((r.seconds(), r.seconds_preprocess, r.seconds_total), (4.5, 0.5, 5.0));
+        assert_eq!(r.repeat_seconds(), [3.0, 9.0, 4.5]);
+    }
 }

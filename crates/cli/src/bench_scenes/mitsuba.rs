@@ -420,6 +420,7 @@ fn run_from(
         seconds_preprocess: wall - render,
         seconds_render: render,
         phases,
+        repeats: Vec::new(),
         counts,
         cmp,
     }

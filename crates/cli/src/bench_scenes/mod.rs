@@ -36,6 +36,17 @@
 //! `OUT/<scene>/<method>-<k>.exr`, the stats to `OUT/<scene>/<method>-<k>.json`, and both
 //! are read back.
 //!
+//! # Repetitions
+//!
+//! `--repeat N` runs every finished step N times in all: after the whole ladder (every
+//! method) has run once, it runs again, round after round, so a slow spell of a shared
+//! machine falls on every method rather than on one. Each step's times are those of its
+//! repetition with the median method time (the lower middle one for even N), and
+//! results.json lists every repetition's method time (`seconds_method_repeats`). The same
+//! seed gives the same image each time; a repetition whose image differs is reported and
+//! not counted. `OUT/<scene>/<run>.json` holds the last repetition's stats. Budget skips
+//! are decided in the first round; Mitsuba's runs are made once.
+//!
 //! # Metrics
 //!
 //! Per run: total seconds (the stats' `total_seconds`: load, acceleration structure, every
@@ -197,6 +208,10 @@ pub struct SceneBenchArgs {
     /// the scene (a given `--reference` must already be an indirect image).
     #[arg(long, default_value = "all", value_name = "all|direct|indirect", value_parser = crate::render::parse_component)]
     pub component: Component,
+    /// Run every finished step this many times in all, round after round over the whole
+    /// ladder, and time each by the median repetition (the images are the same each time).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub repeat: u32,
 }
 
 /// Renderers `--compare-with` can add.
@@ -271,6 +286,9 @@ pub fn run(args: SceneBenchArgs) -> anyhow::Result<()> {
     if args.threads == Some(0) {
         bail!("--threads must be at least 1");
     }
+    if args.repeat == 0 {
+        bail!("--repeat must be at least 1");
+    }
     let methods: Vec<&'static str> = if args.methods.is_empty() {
         METHODS.to_vec()
     } else {
@@ -315,7 +333,7 @@ pub fn run(args: SceneBenchArgs) -> anyhow::Result<()> {
         command: std::env::args().collect(),
         start: Instant::now(),
         finished,
-        planned: per_scene * args.scenes.len(),
+        planned: per_scene * args.scenes.len() * args.repeat as usize,
         done: 0,
         results: Vec::new(),
         mitsuba: None,
@@ -418,15 +436,22 @@ impl Bench<'_> {
             );
         }
         if result.error.is_some() {
-            self.planned -= self.methods.iter().map(|m| ladder(m, args.quick, 1.0).len()).sum::<usize>();
+            self.planned -= self.methods.iter().map(|m| ladder(m, args.quick, 1.0).len()).sum::<usize>()
+                * args.repeat as usize;
         }
 
         // Index of each step within its method's ladder, and the method's slow run if any.
         let mut over_budget: Vec<(&str, f64)> = Vec::new();
-        let mut k_in_method = 0;
+        let run_names: Vec<String> = steps
+            .iter()
+            .enumerate()
+            .scan(0, |k, (i, step)| {
+                *k = if i > 0 && steps[i - 1].method == step.method { *k + 1 } else { 1 };
+                Some(format!("{}-{k}", step.method))
+            })
+            .collect();
         for (i, step) in steps.iter().enumerate() {
-            k_in_method = if i > 0 && steps[i - 1].method == step.method { k_in_method + 1 } else { 1 };
-            let run_name = format!("{}-{k_in_method}", step.method);
+            let run_name = &run_names[i];
             if result.error.is_some() {
                 break;
             }
@@ -436,7 +461,7 @@ impl Bench<'_> {
                 result.skipped.push(json!({
                     "run": run_name, "method": step.method, "settings": step.settings(), "reason": reason,
                 }));
-                self.planned -= 1;
+                self.planned -= args.repeat as usize;
                 continue;
             }
             self.done += 1;
@@ -448,7 +473,7 @@ impl Bench<'_> {
                 step.settings()
             );
             let reference = &result.reference.as_ref().expect("steps need a reference").image;
-            match execute(step, &run_name, &scene_args, args, &dir, reference) {
+            match execute(step, run_name, &scene_args, args, &dir, reference) {
                 Ok(r) => {
                     eprintln!(
                         "bench [{}/{}] {name} {run_name}: {:.2} s (preprocess {:.2} s, render {:.2} s; total {:.2} s), relMSE {:.4e}, robust {:.4e}, mean luminance x{:.4}",
@@ -470,6 +495,7 @@ impl Bench<'_> {
                 }
                 Err(e) => {
                     eprintln!("bench: {name} {run_name} failed: {e:#}");
+                    self.planned -= args.repeat as usize - 1;
                     result.failed.push(json!({
                         "run": run_name, "method": step.method, "settings": step.settings(),
                         "error": format!("{e:#}"),
@@ -480,11 +506,56 @@ impl Bench<'_> {
                         .any(|c| matches!(c.downcast_ref::<ImageError>(), Some(ImageError::SizeMismatch(..))))
                     {
                         result.error = Some(format!("{run_name}: {e:#}"));
-                        self.planned -= steps.len() - i - 1;
+                        self.planned -= (steps.len() - i - 1) * args.repeat as usize;
                     }
                 }
             }
             self.write(Some(&result))?;
+        }
+        // `--repeat`: the finished steps again, all of them per round, so that every method
+        // meets the machine's slow and fast spells alike.
+        for round in 2..=args.repeat {
+            for (step, run_name) in steps.iter().zip(&run_names) {
+                let Some(k) = result.runs.iter().position(|r| &r.name == run_name) else { continue };
+                if result.error.is_some() {
+                    break;
+                }
+                self.done += 1;
+                eprintln!(
+                    "bench [{}/{}, {:.0} s] {name} {run_name} (repetition {round}/{}): {}",
+                    self.done,
+                    self.planned,
+                    self.start.elapsed().as_secs_f64(),
+                    args.repeat,
+                    step.settings()
+                );
+                let reference = &result.reference.as_ref().expect("steps need a reference").image;
+                match execute(step, run_name, &scene_args, args, &dir, reference) {
+                    Ok(again) => {
+                        let first = &result.runs[k];
+                        if again.cmp.rel_mse.to_bits() != first.cmp.rel_mse.to_bits() {
+                            // Same seed, same settings: a different image is a bug, not noise.
+                            eprintln!(
+                                "bench: {name} {run_name}: repetition {round} made a different image \
+                                 (relMSE {:.6e} against {:.6e}); its time is not counted",
+                                again.cmp.rel_mse, first.cmp.rel_mse
+                            );
+                        } else {
+                            result.runs[k].add_repeat(&again);
+                            eprintln!(
+                                "bench [{}/{}] {name} {run_name}: {:.2} s; median of {} so far {:.2} s",
+                                self.done,
+                                self.planned,
+                                again.seconds(),
+                                result.runs[k].repeats.len(),
+                                result.runs[k].seconds()
+                            );
+                        }
+                    }
+                    Err(e) => eprintln!("bench: {name} {run_name} (repetition {round}) failed: {e:#}"),
+                }
+                self.write(Some(&result))?;
+            }
         }
         if result.error.is_none() && args.compare_with.contains(&Peer::Mitsuba) {
             self.mitsuba_runs(&mut result, &scene_args, &dir)?;

@@ -31,6 +31,7 @@ fn run_json(r: &Run, floor: Option<&NoiseFloor>) -> Value {
         "seconds_preprocess": r.seconds_preprocess,
         "seconds_render": r.seconds_render,
         "seconds_method": r.seconds(),
+        "seconds_method_repeats": r.repeat_seconds(),
         "phases": r.phases,
         "rel_mse": r.cmp.rel_mse,
         "robust_rel_mse": r.cmp.robust_rel_mse,

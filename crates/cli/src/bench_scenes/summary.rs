@@ -49,6 +49,12 @@ pub(super) fn print_summary(results: &[SceneResult]) {
         if s.runs.is_empty() {
             continue;
         }
+        let most = s.runs.iter().map(|r| r.repeats.len()).max().unwrap_or(0);
+        if most > 1 {
+            outln!(
+                "   times: the median of up to {most} repetitions per run (every repetition in results.json)"
+            );
+        }
         let w = s.runs.iter().map(|r| r.step.settings().len()).max().unwrap_or(0).max(8);
         outln!(
             "   {:<12} {:<w$} {:>8} {:>8} {:>8} {:>11} {:>11} {:>8} {:>8}",
@@ -77,6 +83,10 @@ pub(super) fn print_summary(results: &[SceneResult]) {
                 r.cmp.mean_luminance_ratio_unlit,
                 if mark { " *" } else { "" }
             );
+            if r.repeats.len() > 1 {
+                let times: Vec<String> = r.repeat_seconds().iter().map(|t| format!("{t:.2}")).collect();
+                outln!("   {:<12} repetitions: {} s", "", times.join(", "));
+            }
         }
         for r in &s.skipped {
             outln!(

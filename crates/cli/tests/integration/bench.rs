@@ -103,6 +103,8 @@ fn bench_scenes_writes_results_per_run_and_bench_rays_still_parses() {
         "path",
         "--budget",
         "1e-9",
+        "--repeat",
+        "2",
         "-D",
         "res=16",
         "--reference",
@@ -115,6 +117,13 @@ fn bench_scenes_writes_results_per_run_and_bench_rays_still_parses() {
         serde_json::from_str(&std::fs::read_to_string(out2.join("results.json")).unwrap()).unwrap();
     assert_eq!(json["scenes"][0]["runs"].as_array().unwrap().len(), 1);
     assert_eq!(json["scenes"][0]["skipped"][0]["run"], "path-2");
+    // --repeat 2: the finished run ran twice (its time is one of the two), the skipped one not at all.
+    let run = &json["scenes"][0]["runs"][0];
+    let repeats: Vec<f64> =
+        run["seconds_method_repeats"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
+    assert_eq!(repeats.len(), 2, "{run}");
+    assert!(repeats.contains(&run["seconds_method"].as_f64().unwrap()), "{run}");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("repetitions:"));
 
     // `bench rays` is still a subcommand (checked before any work), and cannot be mixed
     // with scene paths.
