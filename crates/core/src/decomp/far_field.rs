@@ -4,7 +4,8 @@
 //! **Sets** ([`FarField::build`]): all shading points start as one set. For a set S with
 //! centroid c, radius r = max |p − c| and mean normal n̄, `rays` rays are traced, each
 //! from a member point (stratified over S, or round-robin when S has fewer points) in a
-//! direction uniform over that point's hemisphere (a Hammersley pattern rotated per set).
+//! direction over that point's hemisphere (a Hammersley pattern rotated per set, warped to
+//! the mixed-cosine density p(ω) = (1 + 2 cos θ)/4π, `sampling::warp`).
 //! S is split, at the median of its widest coordinate among (x, y, z, x·n_x, x·n_y,
 //! x·n_z) (position and normal in one metric, as Pixie's 2-means distance
 //! |ΔP| + x(1 − n·n')), and both halves recurse when
@@ -18,8 +19,16 @@
 //!
 //! Otherwise S becomes one sample at c with normal n̄ and radius max(r, x/4) (the floor
 //! keeps one-point sets usable). Its coefficients are the Monte Carlo projection of the
-//! rays' radiances read from the coarse solution, L_lm = (2π/N) Σ L_i Y_lm(ω_i)
-//! (hemisphere-uniform pdf 1/2π).
+//! rays' radiances read from the coarse solution, L_lm = (1/N) Σ L_i Y_lm(ω_i) / p(ω_i).
+//! The mixed density, half uniform and half cosine-weighted, keeps every coefficient's
+//! weight within 2/3–2 of the uniform one's while the irradiance the samples serve is
+//! estimated with less noise (under uniform radiance a relative standard deviation per ray
+//! of 0.31 instead of 0.58). Measured against uniform directions, indirect light only
+//! (`--component indirect`), robust relMSE: Cornell box 16 spp 1.92e-4 → 1.78e-4 (seed 1:
+//! 1.95e-4 → 1.82e-4), 64 spp 1.59e-4 → 1.32e-4; veach-ajar full image at 16 spp, seeds 1
+//! and 2, relMSE 0.0377 / 0.0417 → 0.0382 / 0.0427, robust 0.00586 / 0.00652 → 0.00577 /
+//! 0.00655 (its light comes through the door gap, too concentrated for the cosine to
+//! matter).
 //!
 //! **Rays per sample** ([`sample_rays`]): once every set is split or a sample, a sample
 //! whose set holds n points, when sets hold n̄ on average, gets `rays` × √(n / n̄) rays,
@@ -64,7 +73,9 @@ use crate::geometry::{Hit, Ray};
 use crate::integrator::TraceCounters;
 use crate::math::Frame;
 use crate::photon::kdtree::KdTree;
-use crate::sampling::warp::square_to_uniform_hemisphere;
+use crate::sampling::warp::{
+    mixed_cosine_hemisphere_pdf, square_to_mixed_cosine_hemisphere, UNIFORM_HEMISPHERE_PDF,
+};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
@@ -316,26 +327,28 @@ struct Leaf {
 /// The running Monte Carlo projection of one sample's rays.
 #[derive(Default)]
 struct Projection {
-    /// Σ L_i Y_lm(ω_i) over the kept rays.
+    /// Σ w_i L_i Y_lm(ω_i) over the kept rays, w_i = (1/2π) / pdf(ω_i).
     sh: Sh9,
     kept: u32,
+    /// Σ w_i L_i and Σ w_i over the kept rays (their weighted mean fills discarded ones).
     kept_sum: Color,
-    /// Directions of the `discard`ed rays.
-    discarded: Vec<Vec3>,
+    kept_weight: f32,
+    /// Directions and weights of the `discard`ed rays.
+    discarded: Vec<(Vec3, f32)>,
 }
 
 impl Projection {
-    /// L_lm = (2π/N) Σ L_i Y_lm(ω_i) over all N directions, a discarded one counting as
-    /// the mean of the kept ones: a neutral guess for the far radiance behind near
-    /// geometry. Leaving it out would tilt the order-2 fit away from the near geometry, and
-    /// the near field would then subtract too little there (+2% in the furnace).
+    /// L_lm = (2π/N) Σ w_i L_i Y_lm(ω_i) over all N directions, a discarded one counting
+    /// as the (weighted) mean of the kept ones: a neutral guess for the far radiance behind
+    /// near geometry. Leaving it out would tilt the order-2 fit away from the near geometry,
+    /// and the near field would then subtract too little there (+2% in the furnace).
     fn finish(mut self) -> Sh9 {
-        if self.kept == 0 {
+        if self.kept == 0 || self.kept_weight <= 0.0 {
             return Sh9::ZERO;
         }
-        let fill = self.kept_sum / self.kept as f32;
-        for d in &self.discarded {
-            self.sh.add_sample(*d, fill, 1.0);
+        let fill = self.kept_sum / self.kept_weight;
+        for (d, w) in &self.discarded {
+            self.sh.add_sample(*d, fill, *w);
         }
         self.sh.scaled(2.0 * PI / (self.kept as usize + self.discarded.len()) as f32)
     }
@@ -355,7 +368,8 @@ pub fn sample_rays(rays: u32, ray_growth: f32, len: usize, mean_len: f32) -> u32
 impl Builder<'_> {
     /// Traces `n_rays` rays from `points`: members stratified over the set (round robin
     /// when it has fewer points), directions a Hammersley pattern over each member's
-    /// hemisphere rotated by the sampler. `visit` sees each ray and its hit and returns
+    /// hemisphere rotated by the sampler, warped to the mixed-cosine density (module docs).
+    /// `visit` sees each ray, its hit and its weight (1/2π over its pdf) and returns
     /// whether to go on.
     fn trace_rays(
         &self,
@@ -363,7 +377,7 @@ impl Builder<'_> {
         n_rays: usize,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
-        mut visit: impl FnMut(Ray, Option<Hit>) -> bool,
+        mut visit: impl FnMut(Ray, Option<Hit>, f32) -> bool,
     ) {
         let len = points.len();
         let rotation = sampler.next_2d();
@@ -379,11 +393,13 @@ impl Builder<'_> {
                 ((j as f32 + 0.5) / n_rays as f32 + rotation.x).fract(),
                 (radical_inverse_2(j as u32) + rotation.y).fract(),
             );
-            let d = Frame::from_normal(q.ng).to_world(square_to_uniform_hemisphere(u));
+            let local = square_to_mixed_cosine_hemisphere(u);
+            let weight = UNIFORM_HEMISPHERE_PDF / mixed_cosine_hemisphere_pdf(local.z).max(1e-6);
+            let d = Frame::from_normal(q.ng).to_world(local);
             let ray = Ray::new(offset_origin(q.p, q.ng, d), d);
             let hit = self.scene.intersect(&ray);
             counters.rays += 1;
-            if !visit(ray, hit) {
+            if !visit(ray, hit, weight) {
                 break;
             }
         }
@@ -395,6 +411,7 @@ impl Builder<'_> {
         projection: &mut Projection,
         ray: Ray,
         hit: Option<Hit>,
+        weight: f32,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
         stats: &mut FarStats,
@@ -402,6 +419,7 @@ impl Builder<'_> {
         let x = self.settings.threshold;
         let Some(h) = hit else {
             projection.kept += 1;
+            projection.kept_weight += weight;
             return;
         };
         // Only what the near field adds back can be left out of the far field: a
@@ -410,7 +428,7 @@ impl Builder<'_> {
             stats.near_hits += 1;
             match self.settings.far_rays {
                 FarRays::Discard => {
-                    projection.discarded.push(ray.d);
+                    projection.discarded.push((ray.d, weight));
                     return;
                 }
                 FarRays::Skip => {
@@ -420,6 +438,7 @@ impl Builder<'_> {
                         Some(h2) => (far, h2),
                         None => {
                             projection.kept += 1;
+                            projection.kept_weight += weight;
                             return;
                         }
                     }
@@ -429,10 +448,11 @@ impl Builder<'_> {
             (ray, h)
         };
         projection.kept += 1;
+        projection.kept_weight += weight;
         let l = self.coarse.incident(self.scene, &ray, hit, sampler, counters);
         if l.is_finite() {
-            projection.sh.add_sample(ray.d, l, 1.0);
-            projection.kept_sum += l;
+            projection.sh.add_sample(ray.d, l, weight);
+            projection.kept_sum += l * weight;
         }
     }
 
@@ -450,21 +470,28 @@ impl Builder<'_> {
         let mut stats = FarStats { sets: 1, ..Default::default() };
 
         let mut split = len > 1 && self.settings.normal_split && spread < NORMAL_SPREAD_COS;
-        let mut rays: Vec<(Ray, Option<Hit>)> = Vec::new();
+        let mut rays: Vec<(Ray, Option<Hit>, f32)> = Vec::new();
         let mut sampler =
             Sampler::for_domain(FAR_DOMAIN, ((offset as u64) << 32) | len as u64, self.settings.seed);
         let mut counters = TraceCounters::default();
         if !split {
             let test_inside = len > 1 && r > x;
             let reach = r * self.settings.split_reach;
-            self.trace_rays(points, self.settings.rays as usize, &mut sampler, &mut counters, |ray, hit| {
-                if test_inside && hit.is_some_and(|h| (ray.at(h.t) - c).length_squared() < reach * reach) {
-                    split = true;
-                    return false;
-                }
-                rays.push((ray, hit));
-                true
-            });
+            self.trace_rays(
+                points,
+                self.settings.rays as usize,
+                &mut sampler,
+                &mut counters,
+                |ray, hit, w| {
+                    if test_inside && hit.is_some_and(|h| (ray.at(h.t) - c).length_squared() < reach * reach)
+                    {
+                        split = true;
+                        return false;
+                    }
+                    rays.push((ray, hit, w));
+                    true
+                },
+            );
         }
         if split && len > 1 {
             stats.probe_rays += counters.rays;
@@ -486,8 +513,8 @@ impl Builder<'_> {
         }
 
         let mut projection = Projection::default();
-        for (ray, hit) in rays {
-            self.project(&mut projection, ray, hit, &mut sampler, &mut counters, &mut stats);
+        for (ray, hit, w) in rays {
+            self.project(&mut projection, ray, hit, w, &mut sampler, &mut counters, &mut stats);
         }
         stats.sample_rays += counters.rays;
         let leaf = Leaf { offset, len, centroid: c, normal: n_mean, radius: r, projection };
@@ -509,13 +536,13 @@ impl Builder<'_> {
             let mut counters = TraceCounters::default();
             let members = &points[leaf.offset..leaf.offset + leaf.len];
             let mut batch = Vec::with_capacity(total as usize);
-            self.trace_rays(members, total as usize, &mut sampler, &mut counters, |ray, hit| {
-                batch.push((ray, hit));
+            self.trace_rays(members, total as usize, &mut sampler, &mut counters, |ray, hit, w| {
+                batch.push((ray, hit, w));
                 true
             });
             projection = Projection::default();
-            for (ray, hit) in batch {
-                self.project(&mut projection, ray, hit, &mut sampler, &mut counters, &mut stats);
+            for (ray, hit, w) in batch {
+                self.project(&mut projection, ray, hit, w, &mut sampler, &mut counters, &mut stats);
             }
             stats.sample_rays += counters.rays;
         }

@@ -45,6 +45,30 @@ pub fn square_to_uniform_hemisphere(u: Vec2) -> Vec3 {
 
 pub const UNIFORM_HEMISPHERE_PDF: f32 = 0.5 * FRAC_1_PI;
 
+/// The even mixture of the uniform and the cosine-weighted hemisphere, by one warp (so a
+/// stratified pattern stays stratified): pdf = (1 + 2 cos θ) / 4π, cos θ = (√(1 + 8 u.x) − 1)/2
+/// (inverting its marginal CDF (z + z²)/2). Its weights relative to uniform stay within
+/// [2/3, 2], so every spherical-harmonic coefficient keeps a bounded estimator, while an
+/// irradiance estimate under uniform radiance has relative standard deviation 0.31
+/// instead of uniform sampling's 0.58.
+#[inline]
+pub fn square_to_mixed_cosine_hemisphere(u: Vec2) -> Vec3 {
+    let z = (((1.0 + 8.0 * u.x).sqrt() - 1.0) * 0.5).clamp(0.0, 1.0);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// The density of [`square_to_mixed_cosine_hemisphere`] (0 below the horizon).
+#[inline]
+pub fn mixed_cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
+    if cos_theta < 0.0 {
+        0.0
+    } else {
+        (1.0 + 2.0 * cos_theta) * 0.25 * FRAC_1_PI
+    }
+}
+
 /// Uniform sphere; pdf = 1 / 4π.
 #[inline]
 pub fn square_to_uniform_sphere(u: Vec2) -> Vec3 {

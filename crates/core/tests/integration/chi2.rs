@@ -83,6 +83,16 @@ fn cosine_hemisphere_warp() {
 }
 
 #[test]
+fn mixed_cosine_hemisphere_warp() {
+    run(
+        "mixed cosine hemisphere",
+        8,
+        |s| Some(warp::square_to_mixed_cosine_hemisphere(s.next_2d())),
+        |w| warp::mixed_cosine_hemisphere_pdf(w.z) as f64,
+    );
+}
+
+#[test]
 fn uniform_sphere_and_hemisphere_warps() {
     run(
         "uniform sphere",
