@@ -203,7 +203,8 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
                 || wanted.seed != file.seed
                 || wanted.lookup != file.lookup
                 || wanted.radius.to_bits() != file.radius.to_bits()
-                || wanted.radiance_photons.to_bits() != file.radiance_photons.to_bits();
+                || wanted.radiance_photons.to_bits() != file.radiance_photons.to_bits()
+                || wanted.boundary_correction != file.boundary_correction;
             if differ {
                 tracing::warn!(
                     "{}: the map was built with {:?}; this render asked for {:?}; the file's map is used",
@@ -252,7 +253,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             photon_map_json["saved"] = serde_json::json!(path);
         }
         photon_map_json["photons"] = serde_json::json!(map.len());
-        photon_map_json["radiance_photons"] = serde_json::json!(map.radiance_photons().len());
+        photon_map_json["radiance_photons"] = serde_json::json!(map.radiance_photon_count());
         photon_map_json["caustic_photons"] = serde_json::json!(caustic.as_ref().map_or(0, |(c, _)| c.len()));
         match (decomp, irrcache) {
             (_, Some(mut ic)) => {

@@ -134,6 +134,61 @@ fn photon_maps_save_and_load_through_the_cli() {
     );
 }
 
+/// decomp's map carries its boundary correction (`photon::coverage`) through a file: the
+/// loaded map renders the image of the built one, which is the plain render's.
+#[test]
+fn decomp_photon_maps_keep_their_boundary_correction_through_a_file() {
+    let scene = workspace_root().join("scenes/cornell-box.xml");
+    let s = scene.to_str().unwrap();
+    let map = scratch("cornell-decomp.pxpm");
+    let images = [scratch("dpm-plain.pfm"), scratch("dpm-built.pfm"), scratch("dpm-loaded.pfm")];
+    let common =
+        ["render", s, "-D", "res=16", "--spp", "1", "--integrator", "decomp", "--set", "photons=3000"];
+    let extras: [Vec<&str>; 3] = [
+        vec![],
+        vec!["--save-photons", map.to_str().unwrap()],
+        vec!["--load-photons", map.to_str().unwrap()],
+    ];
+    for (extra, image) in extras.iter().zip(&images) {
+        let args: Vec<&str> = common
+            .iter()
+            .copied()
+            .chain(extra.iter().copied())
+            .chain(["-o", image.to_str().unwrap()])
+            .collect();
+        let o = parallax(&args);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        if extra.first() == Some(&"--load-photons") {
+            // The file says the map was corrected, as decomp's default asks: no warning.
+            assert!(!String::from_utf8_lossy(&o.stderr).contains("the map was built with"));
+        }
+    }
+    let bytes: Vec<Vec<u8>> = images.iter().map(|i| std::fs::read(i).unwrap()).collect();
+    assert_eq!(bytes[0], bytes[1], "saving changed the image");
+    assert_eq!(bytes[1], bytes[2], "the loaded map renders another image");
+    // Asking for no correction with the corrected map is a warning, and the file's map is used.
+    let o = parallax(&[
+        "render",
+        s,
+        "-D",
+        "res=16",
+        "--spp",
+        "1",
+        "--integrator",
+        "decomp",
+        "--set",
+        "photons=3000",
+        "--set",
+        "boundary_correction=false",
+        "--load-photons",
+        map.to_str().unwrap(),
+        "-o",
+        scratch("dpm-x.pfm").to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("boundary_correction: true"));
+}
+
 fn fails_with(args: &[&str], needle: &str) {
     let out = parallax(args);
     let err = String::from_utf8_lossy(&out.stderr);

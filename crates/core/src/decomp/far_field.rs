@@ -324,6 +324,14 @@ struct Leaf {
     projection: Projection,
 }
 
+/// One traced far-field ray: its hit and its weight, (1/2π) / pdf.
+#[derive(Clone, Copy)]
+struct TracedRay {
+    ray: Ray,
+    hit: Option<Hit>,
+    weight: f32,
+}
+
 /// The running Monte Carlo projection of one sample's rays.
 #[derive(Default)]
 struct Projection {
@@ -377,7 +385,7 @@ impl Builder<'_> {
         n_rays: usize,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
-        mut visit: impl FnMut(Ray, Option<Hit>, f32) -> bool,
+        mut visit: impl FnMut(TracedRay) -> bool,
     ) {
         let len = points.len();
         let rotation = sampler.next_2d();
@@ -399,7 +407,7 @@ impl Builder<'_> {
             let ray = Ray::new(offset_origin(q.p, q.ng, d), d);
             let hit = self.scene.intersect(&ray);
             counters.rays += 1;
-            if !visit(ray, hit, weight) {
+            if !visit(TracedRay { ray, hit, weight }) {
                 break;
             }
         }
@@ -409,13 +417,12 @@ impl Builder<'_> {
     fn project(
         &self,
         projection: &mut Projection,
-        ray: Ray,
-        hit: Option<Hit>,
-        weight: f32,
+        traced: TracedRay,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
         stats: &mut FarStats,
     ) {
+        let TracedRay { ray, hit, weight } = traced;
         let x = self.settings.threshold;
         let Some(h) = hit else {
             projection.kept += 1;
@@ -470,28 +477,22 @@ impl Builder<'_> {
         let mut stats = FarStats { sets: 1, ..Default::default() };
 
         let mut split = len > 1 && self.settings.normal_split && spread < NORMAL_SPREAD_COS;
-        let mut rays: Vec<(Ray, Option<Hit>, f32)> = Vec::new();
+        let mut rays: Vec<TracedRay> = Vec::new();
         let mut sampler =
             Sampler::for_domain(FAR_DOMAIN, ((offset as u64) << 32) | len as u64, self.settings.seed);
         let mut counters = TraceCounters::default();
         if !split {
             let test_inside = len > 1 && r > x;
             let reach = r * self.settings.split_reach;
-            self.trace_rays(
-                points,
-                self.settings.rays as usize,
-                &mut sampler,
-                &mut counters,
-                |ray, hit, w| {
-                    if test_inside && hit.is_some_and(|h| (ray.at(h.t) - c).length_squared() < reach * reach)
-                    {
-                        split = true;
-                        return false;
-                    }
-                    rays.push((ray, hit, w));
-                    true
-                },
-            );
+            self.trace_rays(points, self.settings.rays as usize, &mut sampler, &mut counters, |traced| {
+                let TracedRay { ray, hit, .. } = traced;
+                if test_inside && hit.is_some_and(|h| (ray.at(h.t) - c).length_squared() < reach * reach) {
+                    split = true;
+                    return false;
+                }
+                rays.push(traced);
+                true
+            });
         }
         if split && len > 1 {
             stats.probe_rays += counters.rays;
@@ -513,8 +514,8 @@ impl Builder<'_> {
         }
 
         let mut projection = Projection::default();
-        for (ray, hit, w) in rays {
-            self.project(&mut projection, ray, hit, w, &mut sampler, &mut counters, &mut stats);
+        for traced in rays {
+            self.project(&mut projection, traced, &mut sampler, &mut counters, &mut stats);
         }
         stats.sample_rays += counters.rays;
         let leaf = Leaf { offset, len, centroid: c, normal: n_mean, radius: r, projection };
@@ -536,13 +537,13 @@ impl Builder<'_> {
             let mut counters = TraceCounters::default();
             let members = &points[leaf.offset..leaf.offset + leaf.len];
             let mut batch = Vec::with_capacity(total as usize);
-            self.trace_rays(members, total as usize, &mut sampler, &mut counters, |ray, hit, w| {
-                batch.push((ray, hit, w));
+            self.trace_rays(members, total as usize, &mut sampler, &mut counters, |traced| {
+                batch.push(traced);
                 true
             });
             projection = Projection::default();
-            for (ray, hit, w) in batch {
-                self.project(&mut projection, ray, hit, w, &mut sampler, &mut counters, &mut stats);
+            for traced in batch {
+                self.project(&mut projection, traced, &mut sampler, &mut counters, &mut stats);
             }
             stats.sample_rays += counters.rays;
         }

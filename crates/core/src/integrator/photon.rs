@@ -47,6 +47,7 @@
 //! | `fg_samples` | 4 | final-gather rays per shading point (measured: at equal time 4 beats 2, 8 and 32 on the Cornell box and veach-ajar, and beats the path tracer on both) |
 //! | `show_map` | false | show the map's radiance estimate instead of gathering (the same lookup the gather uses) |
 //! | `kernel` | `box` | density-estimation kernel of the global map: `box` or `epanechnikov` (measured at equal time on the Cornell box and veach-ajar: within noise of `box`, as are `lookup` 25 and 100) |
+//! | `boundary_correction` | false | radiance photons' irradiance over the surface part of their disc (`photon::coverage`): on the Cornell box's indirect light robust relMSE 2.30e-4 → 1.90e-4 and mean luminance 0.981 → 0.999, but on veach-ajar relMSE 0.277 → 0.313, so off |
 //! | `radiance_lookup` | true | gather hits on diffuse surfaces read the nearest radiance photon |
 //! | `radiance_photons` | 0.125 | fraction of stored photons made radiance photons (every round(1/f)-th); only used with `radiance_lookup` |
 //! | `caustic_photons` | 500000 | photons emitted for the caustic map (YafaRay's `cPhotons`; only those that meet a delta surface cost more than one ray); 0 = no caustic map |
@@ -104,6 +105,9 @@ pub struct PhotonIntegrator {
     pub radiance_photons: f32,
     /// The density-estimation kernel of the global map.
     pub kernel: Kernel,
+    /// Radiance photons' irradiance over the surface part of their disc
+    /// (`photon::coverage`).
+    pub boundary_correction: bool,
     /// Photons emitted for the caustic map; 0 = none.
     pub caustic_photons: u64,
     /// k of the caustic estimate.
@@ -128,6 +132,7 @@ impl Default for PhotonIntegrator {
             radiance_lookup: true,
             radiance_photons: 0.125,
             kernel: Kernel::Box,
+            boundary_correction: false,
             caustic_photons: 500_000,
             caustic_lookup: 50,
             preloaded: None,
@@ -190,6 +195,7 @@ impl PhotonIntegrator {
         let d = Self {
             photons: defaults.photons,
             radiance_photons: defaults.radiance_photons,
+            boundary_correction: defaults.boundary_correction,
             ..Self::default()
         };
         let photons = params.integer("photons", d.photons as i64)?;
@@ -217,6 +223,7 @@ impl PhotonIntegrator {
             "epanechnikov" => Kernel::Epanechnikov,
             _ => Kernel::Box,
         };
+        let boundary_correction = params.boolean("boundary_correction", d.boundary_correction)?;
         Ok(PhotonIntegrator {
             photons: photons as u64,
             lookup: lookup as usize,
@@ -224,6 +231,7 @@ impl PhotonIntegrator {
             radiance_lookup,
             radiance_photons: radiance_photons as f32,
             kernel,
+            boundary_correction,
             ..d
         })
     }
@@ -264,6 +272,7 @@ impl PhotonIntegrator {
             seed,
             radiance_photons,
             kernel: self.kernel,
+            boundary_correction: self.boundary_correction,
         }
     }
 }
@@ -427,7 +436,7 @@ impl PixelEstimator for PhotonEstimator<'_> {
             }
             let smooth = bsdf.bsdf.has_smooth_component();
             if smooth && self.params.show_map {
-                radiance += throughput * self.map_radiance(si.p, si.ng, &frame, &bsdf, wo);
+                radiance += throughput * self.map_radiance(scene, si.p, si.ng, &frame, &bsdf, wo);
                 break;
             }
             // Paths from here have at least depth + 1 segments: a light sample exactly that,
@@ -477,7 +486,15 @@ impl PixelEstimator for PhotonEstimator<'_> {
 impl PhotonEstimator<'_> {
     /// The map's outgoing radiance toward `wo` at a hit: from the radiance photons for a
     /// diffuse BSDF when `radiance_lookup` is on, else the full estimate.
-    fn map_radiance(&self, p: Vec3, ng: Vec3, frame: &Frame, bsdf: &SurfaceBsdf, wo: Vec3) -> Color {
+    fn map_radiance(
+        &self,
+        scene: &Scene,
+        p: Vec3,
+        ng: Vec3,
+        frame: &Frame,
+        bsdf: &SurfaceBsdf,
+        wo: Vec3,
+    ) -> Color {
         if self.params.radiance_lookup {
             if let Bsdf::Diffuse(d) = &bsdf.bsdf {
                 // Same sides as the full estimate: a one-sided diffuse seen from behind is black.
@@ -485,7 +502,7 @@ impl PhotonEstimator<'_> {
                     return Color::ZERO;
                 }
                 let n = if ng.dot(wo) >= 0.0 { ng } else { -ng };
-                return self.map.fast_diffuse_radiance(p, n, d.reflectance);
+                return self.map.fast_diffuse_radiance(scene, p, n, d.reflectance);
             }
         }
         self.map.radiance(p, ng, frame, bsdf, wo)
@@ -608,7 +625,7 @@ impl PhotonEstimator<'_> {
             // it is worst (corners, contact).
             let close = smooth && !sharp && close_left > 0 && hit.t < min_dist;
             if smooth && !close && !sharp {
-                return acc + throughput * self.map_radiance(si.p, si.ng, &frame, &bsdf, wo);
+                return acc + throughput * self.map_radiance(scene, si.p, si.ng, &frame, &bsdf, wo);
             }
             if sharp && bounces >= GATHER_SPECULAR_BOUNCES {
                 return acc;

@@ -4,7 +4,8 @@
 //! reading) is [`crate::cache_file`]'s.
 //!
 //! Payload: the settings that made the map (photons u64, lookup u64, radius f32, seed u64,
-//! radiance fraction f32, kernel u8: 0 box, 1 Epanechnikov (since version 3)), then the photon count n (u64), n photons (p, wi, power, n: 12
+//! radiance fraction f32, kernel u8: 0 box, 1 Epanechnikov (since version 3), boundary
+//! correction u8: 0 or 1 (since version 4)), then the photon count n (u64), n photons (p, wi, power, n: 12
 //! f32), their n kd-tree split axes (u8), then a flag (u8: 1 = radiance photons follow),
 //! and if set their count m (u64), m radiance photons (p, n, e: 9 f32) and m axes; then
 //! (since version 2) a flag (u8: 1 = a caustic map follows) and if set the caustic map's
@@ -25,12 +26,12 @@ pub use crate::cache_file::{fnv1a64, scene_hash, CacheFileError as PhotonFileErr
 use crate::scene::Scene;
 
 /// The photon map's file kind.
-pub const KIND: FileKind = FileKind { magic: *b"PLXPHMAP", version: 3, name: "photon map" };
+pub const KIND: FileKind = FileKind { magic: *b"PLXPHMAP", version: 4, name: "photon map" };
 /// First bytes of every photon map file.
 pub const MAGIC: [u8; 8] = KIND.magic;
 /// The format version written and the only one read.
 pub const VERSION: u32 = KIND.version;
-const SETTINGS_BYTES: usize = 8 + 8 + 4 + 8 + 4 + 1;
+const SETTINGS_BYTES: usize = 8 + 8 + 4 + 8 + 4 + 1 + 1;
 const PHOTON_BYTES: usize = 12 * 4 + 1;
 const RADIANCE_BYTES: usize = 9 * 4 + 1;
 
@@ -69,9 +70,9 @@ fn read_photons(r: &mut Reader<'_>) -> Result<(Vec<Photon>, KdTree), &'static st
 }
 
 /// The file's bytes for `map` built with `settings` (and the caustic map, if given) for
-/// a scene of hash `scene_hash`.
+/// `scene` (its radiance photons not read yet are computed in it).
 pub fn encode(
-    scene_hash: u64,
+    scene: &Scene,
     map: &PhotonMap,
     settings: &PhotonSettings,
     caustic: Option<(&CausticMap, &CausticSettings)>,
@@ -86,12 +87,13 @@ pub fn encode(
         Kernel::Box => 0,
         Kernel::Epanechnikov => 1,
     });
+    w.u8(map.boundary_correction as u8);
     write_photons(&mut w, &map.photons, &map.tree);
     match &map.radiance {
         None => w.u8(0),
         Some(rm) => {
             w.u8(1);
-            let photons = map.radiance_photons();
+            let photons = map.radiance_photons(scene);
             w.u64(photons.len() as u64);
             for rp in &photons {
                 for v in [rp.p, rp.n, rp.e] {
@@ -112,7 +114,7 @@ pub fn encode(
             write_photons(&mut w, c.photons(), c.tree());
         }
     }
-    cache_file::encode(&KIND, scene_hash, &w.bytes)
+    cache_file::encode(&KIND, scene_hash(scene), &w.bytes)
 }
 
 /// Writes `map` (built for `scene` with `settings`) and the caustic map, if given, to
@@ -124,7 +126,7 @@ pub fn save(
     settings: &PhotonSettings,
     caustic: Option<(&CausticMap, &CausticSettings)>,
 ) -> Result<(), PhotonFileError> {
-    cache_file::save_bytes(path, &encode(scene_hash(scene), map, settings, caustic))
+    cache_file::save_bytes(path, &encode(scene, map, settings, caustic))
 }
 
 /// Reads the maps saved by [`save`] for `scene`, with the settings that built them.
@@ -152,6 +154,11 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
         Some(1) => Kernel::Epanechnikov,
         _ => return Err(malformed("bad kernel")),
     };
+    let boundary_correction = match r.u8() {
+        Some(0) => false,
+        Some(1) => true,
+        _ => return Err(malformed("bad boundary-correction flag")),
+    };
     let lookup = usize::try_from(lookup)
         .ok()
         .filter(|&k| k >= 1)
@@ -159,7 +166,8 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
     if !(radius >= 0.0 && radius.is_finite()) {
         return Err(malformed("radius must be finite and non-negative"));
     }
-    let settings = PhotonSettings { photons, lookup, radius, seed, radiance_photons, kernel };
+    let settings =
+        PhotonSettings { photons, lookup, radius, seed, radiance_photons, kernel, boundary_correction };
 
     let (list, tree) = read_photons(&mut r).map_err(malformed)?;
 
@@ -209,5 +217,6 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
     map.photons = list;
     map.tree = tree;
     map.radiance = radiance;
+    map.boundary_correction = boundary_correction;
     Ok(PhotonFile { map, settings, caustic })
 }

@@ -64,6 +64,7 @@
 
 pub mod auto_count;
 pub mod caustic;
+pub mod coverage;
 pub mod emit;
 pub mod io;
 pub mod kdtree;
@@ -156,6 +157,9 @@ pub struct PhotonSettings {
     /// Fraction of the stored photons at which irradiance is precomputed; 0 = none.
     pub radiance_photons: f32,
     pub kernel: Kernel,
+    /// Radiance photons' irradiance over the part of their disc that is surface
+    /// ([`coverage`]).
+    pub boundary_correction: bool,
 }
 
 /// The density-estimation kernel over the disc of radius r that the photons of one
@@ -227,6 +231,8 @@ pub struct PhotonMap {
     radius: f32,
     kernel: Kernel,
     radiance: Option<RadianceMap>,
+    /// Whether radiance photons' E is boundary-corrected ([`coverage`]).
+    boundary_correction: bool,
 }
 
 impl PhotonMap {
@@ -252,6 +258,7 @@ impl PhotonMap {
         let start = Instant::now();
         let mut map = PhotonMap::from_photons(photons, settings.lookup, settings.radius);
         map.kernel = settings.kernel;
+        map.boundary_correction = settings.boundary_correction;
         let radiance_start = Instant::now();
         if let Some(stride) = radiance_stride(settings.radiance_photons) {
             map.precompute_radiance_photons(stride);
@@ -267,7 +274,15 @@ impl PhotonMap {
     /// without radiance photons.
     pub fn from_photons(mut photons: Vec<Photon>, lookup: usize, radius: f32) -> PhotonMap {
         let tree = KdTree::build(&mut photons, |ph| ph.p);
-        PhotonMap { photons, tree, lookup: lookup.max(1), radius, kernel: Kernel::Box, radiance: None }
+        PhotonMap {
+            photons,
+            tree,
+            lookup: lookup.max(1),
+            radius,
+            kernel: Kernel::Box,
+            radiance: None,
+            boundary_correction: false,
+        }
     }
 
     /// (Re)places the radiance photons at every `stride`-th photon in tree order; their E
@@ -292,38 +307,55 @@ impl PhotonMap {
         self.radiance.as_ref().map_or(0, |r| r.e.iter().filter(|e| e.get().is_some()).count())
     }
 
-    /// E of radiance photon `i` (tree order), computed now if no lookup needed it yet.
-    fn radiance_photon_e(&self, rm: &RadianceMap, i: usize) -> Color {
-        *rm.e[i].get_or_init(|| self.irradiance(rm.sites[i].p, rm.sites[i].n))
+    /// E of radiance photon `i` (tree order), computed now if no lookup needed it yet
+    /// (with the boundary correction of [`Self::irradiance_covered`] when the map has it).
+    fn radiance_photon_e(&self, scene: &Scene, rm: &RadianceMap, i: usize) -> Color {
+        *rm.e[i].get_or_init(|| {
+            let (p, n) = (rm.sites[i].p, rm.sites[i].n);
+            if self.boundary_correction {
+                self.irradiance_covered(scene, p, n)
+            } else {
+                self.irradiance(p, n)
+            }
+        })
+    }
+
+    /// Whether the radiance photons' E is boundary-corrected.
+    pub fn boundary_correction(&self) -> bool {
+        self.boundary_correction
     }
 
     /// Every radiance photon with its E, in tree order (computes those not read yet).
-    pub fn radiance_photons(&self) -> Vec<RadiancePhoton> {
+    pub fn radiance_photons(&self, scene: &Scene) -> Vec<RadiancePhoton> {
         let Some(rm) = self.radiance.as_ref() else { return Vec::new() };
         (0..rm.sites.len())
             .into_par_iter()
-            .map(|i| RadiancePhoton { p: rm.sites[i].p, n: rm.sites[i].n, e: self.radiance_photon_e(rm, i) })
+            .map(|i| RadiancePhoton {
+                p: rm.sites[i].p,
+                n: rm.sites[i].n,
+                e: self.radiance_photon_e(scene, rm, i),
+            })
             .collect()
     }
 
     /// Irradiance of the one nearest radiance photon within the maximum radius whose
     /// normal agrees with `n` (dot > `RADIANCE_NORMAL_COS`); `None` if there is none.
-    pub fn radiance_photon_irradiance(&self, p: Vec3, n: Vec3) -> Option<Color> {
+    pub fn radiance_photon_irradiance(&self, scene: &Scene, p: Vec3, n: Vec3) -> Option<Color> {
         let rm = self.radiance.as_ref()?;
         let accept = |i: usize| rm.sites[i].n.dot(n) > RADIANCE_NORMAL_COS;
         let r2_max = self.radius * self.radius;
-        rm.tree.nearest_one(p, r2_max, accept).map(|nb| self.radiance_photon_e(rm, nb.index as usize))
+        rm.tree.nearest_one(p, r2_max, accept).map(|nb| self.radiance_photon_e(scene, rm, nb.index as usize))
     }
 
     /// Irradiance from the radiance photons, or the full estimate when none serves (or
     /// none were computed).
-    pub fn fast_irradiance(&self, p: Vec3, n: Vec3) -> Color {
-        self.radiance_photon_irradiance(p, n).unwrap_or_else(|| self.irradiance(p, n))
+    pub fn fast_irradiance(&self, scene: &Scene, p: Vec3, n: Vec3) -> Color {
+        self.radiance_photon_irradiance(scene, p, n).unwrap_or_else(|| self.irradiance(p, n))
     }
 
     /// ρE/π with E from [`PhotonMap::fast_irradiance`].
-    pub fn fast_diffuse_radiance(&self, p: Vec3, n: Vec3, rho: Color) -> Color {
-        rho * self.fast_irradiance(p, n) * (1.0 / PI)
+    pub fn fast_diffuse_radiance(&self, scene: &Scene, p: Vec3, n: Vec3, rho: Color) -> Color {
+        rho * self.fast_irradiance(scene, p, n) * (1.0 / PI)
     }
 
     /// The stored photons, in tree order.
@@ -397,6 +429,32 @@ impl PhotonMap {
             } else {
                 Color::ZERO
             }
+        })
+    }
+
+    /// [`Self::irradiance`] over the part of its disc that is surface (the boundary-bias
+    /// correction of [`coverage`]; `2 × COVERAGE_PROBES` rays in `scene`).
+    pub fn irradiance_covered(&self, scene: &Scene, p: Vec3, n: Vec3) -> Color {
+        self.irradiance_k_covered(scene, p, n, self.lookup)
+    }
+
+    /// [`Self::irradiance_k`] with the boundary-bias correction: photons outside the
+    /// disc's surface part are left out, and the rest divided by that part's area.
+    pub fn irradiance_k_covered(&self, scene: &Scene, p: Vec3, n: Vec3, k: usize) -> Color {
+        let k = k.max(1);
+        with_neighbours(|out| {
+            let r2 = self.gather_k(p, n, k, out);
+            if out.is_empty() || !(r2 > 0.0) {
+                return Color::ZERO;
+            }
+            let cover = coverage::DiscCoverage::probe(scene, p, n, r2.sqrt());
+            let sum: Color = out
+                .iter()
+                .map(|nb| (&self.photons[nb.index as usize], nb.d2))
+                .filter(|(ph, _)| cover.covers(ph.p))
+                .map(|(ph, d2)| ph.power * self.kernel.weight(d2, r2))
+                .sum();
+            sum / (PI * r2 * cover.fraction())
         })
     }
 

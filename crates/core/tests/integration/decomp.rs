@@ -405,7 +405,7 @@ fn far_field_cache_round_trips_and_rejects_stale_or_damaged_files() {
         assert!(matches!(err, CacheFileError::Truncated { .. }), "length {len}: {err}");
     }
     let photon_file =
-        parallax_core::photon::io::encode(hash, &map, &decomp.photon.photon_settings(&scene, 1), None);
+        parallax_core::photon::io::encode(&scene, &map, &decomp.photon.photon_settings(&scene, 1), None);
     assert!(matches!(io::decode(path, &photon_file, hash).unwrap_err(), CacheFileError::BadMagic { .. }));
 }
 

@@ -20,7 +20,7 @@ use parallax_core::light::{ConstantLight, Light};
 use parallax_core::material::Material;
 use parallax_core::math::luminance;
 use parallax_core::photon::PhotonMap;
-use parallax_core::render::{Cancel, NoProgress, RenderSettings};
+use parallax_core::render::{Cancel, Component, NoProgress, RenderSettings};
 use parallax_core::sampling::Sampler;
 use parallax_core::scene::{MeshInput, Scene, SceneBuilder};
 use parallax_core::{Color, Vec3};
@@ -190,7 +190,18 @@ fn the_gradient_limit_holds_where_min_spacing_sets_the_radius() {
     // Their translational gradients must be scaled back (|∇_t E|·R ≤ a·E), or the
     // extrapolation blows up at contacts and the image gets worse with gradients.
     let scene = little_room(24, 24, AccelKind::Bvh);
-    let reference = render(&PathIntegrator::default(), &scene, 1024, 1);
+    // Compared on indirect light alone: the direct light's noise, the same with and
+    // without gradients, would swamp the difference.
+    let indirect = |spp: u32, seed: u64| RenderSettings {
+        spp,
+        seed,
+        component: Component::Indirect,
+        ..Default::default()
+    };
+    let render_indirect = |integrator: &dyn Integrator, spp: u32, seed: u64| {
+        integrator.render(&scene, &indirect(spp, seed), &NoProgress, &Cancel::new()).film.develop().beauty
+    };
+    let reference = render_indirect(&PathIntegrator::default(), 1024, 1);
     let ic = IrrCacheIntegrator { min_spacing: 4.0, ..quick(60_000, 256) };
     let cache = build(&ic, &scene, 2);
     let a = cache.weighting().radius_scale();
@@ -206,14 +217,14 @@ fn the_gradient_limit_holds_where_min_spacing_sets_the_radius() {
         );
         limited += (change >= 0.999 * a * level && level > 0.0) as usize;
     }
-    let outcome = ic.render(&scene, &settings(16, 2), &NoProgress, &Cancel::new());
+    let outcome = ic.render(&scene, &indirect(16, 2), &NoProgress, &Cancel::new());
     let counted = count(&outcome.counts, "gradient_limited");
     eprintln!("{} records, {limited} at the gradient limit, {counted} counted as limited", cache.len());
     assert!(counted > 0.0 && limited > 0, "the case is not exercised");
     let with = rel_mse(&outcome.film.develop().beauty, &reference).unwrap();
     let plain = IrrCacheIntegrator { gradients: false, ..ic };
-    let without = rel_mse(&render(&plain, &scene, 16, 2), &reference).unwrap();
-    eprintln!("relMSE against path 1024 spp: {with:.5} with gradients, {without:.5} without");
+    let without = rel_mse(&render_indirect(&plain, 16, 2), &reference).unwrap();
+    eprintln!("indirect light, relMSE against path 1024 spp: {with:.5} with gradients, {without:.5} without");
     assert!(with <= without, "gradients made the image worse: {with} vs {without}");
 }
 

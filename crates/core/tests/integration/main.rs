@@ -7,6 +7,7 @@ mod caustic;
 mod chi2;
 mod common;
 mod component;
+mod coverage;
 mod decomp;
 mod determinism;
 mod furnace;

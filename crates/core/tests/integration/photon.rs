@@ -112,13 +112,13 @@ fn photon_maps_do_not_depend_on_the_thread_count() {
     );
     assert!(e.min_element() > 0.0, "the floor is lit");
     let rp_bits = |m: &PhotonMap| {
-        m.radiance_photons()
+        m.radiance_photons(&scene)
             .iter()
             .flat_map(|rp| [rp.p, rp.n, rp.e])
             .flat_map(|v| v.to_array().map(f32::to_bits))
             .collect::<Vec<u32>>()
     };
-    assert_eq!(a.radiance_photons().len(), a.len().div_ceil(4));
+    assert_eq!(a.radiance_photons(&scene).len(), a.len().div_ceil(4));
     assert_eq!(rp_bits(&a), rp_bits(&b));
 }
 
@@ -147,9 +147,9 @@ fn radiance_photons_agree_with_the_full_estimate_in_the_furnace() {
     for (p, n) in &points {
         let rho = Color::splat(rho);
         let full = map.diffuse_radiance(*p, *n, rho).x as f64;
-        let e = map.radiance_photon_irradiance(*p, *n).expect("a radiance photon within the radius");
+        let e = map.radiance_photon_irradiance(&scene, *p, *n).expect("a radiance photon within the radius");
         let fast = (rho * e).x as f64 / std::f64::consts::PI;
-        assert!((map.fast_diffuse_radiance(*p, *n, rho).x as f64 - fast).abs() < 1e-6 * fast);
+        assert!((map.fast_diffuse_radiance(&scene, *p, *n, rho).x as f64 - fast).abs() < 1e-6 * fast);
         let rel = fast / full - 1.0;
         diff += rel;
         diff2 += rel * rel;
@@ -158,7 +158,7 @@ fn radiance_photons_agree_with_the_full_estimate_in_the_furnace() {
     let computed = map.radiance_photons_computed();
     assert!(computed > 0 && computed <= points.len(), "{computed} computed for {} lookups", points.len());
     // Each lazily computed E is the full estimate at its photon, as precomputing gives.
-    let all = map.radiance_photons();
+    let all = map.radiance_photons(&scene);
     assert_eq!(all.len(), stats.radiance_photons as usize);
     assert_eq!(map.radiance_photons_computed(), all.len());
     for rp in all.iter().step_by(97) {
@@ -176,8 +176,8 @@ fn radiance_photons_agree_with_the_full_estimate_in_the_furnace() {
     // A normal no radiance photon has (the walls are axis-aligned) finds none and falls back.
     let tilted = Vec3::new(1.0, 1.0, 0.0).normalize();
     let q = Vec3::new(-1.0, -1.0, 0.0);
-    assert!(map.radiance_photon_irradiance(q, tilted).is_none());
-    assert_eq!(map.fast_irradiance(q, tilted), map.irradiance(q, tilted));
+    assert!(map.radiance_photon_irradiance(&scene, q, tilted).is_none());
+    assert_eq!(map.fast_irradiance(&scene, q, tilted), map.irradiance(q, tilted));
 }
 
 #[test]

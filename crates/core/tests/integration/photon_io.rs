@@ -19,7 +19,7 @@ fn scratch(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-fn map_bits(m: &PhotonMap) -> (Vec<u32>, Vec<u32>) {
+fn map_bits(scene: &Scene, m: &PhotonMap) -> (Vec<u32>, Vec<u32>) {
     let photons = m
         .photons()
         .iter()
@@ -27,7 +27,7 @@ fn map_bits(m: &PhotonMap) -> (Vec<u32>, Vec<u32>) {
         .flat_map(|v| v.to_array().map(f32::to_bits))
         .collect();
     let radiance = m
-        .radiance_photons()
+        .radiance_photons(scene)
         .iter()
         .flat_map(|rp| [rp.p, rp.n, rp.e])
         .flat_map(|v| v.to_array().map(f32::to_bits))
@@ -57,8 +57,8 @@ fn a_saved_map_loads_bit_for_bit_and_renders_the_same_image() {
     let (scene, integrator, map, path) = saved("roundtrip.pxpm");
     let io::PhotonFile { map: loaded, settings, caustic } = io::load(&path, &scene).unwrap();
     assert!(caustic.is_none());
-    assert!(map.len() > 1000 && !map.radiance_photons().is_empty());
-    assert_eq!(map_bits(&map), map_bits(&loaded));
+    assert!(map.len() > 1000 && !map.radiance_photons(&scene).is_empty());
+    assert_eq!(map_bits(&scene, &map), map_bits(&scene, &loaded));
     assert_eq!((settings.photons, settings.seed, settings.lookup), (6_000, 4, integrator.lookup));
     assert_eq!(settings.radiance_photons, integrator.radiance_photons);
     // Rendering with the map as built and with the map as loaded gives the same image.
@@ -87,8 +87,8 @@ fn a_map_without_radiance_photons_round_trips() {
     let path = scratch("furnace.pxpm");
     io::save(&path, &scene, &map, &settings, None).unwrap();
     let loaded = io::load(&path, &scene).unwrap().map;
-    assert!(loaded.radiance_photons().is_empty());
-    assert_eq!(map_bits(&map), map_bits(&loaded));
+    assert!(loaded.radiance_photons(&scene).is_empty());
+    assert_eq!(map_bits(&scene, &map), map_bits(&scene, &loaded));
 }
 
 #[test]
