@@ -3,18 +3,15 @@
 use crate::{parallax, scratch, workspace_root};
 
 fn render(scene: &str, spp: &str, seed: &str, out: &std::path::Path) {
-    let o = parallax(&[
-        "render",
-        scene,
-        "-D",
-        "res=16",
-        "--spp",
-        spp,
-        "--seed",
-        seed,
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    render_with(scene, spp, seed, out, &[]);
+}
+
+/// [`render`] with more arguments.
+fn render_with(scene: &str, spp: &str, seed: &str, out: &std::path::Path, extra: &[&str]) {
+    let mut args =
+        vec!["render", scene, "-D", "res=16", "--spp", spp, "--seed", seed, "-o", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = parallax(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -270,21 +267,7 @@ fn bench_component_indirect_uses_the_reference_minus_its_direct_light() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("direct.exr"), "{stderr}");
 
-    let o = parallax(&[
-        "render",
-        scene,
-        "-D",
-        "res=16",
-        "--spp",
-        "64",
-        "--seed",
-        "9",
-        "--component",
-        "direct",
-        "-o",
-        dir.join("direct.exr").to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    render_with(scene, "64", "9", &dir.join("direct.exr"), &["--component", "direct"]);
     let out = scratch("bench-indirect-out");
     let o = bench(&out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
