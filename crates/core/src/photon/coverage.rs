@@ -46,9 +46,12 @@
 //! `irrcache`'s gradients lost their edge on the little test room (indirect relMSE over
 //! seeds 3–7 about 15% higher with gradients, unchanged without): the correction is on by
 //! default for `decomp` only. In a furnace (E = π everywhere) estimates 0.01 from the
-//! floor's edges read 0.650 π without and 0.940 π with it; strips that close to the edge
-//! hold about 4% fewer photons per area than the middle of the floor, which accounts for
-//! most of the rest.
+//! floor's edges read 0.646 π without and 0.929 π with it, where the exact area of the cut
+//! disc would give 0.966 π: the cells' staircase costs about 3% (a covered cell straddling
+//! the edge counts area beyond it, an uncovered one loses its photons on the surface side).
+//! Counting the photons of cells that are merely not surface, and tracing a ray to each
+//! photon of a hidden cell, gave 0.958 π there, but on veach-ajar 0.0530 / 0.00739 against
+//! 0.0524 / 0.00723, so the simpler rule stays.
 
 use glam::{Vec2, Vec3};
 

@@ -58,7 +58,7 @@ fn the_correction_removes_the_darkening_beside_edges_in_a_furnace() {
     let (map, _) = PhotonMap::build(&scene, &settings);
     let up = Vec3::Y;
     let (mut plain, mut corrected) = (0.0f64, 0.0f64);
-    let n = 64;
+    let n = 256;
     for i in 0..n {
         // Points 0.01 from the floor's four edges, spread along them.
         let t = -0.9 + 1.8 * (i as f32 + 0.5) / n as f32;
@@ -76,11 +76,12 @@ fn the_correction_removes_the_darkening_beside_edges_in_a_furnace() {
         "furnace, beside the floor's edges: E/π uncorrected {plain:.4}, corrected {corrected:.4} (exact 1)"
     );
     assert!(plain < 0.85, "the uncorrected estimate should be dark beside an edge: {plain}");
-    // Measured 0.650 and 0.940. Of the remaining 6%, about 4% is the map's own: strips
-    // within 0.02 of the edge hold about 4% fewer photons per area than the middle of the
-    // floor (and the area-only correction, keeping every photon, gives 0.960); the rest is
-    // the probe cells' staircase along the edge. 64 estimates of k = 50 (≈ 14% each) give
-    // the mean a standard error under 2%.
+    // Measured 0.646 and 0.929. Dividing the same photons by the exact area of a disc cut
+    // by the wall gives 0.966 at such points (400 of them, all four edges; the overlapping
+    // discs along an edge make the mean noisier than 256 independent estimates). The rest
+    // is the probe cells' staircase: a covered cell straddling the edge counts area beyond
+    // it, while the photons of an uncovered straddling cell are left out. Counting those
+    // (a ray each where the cell is hidden) gave 0.958 here but a worse veach-ajar.
     assert!((corrected - 1.0).abs() < 0.08, "corrected {corrected}");
     assert!((corrected - 1.0).abs() < 0.25 * (plain - 1.0).abs(), "corrected {corrected}, plain {plain}");
     // Away from the edges nothing changes, to the bit.
