@@ -514,12 +514,11 @@ impl Bench<'_> {
         }
         // `--repeat`: the finished steps again, all of them per round, so that every method
         // meets the machine's slow and fast spells alike.
-        for round in 2..=args.repeat {
+        // A scene that failed is not repeated.
+        let last_round = if result.error.is_none() { args.repeat } else { 1 };
+        for round in 2..=last_round {
             for (step, run_name) in steps.iter().zip(&run_names) {
                 let Some(k) = result.runs.iter().position(|r| &r.name == run_name) else { continue };
-                if result.error.is_some() {
-                    break;
-                }
                 self.done += 1;
                 eprintln!(
                     "bench [{}/{}, {:.0} s] {name} {run_name} (repetition {round}/{}): {}",

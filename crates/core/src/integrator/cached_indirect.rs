@@ -17,8 +17,7 @@ use std::f32::consts::PI;
 use glam::Vec3;
 
 use super::direct::{
-    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, skip_light_sample,
-    ShadingPoint,
+    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct_if, ShadingPoint,
 };
 use super::mask::MaskPassThroughs;
 use super::{PixelEstimator, TraceCounters};
@@ -164,11 +163,7 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
             }
             // Paths from here have at least depth + 1 segments: a light sample exactly that.
             let direct_here = self.component.keeps(depth + 1);
-            if direct_here {
-                radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
-            } else {
-                skip_light_sample(sampler);
-            }
+            radiance += throughput * estimate_direct_if(direct_here, scene, &sp, sampler, counters);
             let diffuse = match &bsdf.bsdf {
                 Bsdf::Diffuse(d) => Some(d.reflectance),
                 _ => None,

@@ -564,14 +564,7 @@ impl Integrator for DecompIntegrator {
         };
 
         let near_lookup = self.near_lookup;
-        let corrected = self.photon.boundary_correction;
-        let irradiance = |p: Vec3, n: Vec3| {
-            if corrected {
-                map.irradiance_k_covered(scene, p, n, near_lookup)
-            } else {
-                map.irradiance_k(p, n, near_lookup)
-            }
-        };
+        let irradiance = |p: Vec3, n: Vec3| map.irradiance_k_as_built(scene, p, n, near_lookup);
         let mut indirect =
             DecompEstimator { params: self, near: &near, far, irradiance: &irradiance, pixel_near: None };
         let pixel_near = (self.near_reuse > 0.0 && self.mode != DecompMode::Far).then(|| {

@@ -38,12 +38,23 @@ impl ShadingPoint<'_> {
 /// Sampler dimensions one light sample draws ([`estimate_direct`]).
 pub const LIGHT_SAMPLE_DIMENSIONS: u32 = 3;
 
-/// Draws the dimensions of a light sample that is not taken (its path length is outside
-/// the image's `Component`), so that the numbers after it stay those of a full render.
-pub fn skip_light_sample(sampler: &mut Sampler) {
+/// [`estimate_direct`] when `keep`; otherwise zero, with the light sample's dimensions
+/// drawn all the same (its path length is outside the image's `Component`), so that the
+/// numbers after it stay those of a full render.
+pub fn estimate_direct_if(
+    keep: bool,
+    scene: &Scene,
+    sp: &ShadingPoint<'_>,
+    sampler: &mut Sampler,
+    counters: &mut TraceCounters,
+) -> Color {
+    if keep {
+        return estimate_direct(scene, sp, sampler, counters);
+    }
     for _ in 0..LIGHT_SAMPLE_DIMENSIONS {
         sampler.next_1d();
     }
+    Color::ZERO
 }
 
 /// Reflected radiance toward `wo` from one light sample, MIS-weighted. Uses

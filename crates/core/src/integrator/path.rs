@@ -18,9 +18,7 @@
 //!
 //! Scene snippet: `<integrator type="path"><integer name="max_depth" value="-1"/></integrator>`
 
-use super::direct::{
-    emission_mis_weight, escaped_radiance, estimate_direct, skip_light_sample, ShadingPoint,
-};
+use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct_if, ShadingPoint};
 use super::mask::MaskPassThroughs;
 use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
 use crate::film::PixelSample;
@@ -194,11 +192,8 @@ impl PixelEstimator for PathEstimator<'_> {
                 break;
             }
 
-            if self.component.keeps(depth + 1) {
-                radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
-            } else {
-                skip_light_sample(sampler);
-            }
+            let keep = self.component.keeps(depth + 1);
+            radiance += throughput * estimate_direct_if(keep, scene, &sp, sampler, counters);
 
             let u_lobe = sampler.next_1d();
             let u = sampler.next_2d();

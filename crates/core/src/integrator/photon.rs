@@ -61,7 +61,7 @@
 use std::time::Instant;
 
 use super::direct::{
-    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, skip_light_sample,
+    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, estimate_direct_if,
     ShadingPoint,
 };
 use super::mask::MaskPassThroughs;
@@ -443,11 +443,7 @@ impl PixelEstimator for PhotonEstimator<'_> {
             // the gather and the caustic map at least depth + 2.
             let direct_here = self.component.keeps(depth + 1);
             if smooth {
-                if direct_here {
-                    radiance += throughput * estimate_direct(scene, &sp, sampler, counters);
-                } else {
-                    skip_light_sample(sampler);
-                }
+                radiance += throughput * estimate_direct_if(direct_here, scene, &sp, sampler, counters);
                 // Computed even when dropped: the numbers after it must stay a full render's.
                 let gathered = self.gather(scene, &sp, sampler, counters);
                 radiance += throughput * self.component.weight(depth + 2) * gathered;

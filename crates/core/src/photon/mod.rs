@@ -307,22 +307,9 @@ impl PhotonMap {
         self.radiance.as_ref().map_or(0, |r| r.e.iter().filter(|e| e.get().is_some()).count())
     }
 
-    /// E of radiance photon `i` (tree order), computed now if no lookup needed it yet
-    /// (with the boundary correction of [`Self::irradiance_covered`] when the map has it).
+    /// E of radiance photon `i` (tree order), computed now if no lookup needed it yet.
     fn radiance_photon_e(&self, scene: &Scene, rm: &RadianceMap, i: usize) -> Color {
-        *rm.e[i].get_or_init(|| {
-            let (p, n) = (rm.sites[i].p, rm.sites[i].n);
-            if self.boundary_correction {
-                self.irradiance_covered(scene, p, n)
-            } else {
-                self.irradiance(p, n)
-            }
-        })
-    }
-
-    /// Whether the radiance photons' E is boundary-corrected.
-    pub fn boundary_correction(&self) -> bool {
-        self.boundary_correction
+        *rm.e[i].get_or_init(|| self.irradiance_k_as_built(scene, rm.sites[i].p, rm.sites[i].n, self.lookup))
     }
 
     /// Every radiance photon with its E, in tree order (computes those not read yet).
@@ -432,10 +419,15 @@ impl PhotonMap {
         })
     }
 
-    /// [`Self::irradiance`] over the part of its disc that is surface (the boundary-bias
-    /// correction of [`coverage`]; `2 × COVERAGE_PROBES` rays in `scene`).
-    pub fn irradiance_covered(&self, scene: &Scene, p: Vec3, n: Vec3) -> Color {
-        self.irradiance_k_covered(scene, p, n, self.lookup)
+    /// [`Self::irradiance_k`], boundary-corrected ([`Self::irradiance_k_covered`]) if the
+    /// map was built (or saved) with `boundary_correction`: what the radiance photons and
+    /// `decomp`'s near field read.
+    pub fn irradiance_k_as_built(&self, scene: &Scene, p: Vec3, n: Vec3, k: usize) -> Color {
+        if self.boundary_correction {
+            self.irradiance_k_covered(scene, p, n, k)
+        } else {
+            self.irradiance_k(p, n, k)
+        }
     }
 
     /// [`Self::irradiance_k`] with the boundary-bias correction: photons outside the
