@@ -24,8 +24,8 @@
 //! weight within 2/3–2 of the uniform one's while the irradiance the samples serve is
 //! estimated with less noise (under uniform radiance a relative standard deviation per ray
 //! of 0.31 instead of 0.58). Measured against uniform directions, indirect light only
-//! (`--component indirect`), robust relMSE: Cornell box 16 spp 1.92e-4 → 1.78e-4 (seed 1:
-//! 1.95e-4 → 1.82e-4), 64 spp 1.59e-4 → 1.32e-4; veach-ajar full image at 16 spp, seeds 1
+//! (`--component indirect`), robust relMSE: Cornell box 16 spp 1.94e-4 → 1.80e-4 (seed 1:
+//! 1.97e-4 → 1.84e-4), 64 spp 1.59e-4 → 1.34e-4; veach-ajar full image at 16 spp, seeds 1
 //! and 2, relMSE 0.0377 / 0.0417 → 0.0382 / 0.0427, robust 0.00586 / 0.00652 → 0.00577 /
 //! 0.00655 (its light comes through the door gap, too concentrated for the cosine to
 //! matter).

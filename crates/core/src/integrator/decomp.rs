@@ -43,7 +43,7 @@
 //! | `max_photons` | 8000000 | the most photons the automatic count shoots (a warning says when it stops there) |
 //! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them): about as many as `photon`'s 1/8 of its 200k-photon map. Measured at 16 spp against 1/8: Cornell box 3.3 s instead of 4.9 s at equal relMSE (0.00150) and mean luminance 0.9998 instead of 0.9975; veach-ajar relMSE 0.0516 instead of 0.0511, mean luminance 0.9975 instead of 0.9884, same time |
 //! | `lookup`, `radius`, `radiance_lookup` | as `photon` | the coarse solution's lookups |
-//! | `boundary_correction` | true | the photon map's estimates (radiance photons and the near field's radiosities) over the surface part of their disc (`photon::coverage`; `photon` and `irrcache` leave it off). Indirect light at 16 spp, relMSE / robust / mean luminance: Cornell box 5.81e-4 / 1.78e-4 / 0.981 → 5.36e-4 / 1.33e-4 / 0.996; veach-ajar 0.0523 / 0.00748 / 0.990 → 0.0524 / 0.00723 / 1.005 |
+//! | `boundary_correction` | true | the photon map's estimates (radiance photons and the near field's radiosities) over the surface part of their disc (`photon::coverage`; `photon` and `irrcache` leave it off). Indirect light at 16 spp, relMSE / robust / mean luminance: Cornell box 5.81e-4 / 1.80e-4 / 0.980 → 5.36e-4 / 1.34e-4 / 0.995; veach-ajar 0.0523 / 0.00748 / 0.990 → 0.0524 / 0.00723 / 1.005 |
 //!
 //! Defaults were chosen by measurement (relMSE against the Mitsuba references, 64 spp
 //! on the Cornell box, 32–64 spp on veach-ajar; `docs/results/decomp-defaults.md`): the

@@ -6,7 +6,7 @@
 //! room, the edge of a table) the photons come only from the part of the disc that is
 //! surface, so the estimate is too dark: by half on a wall–floor edge, by three quarters in
 //! a room's corner (the boundary bias of density estimation; Silverman 1986). On the Cornell
-//! box it made the indirect light of every photon-based method here 1.7–1.9% too dark and
+//! box it made the indirect light of every photon-based method here 1.7–2.0% too dark and
 //! drew dark lines along every edge.
 //!
 //! [`DiscCoverage`] finds which part of the disc is surface: `COVERAGE_PROBES` points q of
@@ -33,7 +33,7 @@
 //!
 //! | scene, method | without | with |
 //! |---|---|---|
-//! | Cornell box, decomp | 5.81e-4 / 1.78e-4 / 0.981 | 5.36e-4 / 1.33e-4 / 0.996 |
+//! | Cornell box, decomp | 5.81e-4 / 1.80e-4 / 0.980 | 5.36e-4 / 1.34e-4 / 0.995 |
 //! | Cornell box, irrcache | 4.47e-4 / 9.5e-5 / 0.983 | 4.24e-4 / 6.7e-5 / 0.999 |
 //! | Cornell box, photon | 2.94e-3 / 2.30e-4 / 0.981 | 2.95e-3 / 1.90e-4 / 0.999 |
 //! | veach-ajar, decomp | 0.0523 / 0.00748 / 0.990 | 0.0524 / 0.00723 / 1.005 |
