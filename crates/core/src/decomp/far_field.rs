@@ -49,15 +49,38 @@
 //! A hit closer than x on a surface the near field holds
 //! (a scattering side of a non-delta material other than a near-mirror; a mirror, glass,
 //! a near-mirror or the black back of a one-sided surface is seen as it is, since no near
-//! sum adds it back) is, per `far_rays`: `discard`ed
-//! (its direction counts with the mean radiance of the kept rays: a neutral
-//! extrapolation of the far field behind near geometry, which the near field then
-//! subtracts), or `skip`ped (the ray is traced again from t = x on: the literal
-//! definition of L_far, the radiance of the first surface beyond x). A ray that escapes
-//! brings 0: the environment is direct light. Each set's random numbers are keyed by its
-//! range in the (deterministically reordered) point array and the seed, and halves are
-//! built with `rayon::join` and concatenated left before right: the cache does not depend
-//! on the thread count.
+//! sum adds it back) is, per `far_rays`:
+//!
+//! * `keep` (the default): kept at its coarse radiance, like any other hit, but without a
+//!   gradient term. At P the near sum replaces what the far field holds in the directions of
+//!   P's own near pieces (E_far + Σ F (B − π L_far(ω_t))), whatever it holds there, so a
+//!   near hit needs no special value for the points it is near. The points a sample serves
+//!   do not share one near region, though: a surface within x of some members can be beyond
+//!   x of the point being shaded, which needs its true radiance in the far field. Its
+//!   patch-model gradient term is left out: the 1/t falloff of a surface that close,
+//!   carried linearly over the sample's reach, overshoots where the near sum does not
+//!   subtract it (veach-ajar, 16 spp, means of seeds 1–3, robust relMSE 0.00733 with the
+//!   term, 0.00657 without).
+//! * `discard`, the seed's rule: dropped, its direction counting with the mean radiance of
+//!   the kept rays (a neutral extrapolation of the far field behind near geometry, which
+//!   the near field then subtracts). Where that mean is not what lies there, the points
+//!   beyond x of the surface, which no near sum corrects, get it: images brighten as x
+//!   grows.
+//! * `skip`: traced again from t = x on (the literal definition of L_far, the radiance of
+//!   the first surface beyond x; in a closed room that is often the back of a wall).
+//!
+//! Measured on indirect light (`--component indirect`, 16 spp, relMSE / robust relMSE /
+//! mean luminance against the reference), `discard` → `keep`: Cornell box, means of seeds
+//! 1–3, at x = 1% of the diagonal 5.00e-4 / 1.03e-4 / 0.999 → 4.92e-4 / 1.00e-4 / 0.997;
+//! at 2% 5.39e-4 / 1.37e-4 → 5.22e-4 / 1.23e-4; at 4% 6.52e-4 / 2.25e-4 / 1.006 →
+//! 6.18e-4 / 1.93e-4 / 1.000; at 8% 10.8e-4 / 6.17e-4 / 1.017 → 10.5e-4 / 5.80e-4 / 1.010;
+//! veach-ajar at 1%, means of seeds 1–5, 0.0442 / 0.00608 / 1.012 → 0.0428 / 0.00639 /
+//! 0.996. (`skip` was 0.985 dark at 8% on the Cornell box.)
+//!
+//! A ray that escapes brings 0: the environment is direct light. Each set's random numbers
+//! are keyed by its range in the (deterministically reordered) point array and the seed,
+//! and halves are built with `rayon::join` and concatenated left before right: the cache
+//! does not depend on the thread count.
 //!
 //! **Interpolation** ([`FarField::lookup`]): the samples whose influence sphere (radius
 //! R = `falloff` × radius) contains P blend with Pixie's weight
@@ -128,6 +151,20 @@ pub struct FarSample {
 pub enum FarRays {
     Discard,
     Skip,
+    Keep,
+}
+
+impl FarRays {
+    /// The parameter's values, in the enum's order.
+    pub const NAMES: [&'static str; 3] = ["discard", "skip", "keep"];
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    pub fn from_name(name: &str) -> Option<FarRays> {
+        [FarRays::Discard, FarRays::Skip, FarRays::Keep].into_iter().find(|v| v.name() == name)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -165,7 +202,8 @@ pub struct FarStats {
     pub probe_rays: u64,
     /// Rays that went into samples (including re-traced `skip` rays).
     pub sample_rays: u64,
-    /// Rays dropped (`discard`) or re-traced (`skip`) for hitting closer than x.
+    /// Rays that hit, closer than x, a surface the near field holds: dropped (`discard`),
+    /// re-traced (`skip`) or kept (`keep`).
     pub near_hits: u64,
     /// Samples built from more than `rays` rays (see [`sample_rays`]); their split
     /// test's rays count in `sample_rays` too.
@@ -478,7 +516,8 @@ impl Builder<'_> {
         };
         // Only what the near field adds back can be left out of the far field: a
         // pure-delta surface or the black back of a one-sided one is seen as it is.
-        let (ray, hit) = if h.t < x && self.near_field_holds(&ray, &h) {
+        let near = h.t < x && self.near_field_holds(&ray, &h);
+        let (ray, hit) = if near {
             stats.near_hits += 1;
             match self.settings.far_rays {
                 FarRays::Discard => {
@@ -497,17 +536,22 @@ impl Builder<'_> {
                         }
                     }
                 }
+                FarRays::Keep => (ray, h),
             }
         } else {
             (ray, h)
         };
+        // A kept near hit's parallax is the near sum's to handle, exactly, at each point;
+        // its patch-model term would carry that surface's steep 1/t falloff linearly over
+        // the sample's reach (module docs).
+        let kept_near = near && self.settings.far_rays == FarRays::Keep;
         projection.kept += 1;
         projection.kept_weight += weight;
         let l = self.coarse.incident(self.scene, &ray, hit, sampler, counters);
         if l.is_finite() {
             projection.sh.add_sample(ray.d, l, weight);
             projection.kept_sum += l * weight;
-            if self.settings.gradients && self.patch_model_holds(&hit) {
+            if self.settings.gradients && !kept_near && self.patch_model_holds(&hit) {
                 // t ≥ x bounds the 1/t of a kept hit the near field does not hold (a black
                 // back face, say), whose patch is as close as it is.
                 let normal = self.scene.geometry.face_normal(hit.prim);

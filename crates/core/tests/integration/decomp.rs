@@ -353,11 +353,13 @@ fn bad_parameters_are_typed_errors() {
         let err = create("decomp", &mut params).err().map(|e| e.to_string());
         assert!(err.as_deref().is_some_and(|e| e.contains(name)), "{name} = {value}: {err:?}");
     }
-    let mut params = Params::new();
-    params.push("threshold", ParamValue::Float(0.25), "--set");
-    params.push("far_rays", ParamValue::String("discard".into()), "--set");
-    params.push("photons", ParamValue::Integer(1000), "--set");
-    assert_eq!(create("decomp", &mut params).unwrap().name(), "decomp");
+    for far_rays in parallax_core::decomp::FarRays::NAMES {
+        let mut params = Params::new();
+        params.push("threshold", ParamValue::Float(0.25), "--set");
+        params.push("far_rays", ParamValue::String(far_rays.into()), "--set");
+        params.push("photons", ParamValue::Integer(1000), "--set");
+        assert_eq!(create("decomp", &mut params).unwrap().name(), "decomp");
+    }
 }
 
 #[test]
@@ -528,6 +530,72 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
         std::f32::consts::PI * (1.0 - f_quad)
     );
     assert!((e - expect).abs() < 0.03, "E {e} vs {expect}");
+}
+
+#[test]
+fn kept_near_hits_enter_the_far_field_at_their_radiance_without_a_gradient_term() {
+    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
+    use parallax_core::geometry::Hit;
+    use parallax_core::integrator::TraceCounters;
+    // P on the floor of the glowing box (radiance 1), under a quad at height 0.2 that faces
+    // it and glows twice as bright: a near surface (x = 1) the near field holds.
+    let quad = [
+        Vec3::new(-0.5, 0.2, -0.5),
+        Vec3::new(-0.5, 0.2, 0.5),
+        Vec3::new(0.5, 0.2, 0.5),
+        Vec3::new(0.5, 0.2, -0.5),
+    ];
+    let scene = grey_box_with(&[(&quad[..], &[[0u32, 2, 1], [0, 3, 2]][..])]);
+    let first_quad_triangle = scene.geometry.triangle_count() as u32 - 2;
+    assert!(scene.geometry.face_normal(first_quad_triangle).y < -0.5, "the quad faces P");
+    struct BrightQuad(u32);
+    impl CoarseRadiance for BrightQuad {
+        fn incident(&self, _: &Scene, _: &Ray, hit: Hit, _: &mut Sampler, _: &mut TraceCounters) -> Color {
+            Color::splat(if hit.prim >= self.0 { 2.0 } else { 1.0 })
+        }
+    }
+    let p = FarPoint { p: Vec3::ZERO, n: Vec3::Y, ng: Vec3::Y };
+    let build = |far_rays| {
+        let settings = FarSettings {
+            threshold: 1.0,
+            rays: 4096,
+            far_rays,
+            normal_split: true,
+            falloff: 1.5,
+            split_reach: 1.0,
+            ray_growth: 1.0,
+            gradients: true,
+            split_gradient: 0.0,
+            seed: 1,
+        };
+        FarField::build(&scene, &mut [p], &settings, &BrightQuad(first_quad_triangle))
+    };
+    let (kept, kept_stats) = build(FarRays::Keep);
+    let (discarded, discarded_stats) = build(FarRays::Discard);
+    assert!(kept_stats.near_hits > 1000, "{kept_stats:?}");
+    assert_eq!(kept_stats.near_hits, discarded_stats.near_hits);
+
+    // `keep` sees the quad as it is: the order-2 projection of "2 under the quad, 1
+    // elsewhere"; `discard` fills the quad's directions with the others' mean, 1.
+    let exact = dense_projection(1.0, |w| {
+        let t = (0.2 / w.y.max(1e-9)) * w;
+        Color::splat(if t.x.abs() < 0.5 && t.z.abs() < 0.5 { 2.0 } else { 1.0 })
+    });
+    let e_kept = kept.samples()[0].sh.irradiance(p.n).x;
+    let e_discarded = discarded.samples()[0].sh.irradiance(p.n).x;
+    let expect = exact.irradiance(p.n).x;
+    eprintln!("far field under a bright near quad: keep E = {e_kept:.4} (projection {expect:.4}), discard {e_discarded:.4} (π)");
+    assert!((e_kept - expect).abs() < 0.03 * expect, "keep: E {e_kept} vs {expect}");
+    assert!(
+        (e_discarded - std::f32::consts::PI).abs() < 0.03 * std::f32::consts::PI,
+        "discard: E {e_discarded}"
+    );
+
+    // The same rays, and neither mode lets a near hit into the gradient: the walls' terms
+    // alone, the same to the bit.
+    let g_kept = kept.samples()[0].gradient;
+    assert!(!g_kept.is_zero(), "the walls beyond x give a gradient");
+    assert_eq!(g_kept, discarded.samples()[0].gradient);
 }
 
 #[test]
