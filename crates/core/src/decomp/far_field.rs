@@ -5,7 +5,13 @@
 //! centroid c, radius r = max |p − c| and mean normal n̄, `rays` rays are traced, each
 //! from a member point (stratified over S, or round-robin when S has fewer points) in a
 //! direction over that point's hemisphere (a Hammersley pattern rotated per set, warped to
-//! the mixed-cosine density p(ω) = (1 + 2 cos θ)/4π, `sampling::warp`).
+//! the mixed-cosine density p(ω) = (1 + 2 cos θ)/4π, `sampling::warp`), the pattern's
+//! points dealt to the members in a shuffled order ([`ray_pattern`]). Dealt in pattern
+//! order, as before session 10, each of 2^m members saw one azimuth wedge and neighbouring
+//! members one band of elevations; shuffled, indirect light at 16 spp, relMSE / robust
+//! relMSE: Cornell box, means of seeds 0–3, 4.99e-4 / 1.03e-4 → 4.72e-4 / 0.91e-4 (at x =
+//! 8% of the diagonal, seeds 1–3, 10.5e-4 / 5.88e-4 → 9.22e-4 / 4.80e-4); veach-ajar, seeds
+//! 0–5, 0.0441 / 0.00626 → 0.0439 / 0.00621.
 //! S is split, at the median of its widest coordinate among (x, y, z, x·n_x, x·n_y,
 //! x·n_z) (position and normal in one metric, as Pixie's 2-means distance
 //! |ΔP| + x(1 − n·n')), and both halves recurse when
@@ -51,31 +57,36 @@
 //! a near-mirror or the black back of a one-sided surface is seen as it is, since no near
 //! sum adds it back) is, per `far_rays`:
 //!
-//! * `keep` (the default): kept at its coarse radiance, like any other hit, but without a
-//!   gradient term. At P the near sum replaces what the far field holds in the directions of
-//!   P's own near pieces (E_far + Σ F (B − π L_far(ω_t))), whatever it holds there, so a
-//!   near hit needs no special value for the points it is near. The points a sample serves
-//!   do not share one near region, though: a surface within x of some members can be beyond
-//!   x of the point being shaded, which needs its true radiance in the far field. Its
-//!   patch-model gradient term is left out: the 1/t falloff of a surface that close,
-//!   carried linearly over the sample's reach, overshoots where the near sum does not
-//!   subtract it (veach-ajar, 16 spp, means of seeds 1–3, robust relMSE 0.00733 with the
-//!   term, 0.00657 without).
+//! * `shared` (the default): discarded as by `discard` if it lies within x of every point
+//!   of the set (within x − r of the centroid), otherwise kept as by `keep`. Every point
+//!   the set holds then has such a surface in its own near sum, which replaces the fill;
+//!   a smooth fill leaks less through the order-2 projection into the directions the near
+//!   sum does not replace than the surface's own contrast would (a table's dark underside
+//!   over a bright floor). A surface near some members only is far for others, which need
+//!   its true radiance.
+//! * `keep`: kept at its coarse radiance, like any other hit. At P the near sum replaces
+//!   what the far field holds in the directions of P's own near pieces (E_far +
+//!   Σ F (B − π L_far(ω_t))), whatever it holds there.
 //! * `discard`, the seed's rule: dropped, its direction counting with the mean radiance of
 //!   the kept rays (a neutral extrapolation of the far field behind near geometry, which
-//!   the near field then subtracts). Where that mean is not what lies there, the points
-//!   beyond x of the surface, which no near sum corrects, get it: images brighten as x
-//!   grows.
+//!   the near field then subtracts). The points a sample serves do not share one near
+//!   region, though: a surface within x of some members can be beyond x of the point being
+//!   shaded, which no near sum corrects there and which gets the fill. Images brighten as
+//!   x grows.
 //! * `skip`: traced again from t = x on (the literal definition of L_far, the radiance of
 //!   the first surface beyond x; in a closed room that is often the back of a wall).
 //!
-//! Measured on indirect light (`--component indirect`, 16 spp, relMSE / robust relMSE /
-//! mean luminance against the reference), `discard` → `keep`: Cornell box, means of seeds
-//! 1–3, at x = 1% of the diagonal 5.00e-4 / 1.03e-4 / 0.999 → 4.92e-4 / 1.00e-4 / 0.997;
-//! at 2% 5.39e-4 / 1.37e-4 → 5.22e-4 / 1.23e-4; at 4% 6.52e-4 / 2.25e-4 / 1.006 →
-//! 6.18e-4 / 1.93e-4 / 1.000; at 8% 10.8e-4 / 6.17e-4 / 1.017 → 10.5e-4 / 5.80e-4 / 1.010;
-//! veach-ajar at 1%, means of seeds 1–5, 0.0442 / 0.00608 / 1.012 → 0.0428 / 0.00639 /
-//! 0.996. (`skip` was 0.985 dark at 8% on the Cornell box.)
+//! A kept near hit adds no gradient term: the 1/t falloff of a surface that close, carried
+//! linearly over the sample's reach, overshoots where the near sum does not subtract it
+//! (veach-ajar, `keep`, 16 spp, seeds 1–3: robust relMSE 0.00733 with the terms, 0.00657
+//! without). Measured on indirect light (`--component indirect`, 16 spp, relMSE / robust
+//! relMSE / mean luminance against the reference), `discard` / `keep` / `shared`: Cornell
+//! box, means of seeds 1–3, at x = 1% of the diagonal 5.00e-4 / 1.03e-4 / 0.999, 4.92e-4 /
+//! 1.00e-4 / 0.997, 4.93e-4 / 1.00e-4 / 0.998; at 4% 6.52e-4 / 2.25e-4 / 1.006, 6.18e-4 /
+//! 1.93e-4 / 1.000, 6.19e-4 / 1.95e-4 / 1.002; at 8% 10.8e-4 / 6.17e-4 / 1.017, 10.5e-4 /
+//! 5.80e-4 / 1.010, 10.5e-4 / 5.88e-4 / 1.014; veach-ajar at 1%, means of seeds 0–5,
+//! 0.0456 / 0.00626 / 1.010, 0.0444 / 0.00658 / 0.995, 0.0441 / 0.00626 / 0.997 (`skip` was
+//! 0.985 dark at 8% on the Cornell box). Sample and ray counts do not change.
 //!
 //! A ray that escapes brings 0: the environment is direct light. Each set's random numbers
 //! are keyed by its range in the (deterministically reordered) point array and the seed,
@@ -152,18 +163,21 @@ pub enum FarRays {
     Discard,
     Skip,
     Keep,
+    Shared,
 }
 
 impl FarRays {
     /// The parameter's values, in the enum's order.
-    pub const NAMES: [&'static str; 3] = ["discard", "skip", "keep"];
+    pub const NAMES: [&'static str; 4] = ["discard", "skip", "keep", "shared"];
 
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
     }
 
     pub fn from_name(name: &str) -> Option<FarRays> {
-        [FarRays::Discard, FarRays::Skip, FarRays::Keep].into_iter().find(|v| v.name() == name)
+        [FarRays::Discard, FarRays::Skip, FarRays::Keep, FarRays::Shared]
+            .into_iter()
+            .find(|v| v.name() == name)
     }
 }
 
@@ -202,8 +216,8 @@ pub struct FarStats {
     pub probe_rays: u64,
     /// Rays that went into samples (including re-traced `skip` rays).
     pub sample_rays: u64,
-    /// Rays that hit, closer than x, a surface the near field holds: dropped (`discard`),
-    /// re-traced (`skip`) or kept (`keep`).
+    /// Rays that hit, closer than x, a surface the near field holds: dropped (`discard`,
+    /// and `shared` where the whole set is near), re-traced (`skip`) or kept (`keep`).
     pub near_hits: u64,
     /// Samples built from more than `rays` rays (see [`sample_rays`]); their split
     /// test's rays count in `sample_rays` too.
@@ -394,6 +408,55 @@ fn radical_inverse_2(i: u32) -> f32 {
     (i.reverse_bits() as f64 / 4_294_967_296.0) as f32
 }
 
+/// The member and the unit-square point of each of a set's `n_rays` rays, in tracing
+/// order: members stratified over the set's `len` points (jittered; round robin when it has
+/// fewer), points a Hammersley pattern ((k + ½)/n, radical inverse of k) rotated by the
+/// sampler, dealt to the rays in a shuffled order. In pattern order, round robin over 2^m
+/// members would give each an azimuth wedge of 2π/2^m (the radical inverse's top bits are
+/// the index's low ones), and consecutive members (neighbours in the point array) a band
+/// of elevations: a set on the Cornell box's ceiling then saw the walls from one part of
+/// it and the floor from another.
+fn ray_pattern(len: usize, n_rays: usize, sampler: &mut Sampler) -> Vec<(usize, Vec2)> {
+    let rotation = sampler.next_2d();
+    let jitter = sampler.next_1d();
+    let mut order: Vec<u32> = (0..n_rays as u32).collect();
+    for i in (1..order.len()).rev() {
+        let k = ((sampler.next_1d() * (i + 1) as f32) as usize).min(i);
+        order.swap(i, k);
+    }
+    order
+        .iter()
+        .enumerate()
+        .map(|(j, &k)| {
+            let member = if len >= n_rays {
+                (((j as f32 + jitter) * len as f32 / n_rays as f32) as usize).min(len - 1)
+            } else {
+                j % len
+            };
+            let u = Vec2::new(
+                ((k as f32 + 0.5) / n_rays as f32 + rotation.x).fract(),
+                (radical_inverse_2(k) + rotation.y).fract(),
+            );
+            (member, u)
+        })
+        .collect()
+}
+
+/// A set's bounding sphere: its centroid and the largest distance of a member from it.
+#[derive(Clone, Copy)]
+struct SetSphere {
+    centre: Vec3,
+    radius: f32,
+}
+
+impl SetSphere {
+    /// Whether `p` lies within `x` of every point of the sphere, so of every member.
+    fn within_x_of_all(&self, p: Vec3, x: f32) -> bool {
+        let reach = x - self.radius;
+        reach > 0.0 && (p - self.centre).length_squared() < reach * reach
+    }
+}
+
 /// A set that became a sample, with its split test's rays projected.
 struct Leaf {
     /// Its range in the (reordered) point array.
@@ -403,6 +466,12 @@ struct Leaf {
     normal: Vec3,
     radius: f32,
     projection: Projection,
+}
+
+impl Leaf {
+    fn sphere(&self) -> SetSphere {
+        SetSphere { centre: self.centroid, radius: self.radius }
+    }
 }
 
 /// One traced far-field ray: its hit and its weight, (1/2π) / pdf.
@@ -459,9 +528,9 @@ pub fn sample_rays(rays: u32, ray_growth: f32, len: usize, mean_len: f32) -> u32
 }
 
 impl Builder<'_> {
-    /// Traces `n_rays` rays from `points`: members stratified over the set (round robin
-    /// when it has fewer points), directions a Hammersley pattern over each member's
-    /// hemisphere rotated by the sampler, warped to the mixed-cosine density (module docs).
+    /// Traces `n_rays` rays from `points` ([`ray_pattern`]: which member, and which point
+    /// of a rotated Hammersley pattern warped to the mixed-cosine density over its
+    /// hemisphere, module docs).
     /// `visit` sees each ray, its hit and its weight (1/2π over its pdf) and returns
     /// whether to go on.
     fn trace_rays(
@@ -472,20 +541,8 @@ impl Builder<'_> {
         counters: &mut TraceCounters,
         mut visit: impl FnMut(TracedRay) -> bool,
     ) {
-        let len = points.len();
-        let rotation = sampler.next_2d();
-        let jitter = sampler.next_1d();
-        for j in 0..n_rays {
-            let member = if len >= n_rays {
-                (((j as f32 + jitter) * len as f32 / n_rays as f32) as usize).min(len - 1)
-            } else {
-                j % len
-            };
+        for (member, u) in ray_pattern(points.len(), n_rays, sampler) {
             let q = &points[member];
-            let u = Vec2::new(
-                ((j as f32 + 0.5) / n_rays as f32 + rotation.x).fract(),
-                (radical_inverse_2(j as u32) + rotation.y).fract(),
-            );
             let local = square_to_mixed_cosine_hemisphere(u);
             let weight = UNIFORM_HEMISPHERE_PDF / mixed_cosine_hemisphere_pdf(local.z).max(1e-6);
             let d = Frame::from_normal(q.ng).to_world(local);
@@ -503,6 +560,7 @@ impl Builder<'_> {
         &self,
         projection: &mut Projection,
         traced: TracedRay,
+        set: SetSphere,
         sampler: &mut Sampler,
         counters: &mut TraceCounters,
         stats: &mut FarStats,
@@ -524,6 +582,10 @@ impl Builder<'_> {
                     projection.discarded.push((ray.d, weight));
                     return;
                 }
+                FarRays::Shared if set.within_x_of_all(ray.at(h.t), x) => {
+                    projection.discarded.push((ray.d, weight));
+                    return;
+                }
                 FarRays::Skip => {
                     let far = Ray { t_min: x, ..ray };
                     counters.rays += 1;
@@ -536,15 +598,15 @@ impl Builder<'_> {
                         }
                     }
                 }
-                FarRays::Keep => (ray, h),
+                FarRays::Keep | FarRays::Shared => (ray, h),
             }
         } else {
             (ray, h)
         };
-        // A kept near hit's parallax is the near sum's to handle, exactly, at each point;
-        // its patch-model term would carry that surface's steep 1/t falloff linearly over
-        // the sample's reach (module docs).
-        let kept_near = near && self.settings.far_rays == FarRays::Keep;
+        // A kept near hit's parallax is the near sums' to handle, at the points it is near
+        // for; its patch-model term would carry that surface's steep 1/t falloff linearly
+        // over the sample's reach (module docs).
+        let kept_near = near && matches!(self.settings.far_rays, FarRays::Keep | FarRays::Shared);
         projection.kept += 1;
         projection.kept_weight += weight;
         let l = self.coarse.incident(self.scene, &ray, hit, sampler, counters);
@@ -571,6 +633,7 @@ impl Builder<'_> {
         let n_mean = n_sum.try_normalize().unwrap_or(points[0].n);
         let r = points.iter().map(|q| (q.p - c).length()).fold(0.0f32, f32::max);
         let spread = points.iter().map(|q| q.n.dot(n_mean)).fold(1.0f32, f32::min);
+        let sphere = SetSphere { centre: c, radius: r };
         let mut stats = FarStats { sets: 1, ..Default::default() };
 
         let mut split = len > 1 && self.settings.normal_split && spread < NORMAL_SPREAD_COS;
@@ -598,7 +661,7 @@ impl Builder<'_> {
 
         let mut projection = Projection::default();
         for traced in rays {
-            self.project(&mut projection, traced, &mut sampler, &mut counters, &mut stats);
+            self.project(&mut projection, traced, sphere, &mut sampler, &mut counters, &mut stats);
         }
         if len > 1 && r > x && self.changes_across(&projection, n_mean, r) {
             stats.probe_rays += counters.rays;
@@ -653,6 +716,7 @@ impl Builder<'_> {
         let mut stats = FarStats { samples: 1, ..Default::default() };
         let rays = self.settings.rays;
         let total = sample_rays(rays, self.settings.ray_growth, leaf.len, mean_len);
+        let sphere = leaf.sphere();
         let mut projection = leaf.projection;
         if total > rays {
             stats.grown_samples = 1;
@@ -667,7 +731,7 @@ impl Builder<'_> {
             });
             projection = Projection::default();
             for traced in batch {
-                self.project(&mut projection, traced, &mut sampler, &mut counters, &mut stats);
+                self.project(&mut projection, traced, sphere, &mut sampler, &mut counters, &mut stats);
             }
             stats.sample_rays += counters.rays;
         }
@@ -725,4 +789,58 @@ fn widest_axis(points: &[FarPoint], x: f32) -> usize {
         }
     }
     (0..6).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pattern(len: usize, n_rays: usize, seed: u64) -> Vec<(usize, Vec2)> {
+        ray_pattern(len, n_rays, &mut Sampler::for_domain(FAR_DOMAIN, 7, seed))
+    }
+
+    #[test]
+    fn the_pattern_stays_stratified_whoever_shoots_it() {
+        for (len, seed) in [(1, 0), (4, 1), (1000, 2)] {
+            let mut u: Vec<f32> = pattern(len, 128, seed).iter().map(|(_, u)| u.x).collect();
+            u.sort_by(f32::total_cmp);
+            for pair in u.windows(2) {
+                assert!((pair[1] - pair[0] - 1.0 / 128.0).abs() < 1e-4, "{pair:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn each_member_sees_every_azimuth_and_elevation() {
+        // Four members, 32 rays each: the mean of a member's azimuth unit vectors is about
+        // 1/√32 = 0.18 long for spread directions, 0.90 for a quarter-circle wedge.
+        for seed in 0..4 {
+            let rays = pattern(4, 128, seed);
+            for m in 0..4 {
+                let mean: Vec2 = rays
+                    .iter()
+                    .filter(|(member, _)| *member == m)
+                    .map(|(_, u)| Vec2::from_angle(2.0 * PI * u.y))
+                    .sum::<Vec2>()
+                    / 32.0;
+                assert!(mean.length() < 0.5, "seed {seed}, member {m}: azimuths bunched ({})", mean.length());
+            }
+        }
+        // 1000 members, 128 rays: the first half of the array and the second shoot the
+        // same elevations on average (u.x's mean is 1/2 for each; bands would differ by 1/2).
+        for seed in 0..4 {
+            let rays = pattern(1000, 128, seed);
+            let mean_u = |first: bool| {
+                let half: Vec<f32> =
+                    rays.iter().filter(|(m, _)| (*m < 500) == first).map(|(_, u)| u.x).collect();
+                half.iter().sum::<f32>() / half.len() as f32
+            };
+            assert!(
+                (mean_u(true) - mean_u(false)).abs() < 0.15,
+                "seed {seed}: {} vs {}",
+                mean_u(true),
+                mean_u(false)
+            );
+        }
+    }
 }

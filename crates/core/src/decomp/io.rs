@@ -5,7 +5,7 @@
 //! scene hash, checksum) is [`crate::cache_file`]'s.
 //!
 //! Payload: the settings that built the cache (threshold f32, rays u32, far_rays u8
-//! (0 discard, 1 skip, 2 keep), normal_split u8, falloff f32, split_reach f32 (since version 2),
+//! (0 discard, 1 skip, 2 keep, 3 shared), normal_split u8, falloff f32, split_reach f32 (since version 2),
 //! ray_growth f32 (since version 3), gradients u8 and split_gradient f32 (since version
 //! 4), seed u64), the sample count n (u64) and n samples in build order (p, n: 6 f32,
 //! radius f32, 27 SH coefficients channel-interleaved per coefficient: 34 f32; with
@@ -38,6 +38,7 @@ pub fn encode(scene_hash: u64, far: &FarField) -> Option<Vec<u8>> {
         FarRays::Discard => 0,
         FarRays::Skip => 1,
         FarRays::Keep => 2,
+        FarRays::Shared => 3,
     });
     w.u8(s.normal_split as u8);
     w.f32(s.falloff);
@@ -92,6 +93,7 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<FarField, Ca
             0 => FarRays::Discard,
             1 => FarRays::Skip,
             2 => FarRays::Keep,
+            3 => FarRays::Shared,
             _ => return None,
         };
         let normal_split = match r.u8()? {

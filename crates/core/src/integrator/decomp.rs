@@ -29,7 +29,7 @@
 //! |---|---|---|
 //! | `threshold` | 0 | near/far distance x, world units; 0 = 1% (`DEFAULT_THRESHOLD_FRACTION`) of the scene's bounding-box diagonal (printed) |
 //! | `rays` | 128 | rays per far-field sample (samples serving many shading points get more: `ray_growth`) |
-//! | `far_rays` | `keep` | far-field rays' hits closer than x on surfaces the near field holds: `keep` (their coarse radiance, which the near sum replaces at the points they are near for; no gradient term), `discard` (the seed's: drop the ray, its direction filled with the mean of the others) or `skip` (trace on from t = x). `keep` since session 10: `discard` brightens images as x grows (Cornell box indirect, 16 spp, x = 8% of the diagonal, mean luminance 1.017 against 1.010) and is worse at every threshold measured (`decomp::far_field`) |
+//! | `far_rays` | `shared` | far-field rays' hits closer than x on surfaces the near field holds: `shared` (dropped, as by `discard`, if within x of every point of the set, else kept as by `keep`), `keep` (their coarse radiance, which the near sums replace where they are near), `discard` (the seed's: dropped, the direction filled with the mean of the other rays) or `skip` (trace on from t = x); kept near hits add no gradient term. `shared` since session 10: `discard`'s fill reaches the points the surface is not near for, and brightens images as x grows (Cornell box indirect, 16 spp, seeds 1–3, x = 8% of the diagonal, mean luminance 1.017 against 1.014, relMSE 10.8e-4 against 10.5e-4); at 1%, veach-ajar seeds 0–5, relMSE / robust / mean luminance 0.0456 / 0.00626 / 1.010 against 0.0441 / 0.00626 / 0.997 (`decomp::far_field`) |
 //! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)); `scale`: ΣFB + max(0, 1 − ΣF)E_far |
 //! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
 //! | `falloff` | 2.5 | far-field influence radius / set radius (Pixie uses 3). 2.5 since the samples carry gradients (`far_gradients`; without them 2.5 is worse than 2). Before them, chosen 1.5 when the far field was noisier; with `ray_growth`, 16 spp relMSE / robust for 1.5 / 2 / 2.5: Cornell box 0.001471 / 0.000185, 0.001435 / 0.000177, 0.001426 / 0.000181 (64 spp 0.000493, 0.000457, 0.000447); veach-ajar 0.05110 / 0.00712, 0.05021 / 0.00697, 0.04995 / 0.00711 |
@@ -57,7 +57,7 @@
 //! an automatic photon count, because a fixed one is wrong for one scene or the other:
 //! on veach-ajar the photon map's bias dominates (relMSE 0.20 with 200k, 0.048 with 1M at
 //! the defaults of the time) while the Cornell box needs about 200k; `subtract` is the seed's
-//! rule, measured within a few percent of `scale` on the Cornell box; `keep` replaced the
+//! rule, measured within a few percent of `scale` on the Cornell box; `shared` replaced the
 //! seed's `discard` (`far_rays`; `skip` was better than `discard` on veach-ajar and worse in
 //! the furnace).
 //!
@@ -180,7 +180,7 @@ impl Default for DecompIntegrator {
             },
             threshold: 0.0,
             rays: 128,
-            far_rays: FarRays::Keep,
+            far_rays: FarRays::Shared,
             near_combine: NearCombine::Subtract,
             normal_split: true,
             falloff: 2.5,

@@ -533,12 +533,12 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
 }
 
 #[test]
-fn kept_near_hits_enter_the_far_field_at_their_radiance_without_a_gradient_term() {
+fn near_hits_are_kept_unless_the_whole_set_shares_them() {
     use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
     use parallax_core::geometry::Hit;
     use parallax_core::integrator::TraceCounters;
-    // P on the floor of the glowing box (radiance 1), under a quad at height 0.2 that faces
-    // it and glows twice as bright: a near surface (x = 1) the near field holds.
+    // Points on the floor of the glowing box (radiance 1), under a quad at height 0.2 that
+    // faces them and glows twice as bright: a near surface (x = 1) the near field holds.
     let quad = [
         Vec3::new(-0.5, 0.2, -0.5),
         Vec3::new(-0.5, 0.2, 0.5),
@@ -547,55 +547,76 @@ fn kept_near_hits_enter_the_far_field_at_their_radiance_without_a_gradient_term(
     ];
     let scene = grey_box_with(&[(&quad[..], &[[0u32, 2, 1], [0, 3, 2]][..])]);
     let first_quad_triangle = scene.geometry.triangle_count() as u32 - 2;
-    assert!(scene.geometry.face_normal(first_quad_triangle).y < -0.5, "the quad faces P");
+    assert!(scene.geometry.face_normal(first_quad_triangle).y < -0.5, "the quad faces the floor");
     struct BrightQuad(u32);
     impl CoarseRadiance for BrightQuad {
         fn incident(&self, _: &Scene, _: &Ray, hit: Hit, _: &mut Sampler, _: &mut TraceCounters) -> Color {
             Color::splat(if hit.prim >= self.0 { 2.0 } else { 1.0 })
         }
     }
-    let p = FarPoint { p: Vec3::ZERO, n: Vec3::Y, ng: Vec3::Y };
-    let build = |far_rays| {
+    let on_floor = |x: f32| FarPoint { p: Vec3::new(x, 0.0, 0.0), n: Vec3::Y, ng: Vec3::Y };
+    // `split_reach` 0.1 keeps a pair of points one set: no ray meets anything that close
+    // to their centroid.
+    let build = |far_rays, points: &[FarPoint]| {
         let settings = FarSettings {
             threshold: 1.0,
             rays: 4096,
             far_rays,
             normal_split: true,
             falloff: 1.5,
-            split_reach: 1.0,
+            split_reach: 0.1,
             ray_growth: 1.0,
             gradients: true,
             split_gradient: 0.0,
             seed: 1,
         };
-        FarField::build(&scene, &mut [p], &settings, &BrightQuad(first_quad_triangle))
+        let (far, stats) =
+            FarField::build(&scene, &mut points.to_vec(), &settings, &BrightQuad(first_quad_triangle));
+        assert_eq!(far.len(), 1, "{stats:?}");
+        (far.samples()[0], stats)
     };
-    let (kept, kept_stats) = build(FarRays::Keep);
-    let (discarded, discarded_stats) = build(FarRays::Discard);
+    let e = |sample: &parallax_core::decomp::FarSample| sample.sh.irradiance(Vec3::Y).x;
+
+    // One point under the quad. `keep` sees the quad as it is: the order-2 projection of "2
+    // under the quad, 1 elsewhere"; `discard` fills its directions with the others' mean, 1.
+    let p = [on_floor(0.0)];
+    let (kept, kept_stats) = build(FarRays::Keep, &p);
+    let (discarded, discarded_stats) = build(FarRays::Discard, &p);
     assert!(kept_stats.near_hits > 1000, "{kept_stats:?}");
     assert_eq!(kept_stats.near_hits, discarded_stats.near_hits);
-
-    // `keep` sees the quad as it is: the order-2 projection of "2 under the quad, 1
-    // elsewhere"; `discard` fills the quad's directions with the others' mean, 1.
     let exact = dense_projection(1.0, |w| {
         let t = (0.2 / w.y.max(1e-9)) * w;
         Color::splat(if t.x.abs() < 0.5 && t.z.abs() < 0.5 { 2.0 } else { 1.0 })
     });
-    let e_kept = kept.samples()[0].sh.irradiance(p.n).x;
-    let e_discarded = discarded.samples()[0].sh.irradiance(p.n).x;
-    let expect = exact.irradiance(p.n).x;
-    eprintln!("far field under a bright near quad: keep E = {e_kept:.4} (projection {expect:.4}), discard {e_discarded:.4} (π)");
-    assert!((e_kept - expect).abs() < 0.03 * expect, "keep: E {e_kept} vs {expect}");
-    assert!(
-        (e_discarded - std::f32::consts::PI).abs() < 0.03 * std::f32::consts::PI,
-        "discard: E {e_discarded}"
+    let expect = exact.irradiance(Vec3::Y).x;
+    eprintln!(
+        "far field under a bright near quad: keep E = {:.4} (projection {expect:.4}), discard {:.4} (π)",
+        e(&kept),
+        e(&discarded)
     );
+    assert!((e(&kept) - expect).abs() < 0.03 * expect, "keep: E {} vs {expect}", e(&kept));
+    assert!(
+        (e(&discarded) - std::f32::consts::PI).abs() < 0.03 * std::f32::consts::PI,
+        "discard: E {}",
+        e(&discarded)
+    );
+    // The same rays, and neither lets a near hit into the gradient: the walls' terms alone,
+    // the same to the bit.
+    assert!(!kept.gradient.is_zero(), "the walls beyond x give a gradient");
+    assert_eq!(kept.gradient, discarded.gradient);
 
-    // The same rays, and neither mode lets a near hit into the gradient: the walls' terms
-    // alone, the same to the bit.
-    let g_kept = kept.samples()[0].gradient;
-    assert!(!g_kept.is_zero(), "the walls beyond x give a gradient");
-    assert_eq!(g_kept, discarded.samples()[0].gradient);
+    // `shared` discards what is within x of the whole set: for one point, what `discard`
+    // drops; for a set wider than x, nothing; in between, some of it.
+    assert_eq!(build(FarRays::Shared, &p).0, discarded);
+    let wide = [on_floor(-1.2), on_floor(1.2)];
+    let (wide_shared, wide_stats) = build(FarRays::Shared, &wide);
+    assert!(wide_stats.near_hits > 10, "{wide_stats:?}");
+    assert_eq!(wide_shared, build(FarRays::Keep, &wide).0);
+    let pair = [on_floor(-0.6), on_floor(0.6)];
+    let [e_discard, e_shared, e_keep] =
+        [FarRays::Discard, FarRays::Shared, FarRays::Keep].map(|rule| e(&build(rule, &pair).0));
+    eprintln!("a pair 1.2 apart: E discard {e_discard:.4}, shared {e_shared:.4}, keep {e_keep:.4}");
+    assert!(e_discard < e_shared && e_shared < e_keep, "{e_discard} {e_shared} {e_keep}");
 }
 
 #[test]
