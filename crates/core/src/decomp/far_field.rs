@@ -57,13 +57,16 @@
 //! a near-mirror or the black back of a one-sided surface is seen as it is, since no near
 //! sum adds it back) is, per `far_rays`:
 //!
-//! * `shared` (the default): discarded as by `discard` if it lies within x of every point
-//!   of the set (within x − r of the centroid), otherwise kept as by `keep`. Every point
-//!   the set holds then has such a surface in its own near sum, which replaces the fill;
-//!   a smooth fill leaks less through the order-2 projection into the directions the near
-//!   sum does not replace than the surface's own contrast would (a table's dark underside
-//!   over a bright floor). A surface near some members only is far for others, which need
-//!   its true radiance.
+//! * `shared` (the default): discarded as by `discard` if it lies within x − r of the
+//!   centroid, so within x of every member (a conservative test), otherwise kept as by
+//!   `keep` (the fill is then the mean of every kept ray, near ones included). Every member
+//!   then has such a surface in its own near sum, which replaces the fill; a smooth fill
+//!   leaks less through the order-2 projection into the directions the near sum does not
+//!   replace than the surface's own contrast would (a table's dark underside over a bright
+//!   floor). A surface near some members only is far for others, which need its true
+//!   radiance. The points a sample serves reach beyond its set (to `falloff` × its radius),
+//!   and for them a discarded surface may still be far: a one-point set discards what
+//!   `discard` does.
 //! * `keep`: kept at its coarse radiance, like any other hit. At P the near sum replaces
 //!   what the far field holds in the directions of P's own near pieces (E_far +
 //!   Σ F (B − π L_far(ω_t))), whatever it holds there.
@@ -80,13 +83,19 @@
 //! linearly over the sample's reach, overshoots where the near sum does not subtract it
 //! (veach-ajar, `keep`, 16 spp, seeds 1–3: robust relMSE 0.00733 with the terms, 0.00657
 //! without). Measured on indirect light (`--component indirect`, 16 spp, relMSE / robust
-//! relMSE / mean luminance against the reference), `discard` / `keep` / `shared`: Cornell
+//! relMSE / mean luminance against the reference, with the rays still dealt in pattern
+//! order, before the shuffle above), `discard` / `keep` / `shared`: Cornell
 //! box, means of seeds 1–3, at x = 1% of the diagonal 5.00e-4 / 1.03e-4 / 0.999, 4.92e-4 /
 //! 1.00e-4 / 0.997, 4.93e-4 / 1.00e-4 / 0.998; at 4% 6.52e-4 / 2.25e-4 / 1.006, 6.18e-4 /
 //! 1.93e-4 / 1.000, 6.19e-4 / 1.95e-4 / 1.002; at 8% 10.8e-4 / 6.17e-4 / 1.017, 10.5e-4 /
 //! 5.80e-4 / 1.010, 10.5e-4 / 5.88e-4 / 1.014; veach-ajar at 1%, means of seeds 0–5,
 //! 0.0456 / 0.00626 / 1.010, 0.0444 / 0.00658 / 0.995, 0.0441 / 0.00626 / 0.997 (`skip` was
-//! 0.985 dark at 8% on the Cornell box). Sample and ray counts do not change.
+//! 0.985 dark at 8% on the Cornell box). Sample and ray counts do not change (with
+//! `split_gradient` off: its test reads the projection). `near_combine = scale` assumes
+//! the far field holds about the mean radiance in the near directions, which is `discard`'s
+//! fill; with `keep` or `shared` it keeps part of the near surfaces' own radiance, and
+//! `decomp` then defaults to `discard` (Cornell box, 16 spp, seeds 1–3: relMSE / robust
+//! 4.94e-4 / 1.03e-4 with `discard`, 5.15e-4 / 1.18e-4 with `shared`).
 //!
 //! A ray that escapes brings 0: the environment is direct light. Each set's random numbers
 //! are keyed by its range in the (deterministically reordered) point array and the seed,
@@ -97,7 +106,7 @@
 //! R = `falloff` × radius) contains P blend with Pixie's weight
 //! w = exp(−3 d² / (R · max(n·n_s, 0.01))²), each carried to P by its translational
 //! gradient when `gradients` is on (L_lm + ∇L_lm · (P − s), [`super::gradient`]: the
-//! kept hits' patch-model terms, summed and scaled like the coefficients); when none
+//! kept far hits' patch-model terms, summed and scaled like the coefficients); when none
 //! does (Σw below 1e-6) the nearest sample facing the same way (or else the nearest)
 //! serves alone, without its gradient (it may be far away). Samples are indexed in
 //! kd-trees by radius class (influence radii within a factor 2), each queried with its own
@@ -217,7 +226,9 @@ pub struct FarStats {
     /// Rays that went into samples (including re-traced `skip` rays).
     pub sample_rays: u64,
     /// Rays that hit, closer than x, a surface the near field holds: dropped (`discard`,
-    /// and `shared` where the whole set is near), re-traced (`skip`) or kept (`keep`).
+    /// and `shared` where the whole set is near), re-traced (`skip`) or kept (`keep`, and
+    /// `shared` otherwise). A grown sample's first `rays` count twice (its split test's and
+    /// its own).
     pub near_hits: u64,
     /// Samples built from more than `rays` rays (see [`sample_rays`]); their split
     /// test's rays count in `sample_rays` too.
@@ -491,7 +502,7 @@ struct Projection {
     /// Σ w_i L_i and Σ w_i over the kept rays (their weighted mean fills discarded ones).
     kept_sum: Color,
     kept_weight: f32,
-    /// Directions and weights of the `discard`ed rays.
+    /// Directions and weights of the discarded near hits (`discard`, `shared`).
     discarded: Vec<(Vec3, f32)>,
     /// Σ of the kept hits' patch-model gradient terms (when `gradients` is on).
     gradient: ShGradient,
@@ -795,17 +806,35 @@ fn widest_axis(points: &[FarPoint], x: f32) -> usize {
 mod tests {
     use super::*;
 
+    #[test]
+    fn far_rays_names_round_trip() {
+        for rule in [FarRays::Discard, FarRays::Skip, FarRays::Keep, FarRays::Shared] {
+            assert_eq!(FarRays::from_name(rule.name()), Some(rule));
+        }
+        assert_eq!(FarRays::from_name("sometimes"), None);
+    }
+
     fn pattern(len: usize, n_rays: usize, seed: u64) -> Vec<(usize, Vec2)> {
         ray_pattern(len, n_rays, &mut Sampler::for_domain(FAR_DOMAIN, 7, seed))
     }
 
+    /// |mean of exp(2πi t)| over `t`: rotation-invariant, about 1/√n for spread values.
+    fn circular_spread(t: impl Iterator<Item = f32>) -> f32 {
+        let (sum, n) = t.fold((Vec2::ZERO, 0), |(s, n), t| (s + Vec2::from_angle(2.0 * PI * t), n + 1));
+        (sum / n as f32).length()
+    }
+
     #[test]
     fn the_pattern_stays_stratified_whoever_shoots_it() {
-        for (len, seed) in [(1, 0), (4, 1), (1000, 2)] {
-            let mut u: Vec<f32> = pattern(len, 128, seed).iter().map(|(_, u)| u.x).collect();
-            u.sort_by(f32::total_cmp);
-            for pair in u.windows(2) {
-                assert!((pair[1] - pair[0] - 1.0 / 128.0).abs() < 1e-4, "{pair:?}");
+        // 128 = 2^7 points: both coordinates, rotated, are spaced 1/128 apart.
+        for seed in 0..4 {
+            let rays = pattern(4, 128, seed);
+            for coordinate in [|u: Vec2| u.x, |u: Vec2| u.y] {
+                let mut t: Vec<f32> = rays.iter().map(|(_, u)| coordinate(*u)).collect();
+                t.sort_by(f32::total_cmp);
+                for pair in t.windows(2) {
+                    assert!((pair[1] - pair[0] - 1.0 / 128.0).abs() < 1e-4, "seed {seed}: {pair:?}");
+                }
             }
         }
     }
@@ -826,21 +855,15 @@ mod tests {
                 assert!(mean.length() < 0.5, "seed {seed}, member {m}: azimuths bunched ({})", mean.length());
             }
         }
-        // 1000 members, 128 rays: the first half of the array and the second shoot the
-        // same elevations on average (u.x's mean is 1/2 for each; bands would differ by 1/2).
+        // 1000 members, 128 rays: each half of the array shoots elevations spread over the
+        // whole (rotated) range; a band of half the range would give a spread of 2/π = 0.64.
         for seed in 0..4 {
             let rays = pattern(1000, 128, seed);
-            let mean_u = |first: bool| {
-                let half: Vec<f32> =
-                    rays.iter().filter(|(m, _)| (*m < 500) == first).map(|(_, u)| u.x).collect();
-                half.iter().sum::<f32>() / half.len() as f32
-            };
-            assert!(
-                (mean_u(true) - mean_u(false)).abs() < 0.15,
-                "seed {seed}: {} vs {}",
-                mean_u(true),
-                mean_u(false)
-            );
+            for first in [true, false] {
+                let spread =
+                    circular_spread(rays.iter().filter(|(m, _)| (*m < 500) == first).map(|(_, u)| u.x));
+                assert!(spread < 0.35, "seed {seed}, first half {first}: elevations bunched ({spread})");
+            }
         }
     }
 }

@@ -30,13 +30,15 @@
 //! **Grazing hits.** The obliquity term grows as 1/|ω · n_h| for a surface seen edge-on,
 //! where the patch's solid angle is tiny but one ray stands for a fixed share; its Monte
 //! Carlo variance is unbounded. |ω · n_f| is clamped at [`MIN_HIT_COS`]. Rays whose hit
-//! is closer than the threshold on a surface the near field holds bring no gradient under
-//! `discard` (the far field is a neutral extrapolation behind near geometry); under `skip`
-//! the hit beyond x brings its term, though the model ignores that the cut at x moves with
-//! x. Escaping rays bring none (their radiance is 0 here), nor do hits on delta, near-mirror
-//! or masked surfaces, through which the coarse solution reads what lies beyond
-//! (`far_field`'s `patch_model_holds`); a kept hit closer than x (a black back face) counts
-//! at distance x, so that no term exceeds 1/x.
+//! is closer than the threshold on a surface the near field holds bring no gradient: under
+//! `discard` the far field is a neutral extrapolation behind near geometry, and under
+//! `keep` and `shared`, which keep the hit's radiance, its 1/t falloff is the near sums'
+//! to handle (`far_field`'s `kept_near`). Under `skip` the hit beyond x brings its term,
+//! though the model ignores that the cut at x moves with x. Escaping rays bring none (their
+//! radiance is 0 here), nor do hits on delta, near-mirror or masked surfaces, through which
+//! the coarse solution reads what lies beyond (`far_field`'s `patch_model_holds`); a hit
+//! closer than x on a surface the near field does not hold (a black back face) counts at
+//! distance x, so that no term exceeds 1/x.
 
 use glam::Vec3;
 

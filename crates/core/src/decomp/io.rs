@@ -5,8 +5,9 @@
 //! scene hash, checksum) is [`crate::cache_file`]'s.
 //!
 //! Payload: the settings that built the cache (threshold f32, rays u32, far_rays u8
-//! (0 discard, 1 skip, 2 keep, 3 shared), normal_split u8, falloff f32, split_reach f32 (since version 2),
-//! ray_growth f32 (since version 3), gradients u8 and split_gradient f32 (since version
+//! (0 discard, 1 skip; 2 keep and 3 shared since session 10, in the same version, so that
+//! older files still load; an older build calls a newer value bad settings), normal_split u8, falloff f32, split_reach f32 (since version
+//! 2), ray_growth f32 (since version 3), gradients u8 and split_gradient f32 (since version
 //! 4), seed u64), the sample count n (u64) and n samples in build order (p, n: 6 f32,
 //! radius f32, 27 SH coefficients channel-interleaved per coefficient: 34 f32; with
 //! gradients, then the x, y and z derivatives of those 27: 81 f32 more). A loaded cache
@@ -89,13 +90,7 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<FarField, Ca
     let settings = (|| {
         let threshold = r.f32()?;
         let rays = r.u32()?;
-        let far_rays = match r.u8()? {
-            0 => FarRays::Discard,
-            1 => FarRays::Skip,
-            2 => FarRays::Keep,
-            3 => FarRays::Shared,
-            _ => return None,
-        };
+        let far_rays_code = r.u8()?;
         let normal_split = match r.u8()? {
             0 => false,
             1 => true,
@@ -111,10 +106,10 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<FarField, Ca
         };
         let split_gradient = r.f32()?;
         let seed = r.u64()?;
-        Some(FarSettings {
+        let settings = FarSettings {
             threshold,
             rays,
-            far_rays,
+            far_rays: FarRays::Discard,
             normal_split,
             falloff,
             split_reach,
@@ -122,9 +117,18 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<FarField, Ca
             gradients,
             split_gradient,
             seed,
-        })
+        };
+        Some((settings, far_rays_code))
     })()
     .ok_or_else(|| malformed("bad settings"))?;
+    let (mut settings, far_rays_code) = settings;
+    settings.far_rays = match far_rays_code {
+        0 => FarRays::Discard,
+        1 => FarRays::Skip,
+        2 => FarRays::Keep,
+        3 => FarRays::Shared,
+        n => return Err(malformed(&format!("unknown far_rays value {n} (written by a newer build?)"))),
+    };
     if !(settings.threshold > 0.0 && settings.threshold.is_finite()) {
         return Err(malformed("threshold must be positive and finite"));
     }
@@ -167,4 +171,37 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<FarField, Ca
         return Err(malformed("unexpected bytes after the samples"));
     }
     Ok(FarField::from_samples(samples, settings))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn an_unknown_far_rays_value_is_named() {
+        let settings = FarSettings {
+            threshold: 1.0,
+            rays: 16,
+            far_rays: FarRays::Shared,
+            normal_split: true,
+            falloff: 2.5,
+            split_reach: 4.0,
+            ray_growth: 8.0,
+            gradients: false,
+            split_gradient: 0.0,
+            seed: 1,
+        };
+        let sample =
+            FarSample { p: Vec3::ZERO, n: Vec3::Y, radius: 1.0, sh: Sh9::ZERO, gradient: ShGradient::ZERO };
+        let far = FarField::from_samples(vec![sample], settings);
+        let path = Path::new("test.farsh");
+        let bytes = encode(7, &far).unwrap();
+        assert_eq!(decode(path, &bytes, 7).unwrap().settings().unwrap().far_rays, FarRays::Shared);
+        let mut payload = cache_file::decode(&KIND, path, &bytes, 7).unwrap().to_vec();
+        assert_eq!(payload[8], 3, "far_rays follows threshold and rays");
+        payload[8] = 9;
+        let err = decode(path, &cache_file::encode(&KIND, 7, &payload), 7).err().unwrap().to_string();
+        assert!(err.contains("unknown far_rays value 9"), "{err}");
+    }
 }

@@ -29,7 +29,7 @@
 //! |---|---|---|
 //! | `threshold` | 0 | near/far distance x, world units; 0 = 1% (`DEFAULT_THRESHOLD_FRACTION`) of the scene's bounding-box diagonal (printed) |
 //! | `rays` | 128 | rays per far-field sample (samples serving many shading points get more: `ray_growth`) |
-//! | `far_rays` | `shared` | far-field rays' hits closer than x on surfaces the near field holds: `shared` (dropped, as by `discard`, if within x of every point of the set, else kept as by `keep`), `keep` (their coarse radiance, which the near sums replace where they are near), `discard` (the seed's: dropped, the direction filled with the mean of the other rays) or `skip` (trace on from t = x); kept near hits add no gradient term. `shared` since session 10: `discard`'s fill reaches the points the surface is not near for, and brightens images as x grows (Cornell box indirect, 16 spp, seeds 1–3, x = 8% of the diagonal, mean luminance 1.017 against 1.014, relMSE 10.8e-4 against 10.5e-4); at 1%, veach-ajar seeds 0–5, relMSE / robust / mean luminance 0.0456 / 0.00626 / 1.010 against 0.0441 / 0.00626 / 0.997 (`decomp::far_field`) |
+//! | `far_rays` | `shared` (`discard` with `near_combine` = `scale`) | far-field rays' hits closer than x on surfaces the near field holds: `shared` (dropped, as by `discard`, if within x of every point of the set, else kept as by `keep`), `keep` (their coarse radiance, which the near sums replace where they are near), `discard` (the seed's: dropped, the direction filled with the mean of the other rays) or `skip` (trace on from t = x); kept near hits add no gradient term. `shared` since session 10: `discard`'s fill reaches the points the surface is not near for, and brightens images as x grows (measured with the rays in pattern order, before `far_field::ray_pattern`'s shuffle: Cornell box indirect, 16 spp, seeds 1–3, x = 8% of the diagonal, mean luminance 1.017 against 1.014, relMSE 10.8e-4 against 10.5e-4); at 1%, veach-ajar seeds 0–5, relMSE / robust / mean luminance 0.0456 / 0.00626 / 1.010 against 0.0441 / 0.00626 / 0.997 (`decomp::far_field`); with `near_combine` = `scale`, which assumes the far field holds about the mean radiance in the near pieces' directions, `discard` is the default (Cornell box indirect 16 spp, seeds 1–3, relMSE / robust 4.94e-4 / 1.03e-4 with `discard`, 5.15e-4 / 1.18e-4 with `shared`) |
 //! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)); `scale`: ΣFB + max(0, 1 − ΣF)E_far |
 //! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
 //! | `falloff` | 2.5 | far-field influence radius / set radius (Pixie uses 3). 2.5 since the samples carry gradients (`far_gradients`; without them 2.5 is worse than 2). Before them, chosen 1.5 when the far field was noisier; with `ray_growth`, 16 spp relMSE / robust for 1.5 / 2 / 2.5: Cornell box 0.001471 / 0.000185, 0.001435 / 0.000177, 0.001426 / 0.000181 (64 spp 0.000493, 0.000457, 0.000447); veach-ajar 0.05110 / 0.00712, 0.05021 / 0.00697, 0.04995 / 0.00711 |
@@ -212,12 +212,18 @@ impl DecompIntegrator {
         if !(1..=1_000_000).contains(&rays) {
             return Err(params.out_of_range("rays", "must be between 1 and 10^6"));
         }
-        let far_rays = params.choice("far_rays", &FarRays::NAMES, d.far_rays.name())?;
-        let far_rays = FarRays::from_name(far_rays).unwrap_or(d.far_rays);
         let near_combine = match params.choice("near_combine", &["subtract", "scale"], "subtract")? {
             "scale" => NearCombine::Scale,
             _ => NearCombine::Subtract,
         };
+        // `scale` weighs the far field by the share the near pieces leave, which assumes it
+        // holds about the mean radiance in their directions: `discard`'s fill.
+        let far_rays_default = match near_combine {
+            NearCombine::Scale => FarRays::Discard,
+            NearCombine::Subtract => d.far_rays,
+        };
+        let far_rays = params.choice("far_rays", &FarRays::NAMES, far_rays_default.name())?;
+        let far_rays = FarRays::from_name(far_rays).unwrap_or(far_rays_default);
         let normal_split = params.boolean("normal_split", d.normal_split)?;
         let falloff = params.float("falloff", d.falloff as f64)?;
         if !(0.5..=100.0).contains(&falloff) {

@@ -353,13 +353,22 @@ fn bad_parameters_are_typed_errors() {
         let err = create("decomp", &mut params).err().map(|e| e.to_string());
         assert!(err.as_deref().is_some_and(|e| e.contains(name)), "{name} = {value}: {err:?}");
     }
-    for far_rays in parallax_core::decomp::FarRays::NAMES {
+    use parallax_core::decomp::FarRays;
+    for far_rays in FarRays::NAMES {
         let mut params = Params::new();
         params.push("threshold", ParamValue::Float(0.25), "--set");
         params.push("far_rays", ParamValue::String(far_rays.into()), "--set");
         params.push("photons", ParamValue::Integer(1000), "--set");
-        assert_eq!(create("decomp", &mut params).unwrap().name(), "decomp");
+        assert_eq!(DecompIntegrator::from_params(&mut params).unwrap().far_rays.name(), far_rays);
     }
+    // The default follows `near_combine`: `scale` assumes `discard`'s fill.
+    let default_far_rays = |combine: &str| {
+        let mut params = Params::new();
+        params.push("near_combine", ParamValue::String(combine.into()), "--set");
+        DecompIntegrator::from_params(&mut params).unwrap().far_rays
+    };
+    assert_eq!(default_far_rays("subtract"), FarRays::Shared);
+    assert_eq!(default_far_rays("scale"), FarRays::Discard);
 }
 
 #[test]
@@ -462,6 +471,14 @@ fn dense_projection(up_y: f32, radiance: impl Fn(Vec3) -> Color) -> parallax_cor
     exact
 }
 
+/// A unit square at height 0.2 over the origin, wound to face up (0, 1, 2), (0, 2, 3).
+const QUAD_OVER_ORIGIN: [Vec3; 4] = [
+    Vec3::new(-0.5, 0.2, -0.5),
+    Vec3::new(-0.5, 0.2, 0.5),
+    Vec3::new(0.5, 0.2, 0.5),
+    Vec3::new(0.5, 0.2, -0.5),
+];
+
 #[test]
 fn far_rays_see_what_the_near_field_does_not_hold() {
     use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
@@ -469,12 +486,7 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
     use parallax_core::integrator::TraceCounters;
     // P on a floor under a one-sided quad turned away from it (P sees its black back) at
     // height 0.2, inside a tall box whose walls glow (radiance 1 on their front sides).
-    let quad = [
-        Vec3::new(-0.5, 0.2, -0.5),
-        Vec3::new(-0.5, 0.2, 0.5),
-        Vec3::new(0.5, 0.2, 0.5),
-        Vec3::new(0.5, 0.2, -0.5),
-    ];
+    let quad = QUAD_OVER_ORIGIN;
     let scene = grey_box_with(&[(&quad[..], &[[0u32, 1, 2], [0, 2, 3]][..])]);
     let nq = scene.geometry.face_normal(scene.geometry.triangle_count() as u32 - 1);
     assert!(nq.y > 0.5, "the quad faces up, away from P: {nq}");
@@ -539,12 +551,7 @@ fn near_hits_are_kept_unless_the_whole_set_shares_them() {
     use parallax_core::integrator::TraceCounters;
     // Points on the floor of the glowing box (radiance 1), under a quad at height 0.2 that
     // faces them and glows twice as bright: a near surface (x = 1) the near field holds.
-    let quad = [
-        Vec3::new(-0.5, 0.2, -0.5),
-        Vec3::new(-0.5, 0.2, 0.5),
-        Vec3::new(0.5, 0.2, 0.5),
-        Vec3::new(0.5, 0.2, -0.5),
-    ];
+    let quad = QUAD_OVER_ORIGIN;
     let scene = grey_box_with(&[(&quad[..], &[[0u32, 2, 1], [0, 3, 2]][..])]);
     let first_quad_triangle = scene.geometry.triangle_count() as u32 - 2;
     assert!(scene.geometry.face_normal(first_quad_triangle).y < -0.5, "the quad faces the floor");
