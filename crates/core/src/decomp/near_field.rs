@@ -38,7 +38,14 @@
 //! ```
 //!
 //! with ω_t toward the clipped piece's centre; the integrator combines them
-//! (`near_combine`).
+//! (`near_combine`). A piece whose radiosity has no estimate (the coarse solution finds no
+//! photon on that side of its centroid within the map's radius: thin faces, slits) is left
+//! out, its directions to the far field: a starved zero read as darkness subtracted the far
+//! field there and left black pixels where the reference is lit. veach-ajar, indirect
+//! light, 16 spp, means of seeds 0–5, relMSE / robust relMSE / mean luminance: 0.04389 /
+//! 0.006210 / 0.995 → 0.04341 / 0.005958 / 0.997, every seed better, black pixels at seed 1
+//! 13 → 4; the Cornell box unchanged (seeds 0, 1). Leaving out pieces with fewer than 4
+//! photons instead was worse (0.04445 / 0.006223): a thin estimate is better than none.
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -102,14 +109,16 @@ pub struct NearStats {
 #[derive(Debug, Default)]
 pub struct NearField {
     triangles: Vec<NearTriangle>,
-    /// Radiosity leaving the front and the back of each piece, each side once read.
-    radiosity: Vec<[OnceLock<Color>; 2]>,
+    /// Radiosity leaving the front and the back of each piece, each side once read (`None`:
+    /// the coarse solution has no estimate there).
+    radiosity: Vec<[OnceLock<Option<Color>>; 2]>,
     tree: KdTree,
     threshold: f32,
 }
 
-/// The coarse solution's irradiance E(p, n) on the side `n` faces.
-pub type Irradiance<'a> = &'a (dyn Fn(Vec3, Vec3) -> Color + Sync);
+/// The coarse solution's irradiance E(p, n) on the side `n` faces; `None` where it has no
+/// estimate (no photon found).
+pub type Irradiance<'a> = &'a (dyn Fn(Vec3, Vec3) -> Option<Color> + Sync);
 
 impl NearField {
     /// Splits the scene's triangles to `threshold`.
@@ -186,13 +195,13 @@ impl NearField {
 
     /// Radiosity of piece `i` on its front (`back` false) or back, read from
     /// `irradiance` on first use of that side.
-    pub fn radiosity(&self, i: usize, back: bool, irradiance: Irradiance<'_>) -> Color {
+    pub fn radiosity(&self, i: usize, back: bool, irradiance: Irradiance<'_>) -> Option<Color> {
         *self.radiosity[i][back as usize].get_or_init(|| {
             let t = &self.triangles[i];
             match (back, t.two_sided) {
-                (false, _) => t.albedo * irradiance(t.centre, t.n),
-                (true, true) => t.albedo * irradiance(t.centre, -t.n),
-                (true, false) => Color::ZERO,
+                (false, _) => irradiance(t.centre, t.n).map(|e| t.albedo * e),
+                (true, true) => irradiance(t.centre, -t.n).map(|e| t.albedo * e),
+                (true, false) => Some(Color::ZERO),
             }
         })
     }
@@ -234,7 +243,12 @@ impl NearField {
             if !(f > 0.0) {
                 return;
             }
-            let b = self.radiosity(i, !front, irradiance);
+            // A piece whose centroid no photon reaches has no radiosity estimate, and a
+            // zero would subtract its share of the far field for darkness that is not
+            // there: its directions are left to the far field.
+            let Some(b) = self.radiosity(i, !front, irradiance) else {
+                return;
+            };
             let w = (clipped.centre() - p).normalize_or_zero();
             sum.fb += b * f;
             sum.f += f;

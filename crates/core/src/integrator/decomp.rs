@@ -590,7 +590,7 @@ impl Integrator for DecompIntegrator {
         };
 
         let near_lookup = self.near_lookup;
-        let irradiance = |p: Vec3, n: Vec3| map.irradiance_k_as_built(scene, p, n, near_lookup);
+        let irradiance = |p: Vec3, n: Vec3| map.irradiance_k_as_built_if_found(scene, p, n, near_lookup);
         let mut indirect =
             DecompEstimator { params: self, near: &near, far, irradiance: &irradiance, pixel_near: None };
         let pixel_near = (self.near_reuse > 0.0 && self.mode != DecompMode::Far).then(|| {

@@ -404,41 +404,48 @@ impl PhotonMap {
 
     /// [`Self::irradiance`] from the `k` nearest photons instead of the map's `lookup`.
     pub fn irradiance_k(&self, p: Vec3, n: Vec3, k: usize) -> Color {
-        let k = k.max(1);
-        with_neighbours(|out| {
-            let r2 = self.gather_k(p, n, k, out);
-            let sum: Color = out
-                .iter()
-                .map(|nb| self.photons[nb.index as usize].power * self.kernel.weight(nb.d2, r2))
-                .sum();
-            if r2 > 0.0 {
-                sum / (PI * r2)
-            } else {
-                Color::ZERO
-            }
-        })
+        self.irradiance_k_if_found(None, p, n, k).unwrap_or(Color::ZERO)
     }
 
     /// [`Self::irradiance_k`], boundary-corrected ([`Self::irradiance_k_covered`]) if the
     /// map was built (or saved) with `boundary_correction`: what the radiance photons and
     /// `decomp`'s near field read.
     pub fn irradiance_k_as_built(&self, scene: &Scene, p: Vec3, n: Vec3, k: usize) -> Color {
-        if self.boundary_correction {
-            self.irradiance_k_covered(scene, p, n, k)
-        } else {
-            self.irradiance_k(p, n, k)
-        }
+        self.irradiance_k_as_built_if_found(scene, p, n, k).unwrap_or(Color::ZERO)
+    }
+
+    /// [`Self::irradiance_k_as_built`], or `None` where the gather finds no photon on the
+    /// side `n` faces within the map's radius: no estimate at all, rather than a zero that
+    /// reads as darkness (thin faces and slits few photons reach).
+    pub fn irradiance_k_as_built_if_found(&self, scene: &Scene, p: Vec3, n: Vec3, k: usize) -> Option<Color> {
+        self.irradiance_k_if_found(self.boundary_correction.then_some(scene), p, n, k)
     }
 
     /// [`Self::irradiance_k`] with the boundary-bias correction: photons outside the
     /// disc's surface part are left out, and the rest divided by that part's area.
     pub fn irradiance_k_covered(&self, scene: &Scene, p: Vec3, n: Vec3, k: usize) -> Color {
+        self.irradiance_k_if_found(Some(scene), p, n, k).unwrap_or(Color::ZERO)
+    }
+
+    /// The k-nearest estimate, boundary-corrected against `covered` when given; `None`
+    /// when no photon is found.
+    fn irradiance_k_if_found(&self, covered: Option<&Scene>, p: Vec3, n: Vec3, k: usize) -> Option<Color> {
         let k = k.max(1);
         with_neighbours(|out| {
             let r2 = self.gather_k(p, n, k, out);
-            if out.is_empty() || !(r2 > 0.0) {
-                return Color::ZERO;
+            if out.is_empty() {
+                return None;
             }
+            if !(r2 > 0.0) {
+                return Some(Color::ZERO);
+            }
+            let Some(scene) = covered else {
+                let sum: Color = out
+                    .iter()
+                    .map(|nb| self.photons[nb.index as usize].power * self.kernel.weight(nb.d2, r2))
+                    .sum();
+                return Some(sum / (PI * r2));
+            };
             let cover = coverage::DiscCoverage::probe(scene, p, n, r2.sqrt());
             let sum: Color = out
                 .iter()
@@ -446,7 +453,7 @@ impl PhotonMap {
                 .filter(|(ph, _)| cover.covers(ph.p))
                 .map(|(ph, d2)| ph.power * self.kernel.weight(d2, r2))
                 .sum();
-            sum / (PI * r2 * cover.fraction())
+            Some(sum / (PI * r2 * cover.fraction()))
         })
     }
 

@@ -108,7 +108,7 @@ fn near_field_matches_a_brute_force_gather_of_the_near_triangles() {
     // triangle and splits the larger ones (pieces below 0.75 from centroid to corner).
     let (near, stats) = NearField::build(&scene, 1.5);
     assert!(stats.triangles > stats.source_triangles, "the wall and floor must be split");
-    let sum = near.gather(p, n, 0, &|_| Color::ZERO, &|_, _| Color::ONE);
+    let sum = near.gather(p, n, 0, &|_| Color::ZERO, &|_, _| Some(Color::ONE));
     assert!(sum.viable >= 4, "{sum:?}");
     // Brute force: cosine-weighted rays from P; a ray that hits the front of a triangle
     // sees L = B/π, so E = π · mean(L) = mean(B).
@@ -134,8 +134,19 @@ fn near_field_matches_a_brute_force_gather_of_the_near_triangles() {
     // The gather's standard error is below 0.001 here.
     assert!((ours - brute).abs() < 0.004, "near {ours} vs brute force {brute}");
     // And the far field enters only through the subtraction: Σ F π L_far with L_far = 1.
-    let with_far = near.gather(p, n, 0, &|_| Color::ONE, &|_, _| Color::ONE);
+    let with_far = near.gather(p, n, 0, &|_| Color::ONE, &|_, _| Some(Color::ONE));
     assert!((with_far.f_far.x - std::f32::consts::PI * with_far.f).abs() < 1e-4);
+
+    // A piece the coarse solution has no estimate for (no photon at its centroid) is left
+    // to the far field: out of all three sums, not summed as black.
+    let (near, _) = NearField::build(&scene, 1.5);
+    let starved_half = |c: Vec3, _: Vec3| (c.x > 0.0).then_some(Color::ONE);
+    let partial = near.gather(p, n, 0, &|_| Color::ONE, &starved_half);
+    assert!(partial.viable > 0 && partial.viable < with_far.viable, "{partial:?} vs {with_far:?}");
+    assert!(partial.f < with_far.f && (partial.f_far.x - std::f32::consts::PI * partial.f).abs() < 1e-4);
+    let (near, _) = NearField::build(&scene, 1.5);
+    let none = near.gather(p, n, 0, &|_| Color::ONE, &|_, _| None);
+    assert_eq!((none.viable, none.f, none.fb, none.f_far), (0, 0.0, Color::ZERO, Color::ZERO));
 }
 
 #[test]
@@ -190,7 +201,7 @@ fn the_near_sum_is_served_by_the_spatial_index() {
     let (near, stats) = NearField::build(&scene, x);
     assert_eq!(stats.triangles, 4 * nx as u64 * nx as u64, "pieces are already small: none split");
     let q = Vec3::new(1.51, 0.0, 1.49);
-    let sum = near.gather(q, Vec3::Y, u32::MAX, &|_| Color::ZERO, &|_, _| Color::ONE);
+    let sum = near.gather(q, Vec3::Y, u32::MAX, &|_| Color::ZERO, &|_, _| Some(Color::ONE));
     let in_range = near.triangles().iter().filter(|t| (t.centre - q).length() < x).count();
     eprintln!(
         "near sum over {} pieces: {} within x, {} examined, {} used",

@@ -80,6 +80,21 @@ fn furnace_density_estimate_converges_to_the_exact_answer() {
 }
 
 #[test]
+fn an_estimate_that_finds_no_photon_is_none_not_zero() {
+    // Inside the furnace every photon lands on a wall's inner side; a wall's outer side has
+    // none within the radius.
+    let scene = furnace_box(0.5, 0.5, 4, 4, AccelKind::Obvhs);
+    let settings = PhotonSettings { photons: 4_000, lookup: 16, radius: 1.0, seed: 5, ..Default::default() };
+    let (map, _) = PhotonMap::build(&scene, &settings);
+    let (p, n) = wall_points(2)[0];
+    let inside = map.irradiance_k_as_built_if_found(&scene, p, n, 16);
+    assert!(inside.is_some_and(|e| e.x > 0.0), "{inside:?}");
+    assert_eq!(inside, Some(map.irradiance_k_as_built(&scene, p, n, 16)));
+    assert_eq!(map.irradiance_k_as_built_if_found(&scene, p, -n, 16), None);
+    assert_eq!(map.irradiance_k_as_built(&scene, p, -n, 16), Color::ZERO);
+}
+
+#[test]
 fn photon_maps_do_not_depend_on_the_thread_count() {
     let scene = little_room(8, 8, AccelKind::Obvhs);
     // Several batches of 4096 photons.
