@@ -585,8 +585,10 @@ impl Builder<'_> {
         };
         // Only what the near field adds back can be left out of the far field: a
         // pure-delta surface or the black back of a one-sided one is seen as it is.
-        let near = h.t < x && self.near_field_holds(&ray, &h);
-        let (ray, hit) = if near {
+        // A kept near hit's parallax is the near sums' to handle, at the points it is near
+        // for; its patch-model term would carry that surface's steep 1/t falloff linearly
+        // over the sample's reach (module docs).
+        let (ray, hit, kept_near) = if h.t < x && self.near_field_holds(&ray, &h) {
             stats.near_hits += 1;
             match self.settings.far_rays {
                 FarRays::Discard => {
@@ -601,7 +603,7 @@ impl Builder<'_> {
                     let far = Ray { t_min: x, ..ray };
                     counters.rays += 1;
                     match self.scene.intersect(&far) {
-                        Some(h2) => (far, h2),
+                        Some(h2) => (far, h2, false),
                         None => {
                             projection.kept += 1;
                             projection.kept_weight += weight;
@@ -609,15 +611,11 @@ impl Builder<'_> {
                         }
                     }
                 }
-                FarRays::Keep | FarRays::Shared => (ray, h),
+                FarRays::Keep | FarRays::Shared => (ray, h, true),
             }
         } else {
-            (ray, h)
+            (ray, h, false)
         };
-        // A kept near hit's parallax is the near sums' to handle, at the points it is near
-        // for; its patch-model term would carry that surface's steep 1/t falloff linearly
-        // over the sample's reach (module docs).
-        let kept_near = near && matches!(self.settings.far_rays, FarRays::Keep | FarRays::Shared);
         projection.kept += 1;
         projection.kept_weight += weight;
         let l = self.coarse.incident(self.scene, &ray, hit, sampler, counters);
