@@ -12,7 +12,8 @@
 //! `--component indirect` (`direct`) makes every run keep only those light paths
 //! (`render --component`), and the reference beside the scene becomes `ref.exr` minus
 //! `direct.exr` (`direct.exr`: the scene's direct light, Mitsuba's `max_depth` = 2), written
-//! to `OUT/<scene>/reference-indirect.exr`; a bench-rendered reference is rendered with the
+//! to `OUT/<scene>/reference-indirect.exr` (exact where `direct.exr` was rendered with
+//! `ref.exr`'s own settings: `reference`); a bench-rendered reference is rendered with the
 //! same component, a given `--reference` is used as it is. The Mitsuba peer does not take
 //! part: its path tracer cannot leave out the short paths.
 //!

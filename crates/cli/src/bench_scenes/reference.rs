@@ -4,11 +4,18 @@
 //!
 //! With `--component indirect` the reference beside the scene is `ref.exr` minus
 //! `direct.exr` (Mitsuba's `max_depth` = 2 image of the same scene), written to
-//! `OUT/<scene>/reference-indirect.exr`; with `--component direct` it is `direct.exr`. The
-//! indirect floor is the same estimate made on `spp256.exr` minus `direct.exr`: it holds
-//! `ref.exr`'s noise, not `direct.exr`'s, which is left out (it is small beside it when
-//! `direct.exr` has more spp than `ref.exr`, as the shared references do, since direct
-//! light is one part of the full image's variance).
+//! `OUT/<scene>/reference-indirect.exr`; with `--component direct` it is `direct.exr`.
+//! Where `direct.exr`'s metadata records the same render settings as `ref.exr`'s (spp,
+//! passes, seed: `tools/mitsuba/direct_references.sh` renders it so), the two share their
+//! camera rays and first-vertex random numbers, and the difference is exactly the indirect
+//! light of `ref.exr`'s own paths (source `beside_scene_minus_matched_direct`). Otherwise
+//! both images' noise stays in it, which where a pixel is partly an emitter is far above
+//! the indirect light there (`beside_scene_minus_direct`). The indirect floor is the same
+//! estimate made on `spp256.exr` minus its own matched `spp256-direct.exr` where there is
+//! one, else minus `direct.exr`; the latter holds `ref.exr`'s noise, not `direct.exr`'s,
+//! which is left out (it is small beside it when `direct.exr` has more spp than `ref.exr`,
+//! since direct light is one part of the full image's variance), and with a matched
+//! `direct.exr` it overstates the floor by `spp256.exr`'s own emitter-edge noise.
 
 use std::path::{Path, PathBuf};
 
@@ -63,10 +70,33 @@ pub(super) struct Reference {
     pub(super) floor: Option<NoiseFloor>,
 }
 
-/// `spp` of `<stem>.meta.json` beside an image (the shared references' metadata).
-fn meta_spp(image: &Path) -> Option<u64> {
+/// `<stem>.meta.json` beside an image (the shared references' metadata).
+fn meta(image: &Path) -> Option<Value> {
     let text = std::fs::read_to_string(image.with_extension("meta.json")).ok()?;
-    serde_json::from_str::<Value>(&text).ok()?["spp"].as_u64()
+    serde_json::from_str::<Value>(&text).ok()
+}
+
+/// `spp` of an image's metadata.
+fn meta_spp(image: &Path) -> Option<u64> {
+    meta(image)?["spp"].as_u64()
+}
+
+/// The spp, pass spp and seed of the one render an image's metadata records; `None` for a
+/// merge of renders (`merged_from`) or metadata without them.
+fn render_settings(image: &Path) -> Option<[u64; 3]> {
+    let m = meta(image)?;
+    if m.get("merged_from").is_some() {
+        return None;
+    }
+    Some([m["spp"].as_u64()?, m["pass_spp"].as_u64()?, m["seed"].as_u64()?])
+}
+
+/// Whether two images' metadata record renders with the same spp, passes and seed: the same
+/// camera rays and the same random numbers where their paths agree, so that a full image
+/// minus its direct light so rendered holds exactly its own paths' indirect light, without
+/// either image's noise where a pixel is partly an emitter (`tools/mitsuba/direct_references.sh`).
+fn same_render(a: &Path, b: &Path) -> bool {
+    matches!((render_settings(a), render_settings(b)), (Some(x), Some(y)) if x == y)
 }
 
 pub(super) fn find_reference(
@@ -113,7 +143,12 @@ pub(super) fn find_reference(
                     .with_context(|| format!("writing {}", path.display()))?;
                 let spp = meta_spp(&r);
                 let floor = independent_floor(&r, &image, spp, Some(&direct));
-                Ok(Reference { path, source: "beside_scene_minus_direct", spp, image, floor })
+                let source = if same_render(&r, &direct_path) {
+                    "beside_scene_minus_matched_direct"
+                } else {
+                    "beside_scene_minus_direct"
+                };
+                Ok(Reference { path, source, spp, image, floor })
             }
         },
         (None, None) => {
@@ -160,10 +195,15 @@ fn independent_floor(
         return None;
     }
     let m = meta_spp(&other).unwrap_or(256) as f64;
+    // The independent render's own direct light, rendered with it, where there is one.
+    let other_direct = reference.with_file_name("spp256-direct.exr");
+    let other_direct = (minus.is_some() && other_direct.is_file() && same_render(&other, &other_direct))
+        .then_some(other_direct);
     let c = match Image::read(&other).map_err(anyhow::Error::from).and_then(|o| {
-        let o = match minus {
-            Some(m) => difference(&o, m)?,
-            None => o,
+        let o = match (&other_direct, minus) {
+            (Some(d), Some(_)) => difference(&o, &Image::read(d)?)?,
+            (None, Some(m)) => difference(&o, m)?,
+            (_, None) => o,
         };
         Ok(metrics::compare(&o, image)?)
     }) {
@@ -173,6 +213,10 @@ fn independent_floor(
             return None;
         }
     };
+    let other = match &other_direct {
+        Some(d) => format!("{} - {}", other.display(), d.display()),
+        None => other.display().to_string(),
+    };
     Some(match ref_spp {
         Some(n) => {
             let n = n as f64;
@@ -180,14 +224,14 @@ fn independent_floor(
                 rel_mse: c.rel_mse * m / (m + n),
                 robust_rel_mse: c.robust_rel_mse * m / (m + n),
                 kind: "estimate",
-                source: format!("relMSE({}, reference) x {m}/({m} + {n})", other.display()),
+                source: format!("relMSE({other}, reference) x {m}/({m} + {n})"),
             }
         }
         None => NoiseFloor {
             rel_mse: c.rel_mse,
             robust_rel_mse: c.robust_rel_mse,
             kind: "upper_bound",
-            source: format!("relMSE({}, reference); the reference's spp is unknown", other.display()),
+            source: format!("relMSE({other}, reference); the reference's spp is unknown"),
         },
     })
 }

@@ -298,3 +298,83 @@ fn bench_component_indirect_uses_the_reference_minus_its_direct_light() {
     assert_eq!(s["peers"][0]["status"], "absent");
     assert!(s["peers"][0]["note"].as_str().unwrap().contains("--component indirect"), "{}", s["peers"]);
 }
+
+/// `--component indirect` with a `direct.exr` rendered with `ref.exr`'s own spp, passes and
+/// seed (as `tools/mitsuba/direct_references.sh` renders them): the reference is exactly the
+/// indirect light of `ref.exr`'s paths, pixel by pixel, and the noise floor subtracts
+/// `spp256.exr`'s own matched direct light.
+#[test]
+fn bench_component_indirect_with_a_matched_direct_image_is_the_references_own_indirect_light() {
+    let bundled = workspace_root().join("scenes/cornell-box.xml");
+    let dir = scratch("bench-indirect-matched-refs");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("scene.xml");
+    std::fs::copy(&bundled, &scene).unwrap();
+    let scene = scene.to_str().unwrap();
+    let settings = |spp: &str, seed: &str| format!(r#"{{"spp": {spp}, "pass_spp": {spp}, "seed": {seed}}}"#);
+    render(scene, "64", "7", &dir.join("ref.exr"));
+    render_with(scene, "64", "7", &dir.join("direct.exr"), &["--component", "direct"]);
+    render(scene, "16", "8", &dir.join("spp256.exr"));
+    render_with(scene, "16", "8", &dir.join("spp256-direct.exr"), &["--component", "direct"]);
+    for (image, spp, seed) in
+        [("ref", "64", "7"), ("direct", "64", "7"), ("spp256", "16", "8"), ("spp256-direct", "16", "8")]
+    {
+        std::fs::write(dir.join(format!("{image}.meta.json")), settings(spp, seed)).unwrap();
+    }
+    let indirect = dir.join("indirect.exr");
+    render_with(scene, "64", "7", &indirect, &["--component", "indirect"]);
+
+    let out = scratch("bench-indirect-matched-out");
+    let o = parallax(&[
+        "bench",
+        scene,
+        "--quick",
+        "--methods",
+        "path",
+        "--component",
+        "indirect",
+        "-D",
+        "res=16",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let s = &json["scenes"][0];
+    assert_eq!(s["reference"]["source"], "beside_scene_minus_matched_direct");
+    let floor_source = s["noise_floor"]["source"].as_str().unwrap();
+    assert!(floor_source.contains("spp256-direct.exr"), "{floor_source}");
+    let reference =
+        parallax_core::image::Image::read(std::path::Path::new(s["reference"]["path"].as_str().unwrap()))
+            .unwrap();
+    let expected = parallax_core::image::Image::read(&indirect).unwrap();
+    let largest = reference
+        .pixels
+        .iter()
+        .zip(&expected.pixels)
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0.0f32, f32::max);
+    assert!(largest < 1e-4, "largest pixel difference {largest}");
+
+    // Metadata of another seed: the two renders are not matched.
+    std::fs::write(dir.join("direct.meta.json"), settings("64", "9")).unwrap();
+    let out = scratch("bench-indirect-unmatched-out");
+    let o = parallax(&[
+        "bench",
+        scene,
+        "--quick",
+        "--methods",
+        "path",
+        "--component",
+        "indirect",
+        "-D",
+        "res=16",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["scenes"][0]["reference"]["source"], "beside_scene_minus_direct");
+}
