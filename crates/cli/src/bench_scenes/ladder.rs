@@ -55,13 +55,27 @@ pub(super) fn ladder(method: &'static str, quick: bool, threshold: f32) -> Vec<S
         ("photon", false) => spp(&[4, 16, 64], &[]),
         ("photon", true) => spp(&[1, 4], &[q()]),
         ("irrcache", false) => {
+            // The photon map's boundary correction is off by default (mixed on veach-ajar),
+            // but on the Cornell box's indirect light it lifts irrcache's 1.6% darkening
+            // (16 spp, seed 0: relMSE / robust 1.67e-4 / 8.5e-5 -> 1.41e-4 / 6.0e-5), so
+            // the ladder has it too: the bench measures against the best irrcache.
+            let corrected = |s: u32| {
+                Step::new(
+                    method,
+                    format!("spp {s}, boundary correction"),
+                    s,
+                    &[("boundary_correction", "true".into())],
+                )
+            };
             // 4 spp brackets decomp's cheapest step from below.
             let mut steps = spp(&[4], &[]);
+            steps.push(corrected(4));
             steps.extend(
                 ["0.5", "0.25", "0.125"]
                     .iter()
                     .map(|a| Step::new(method, format!("accuracy {a}"), 16, &[("accuracy", a.to_string())])),
             );
+            steps.push(corrected(16));
             // Below 16 spp's direct-light noise only more samples help.
             steps.extend(spp(&[64], &[]));
             steps
@@ -122,8 +136,11 @@ mod tests {
         assert_eq!(ladder("path", false, 0.1).iter().map(|s| s.spp).collect::<Vec<_>>(), [16, 64, 256]);
         assert_eq!(
             ladder("irrcache", false, 0.1).iter().map(|s| s.spp).collect::<Vec<_>>(),
-            [4, 16, 16, 16, 64]
+            [4, 4, 16, 16, 16, 16, 64]
         );
+        assert!(ladder("irrcache", false, 0.1)
+            .iter()
+            .any(|s| s.settings() == "spp=16 boundary_correction=true"));
         for m in METHODS {
             assert_eq!(ladder(m, true, 0.1).len(), 2, "{m}");
         }

@@ -26,7 +26,7 @@
 //! |---|---|
 //! | `path` | spp 16, 64, 256 |
 //! | `decomp` | spp 4, 16; at spp 16 `rays` 64, 256 and `threshold` 0.5x, 2x of the default (1% of the scene's bounding-box diagonal, computed from the loaded scene); spp 64 |
-//! | `irrcache` | spp 4; `accuracy` 0.5, 0.25, 0.125 at spp 16; spp 64 |
+//! | `irrcache` | spp 4; spp 4 with `boundary_correction`; `accuracy` 0.5, 0.25, 0.125 at spp 16; spp 16 with `boundary_correction`; spp 64 |
 //! | `photon` | spp 4, 16, 64 |
 //!
 //! Everything else is the method's default (or the scene file's parameters for the scene's
