@@ -422,7 +422,8 @@ impl PhotonMap {
     }
 
     /// [`Self::irradiance_k`] with the boundary-bias correction: photons outside the
-    /// disc's surface part are left out, and the rest divided by that part's area.
+    /// disc's surface part are left out, and the rest divided by that part's area; if
+    /// none of the photons found lies on it, the uncorrected estimate.
     pub fn irradiance_k_covered(&self, scene: &Scene, p: Vec3, n: Vec3, k: usize) -> Color {
         self.irradiance_k_if_found(Some(scene), p, n, k).unwrap_or(Color::ZERO)
     }
@@ -447,12 +448,28 @@ impl PhotonMap {
                 return Some(sum / (PI * r2));
             };
             let cover = coverage::DiscCoverage::probe(scene, p, n, r2.sqrt());
+            let mut on_surface = 0usize;
             let sum: Color = out
                 .iter()
                 .map(|nb| (&self.photons[nb.index as usize], nb.d2))
                 .filter(|(ph, _)| cover.covers(ph.p))
+                .inspect(|_| on_surface += 1)
                 .map(|(ph, d2)| ph.power * self.kernel.weight(d2, r2))
                 .sum();
+            // Photons were found, but none on the disc's surface part: with nothing to
+            // correct, the plain estimate stands. A zero would read as darkness that no
+            // photon showed: on veach-ajar's door frame such near-field pieces turned
+            // pixels black where the reference is 0.13 (indirect light, 16 spp, seeds 1–3:
+            // black pixels 4 / 6 / 4 -> 2 / 3 / 2, below a tenth of the reference 13 / 18 /
+            // 15 -> 7 / 8 / 7, relMSE and robust relMSE within 0.2%; leaving such pieces
+            // to the far field instead overshot: relMSE +2.9%).
+            if on_surface == 0 {
+                let sum: Color = out
+                    .iter()
+                    .map(|nb| self.photons[nb.index as usize].power * self.kernel.weight(nb.d2, r2))
+                    .sum();
+                return Some(sum / (PI * r2));
+            }
             Some(sum / (PI * r2 * cover.fraction()))
         })
     }

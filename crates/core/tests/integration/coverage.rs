@@ -6,7 +6,8 @@ use std::f32::consts::PI;
 
 use parallax_core::accel::AccelKind;
 use parallax_core::photon::coverage::{DiscCoverage, COVERAGE_PROBES};
-use parallax_core::photon::{PhotonMap, PhotonSettings};
+use parallax_core::photon::{Photon, PhotonMap, PhotonSettings};
+use parallax_core::Color;
 use parallax_core::Vec3;
 
 use crate::common::furnace_box;
@@ -88,4 +89,27 @@ fn the_correction_removes_the_darkening_beside_edges_in_a_furnace() {
     for p in [Vec3::new(0.0, -1.0, 0.0), Vec3::new(0.3, -1.0, -0.4)] {
         assert_eq!(map.irradiance_k(p, up, 50), map.irradiance_k_covered(&scene, p, up, 50), "{p}");
     }
+}
+
+#[test]
+fn an_estimate_whose_photons_all_lie_beyond_the_edge_is_not_corrected_to_zero() {
+    // Photons with the floor's orientation, but beyond the furnace's x = 1 wall: the
+    // coverage probes from a point on the floor beside the wall see none of them on the
+    // floor's side. The correction has nothing to count, and the plain estimate stands.
+    let scene = furnace_box(0.5, 0.5, 4, 4, AccelKind::Obvhs);
+    let up = Vec3::Y;
+    let photon =
+        |x: f32, z: f32| Photon { p: Vec3::new(x, -1.0, z), wi: up, power: Color::splat(0.01), n: up };
+    let beyond: Vec<Photon> = (0..8).map(|i| photon(1.05 + 0.02 * i as f32, 0.01 * i as f32)).collect();
+    let map = PhotonMap::from_photons(beyond.clone(), 4, 1.0);
+    let p = Vec3::new(0.97, -1.0, 0.0);
+    let plain = map.irradiance_k(p, up, 4);
+    assert!(plain.x > 0.0, "{plain:?}");
+    assert_eq!(map.irradiance_k_covered(&scene, p, up, 4), plain);
+    // With photons on the floor's side as well, those beyond the wall are left out.
+    let mut mixed = beyond;
+    mixed.extend((0..8).map(|i| photon(0.99 - 0.01 * i as f32, 0.01 * i as f32)));
+    let map = PhotonMap::from_photons(mixed, 8, 1.0);
+    let corrected = map.irradiance_k_covered(&scene, p, up, 8);
+    assert!(corrected.x > 0.0 && corrected != map.irradiance_k(p, up, 8), "{corrected:?}");
 }
