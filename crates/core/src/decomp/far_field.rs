@@ -105,8 +105,9 @@
 //! **Interpolation** ([`FarField::lookup`]): the samples whose influence sphere (radius
 //! R = `falloff` × radius) contains P blend with Pixie's weight
 //! w = exp(−3 d² / (R · max(n·n_s, 0.01))²), each carried to P by its translational
-//! gradient when `gradients` is on (L_lm + ∇L_lm · (P − s), [`super::gradient`]: the
-//! kept far hits' patch-model terms, summed and scaled like the coefficients); when none
+//! gradient when `gradients` is on (L_lm + ∇L_lm · δ, [`super::gradient`]: the kept far
+//! hits' patch-model terms, summed and scaled like the coefficients), with δ = P − s
+//! shortened to at most [`EXTRAPOLATION_REACH`] set radii; when none
 //! does (Σw below 1e-6) the nearest sample facing the same way (or else the nearest)
 //! serves alone, without its gradient (it may be far away). Samples are indexed in
 //! kd-trees by radius class (influence radii within a factor 2), each queried with its own
@@ -142,6 +143,17 @@ pub const NORMAL_SPREAD_COS: f32 = 0.5;
 pub const MIN_RADIUS_FRACTION: f32 = 0.25;
 /// Sets at least this large are built on two threads.
 const PARALLEL_SET: usize = 2048;
+/// How far a sample's gradient carries it, in set radii: a point farther from the sample
+/// gets the value at this distance along the way to it. The gradient is a tangent; the
+/// irradiance between surfaces is concave, so the tangent overshoots more the farther it
+/// reaches, and with `falloff` 2.5 it reached 2.5 radii. Indirect light, 16 spp, relMSE /
+/// robust relMSE, unclamped → clamped to 1: Cornell box seeds 0–3 means 1.845e-4 / 8.22e-5
+/// → 1.775e-4 / 7.65e-5 (every seed better); at x = 4% and 8% of the diagonal, seed 1:
+/// 3.06e-4 / 1.75e-4 → 2.72e-4 / 1.44e-4 and 5.60e-4 / 4.02e-4 → 4.11e-4 / 2.57e-4 (mean
+/// luminance 1.011 → 1.001); veach-ajar seeds 1–3 0.04201 / 0.006151 → 0.04189 / 0.006101.
+/// 0.75 was better at 8% (3.92e-4 / 2.37e-4) and worse at 1% (1.79e-4 / 7.85e-5); 0.5
+/// worse at both.
+pub const EXTRAPOLATION_REACH: f32 = 1.0;
 
 /// A point the far field must serve: a camera path's first diffuse vertex.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -395,7 +407,8 @@ impl FarField {
                 let w = (-3.0 * d2 / (t * t)).exp();
                 if w > 0.0 {
                     if gradients {
-                        s.gradient.add_extrapolated(&mut acc, &s.sh, p - s.p, w);
+                        let d = (p - s.p).clamp_length_max(s.radius * EXTRAPOLATION_REACH);
+                        s.gradient.add_extrapolated(&mut acc, &s.sh, d, w);
                     } else {
                         acc.add_scaled(&s.sh, w);
                     }
@@ -803,6 +816,35 @@ fn widest_axis(points: &[FarPoint], x: f32) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_gradient_carries_its_sample_at_most_one_set_radius() {
+        let settings = FarSettings {
+            threshold: 0.1,
+            rays: 16,
+            far_rays: FarRays::Shared,
+            normal_split: true,
+            falloff: 2.5,
+            split_reach: 4.0,
+            ray_growth: 8.0,
+            gradients: true,
+            split_gradient: 0.0,
+            seed: 1,
+        };
+        // Constant radiance 1 that grows by 0.1 per unit along x.
+        let mut sh = Sh9::ZERO;
+        sh.c[0] = Color::ONE;
+        let mut gradient = ShGradient::ZERO;
+        gradient.axes[0].c[0] = Color::splat(0.1);
+        let sample = FarSample { p: Vec3::ZERO, n: Vec3::Y, radius: 1.0, sh, gradient };
+        let far = FarField::from_samples(vec![sample], settings);
+        let dc = |x: f32| far.lookup(Vec3::new(x, 0.0, 0.0), Vec3::Y).c[0].x;
+        // Within the set's radius the tangent holds; beyond it, its value at the radius.
+        assert!((dc(0.5) - 1.05).abs() < 1e-6, "{}", dc(0.5));
+        assert!((dc(-1.0) - 0.9).abs() < 1e-6, "{}", dc(-1.0));
+        assert!((dc(2.0) - 1.1).abs() < 1e-6, "{}", dc(2.0));
+        assert!((dc(-2.4) - 0.9).abs() < 1e-6, "{}", dc(-2.4));
+    }
 
     #[test]
     fn far_rays_names_round_trip() {
