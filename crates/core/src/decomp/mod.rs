@@ -37,7 +37,10 @@ pub enum NearCombine {
     /// visibility, pieces hidden behind others count too, so a larger Σ F says by how much
     /// the sums over-count, and the net near term is scaled back by it ([`near_overlap_scale`]).
     Subtract,
-    /// Σ F B + max(0, 1 − Σ F) E_far: Pixie's variant.
+    /// Σ F B / max(1, Σ F) + max(0, 1 − Σ F) E_far: Pixie's variant, with the same
+    /// over-count division as `Subtract` (veach-ajar indirect, 16 spp, seeds 1 / 2: relMSE /
+    /// robust 0.04256 / 0.00790, 0.04462 / 0.00678 without it, 0.04173 / 0.00763, 0.04383 /
+    /// 0.00659 with it; the Cornell box bitwise unchanged).
     Scale,
 }
 
@@ -56,7 +59,7 @@ pub fn combine(mode: NearCombine, e_far: Color, near: &NearSum) -> Color {
         NearCombine::Subtract => {
             (e_far + (near.fb - near.f_far) * near_overlap_scale(near.f)).max(Color::ZERO)
         }
-        NearCombine::Scale => near.fb + e_far * (1.0 - near.f).max(0.0),
+        NearCombine::Scale => near.fb * near_overlap_scale(near.f) + e_far * (1.0 - near.f).max(0.0),
     }
 }
 
@@ -78,6 +81,10 @@ mod tests {
         assert_eq!(combine(NearCombine::Subtract, e_far, &near(1.0)), Color::splat(2.0));
         // Σ F = 2: pieces stacked twice over count once.
         assert_eq!(combine(NearCombine::Subtract, e_far, &near(2.0)), Color::splat(2.0));
+        // Pixie's variant over-counts the same way.
+        let scale = |f: f32| combine(NearCombine::Scale, e_far, &near(f));
+        assert_eq!(scale(0.5), Color::splat(0.5 + 1.5));
+        assert_eq!(scale(2.0), Color::splat(1.0));
         // Still clamped at zero.
         let dark = NearSum { fb: Color::ZERO, f: 0.9, f_far: Color::splat(4.0), ..Default::default() };
         assert_eq!(combine(NearCombine::Subtract, e_far, &dark), Color::ZERO);
