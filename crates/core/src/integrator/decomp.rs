@@ -7,7 +7,7 @@
 //!    points the far field must serve, and where the photon count is judged.
 //! 2. `photons`: the global photon map, the coarse solution (as for `photon`; its
 //!    parameters pass through). By default its count is automatic
-//!    (`photon::auto_count`): photons are shot in rounds until three quarters of (up to 4096 of)
+//!    (`photon::auto_count`): photons are shot in rounds until half of (up to 4096 of)
 //!    the shading points see `lookup` photons within the map's `radius` (at 16 spp; the
 //!    count asked for grows as √spp).
 //! 3. `near_field`: the scene's triangles split to x/2 and each piece's radiosity
@@ -41,7 +41,7 @@
 //! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
 //! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served. A sample that reuses them also reuses the far field's SH interpolated there if it lies within `FAR_REUSE_REACH` = x/2 of that point (16 spp, same binary, medians of 3: Cornell box render 2.79 → 1.64 s, relMSE 0.001591 → 0.001589; veach-ajar 5.58 → 4.41 s, 0.051634 → 0.051644; at x/4 the same errors, at 2x Cornell 0.001605); with far-field gradients on (the reused SH is not carried to the sample's own point), Cornell box indirect 16 spp, seeds 1 / 2: relMSE / robust 4.83e-4 / 0.94e-4, 4.87e-4 / 1.08e-4 without reuse, 4.92e-4 / 0.93e-4, 4.96e-4 / 1.09e-4 with, in 2.8 / 2.4 s against 1.7 / 1.5 s; veach-ajar seed 1: 0.0418 / 0.00703 without, 0.0425 / 0.00703 with, 10.2 s against about 7.5 s |
 //! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
-//! | `photons` | 0 | photons of the coarse solution; 0 = automatic: shot in rounds until three quarters of the shading points (`AUTO_PHOTON_FRACTION`) see `lookup` photons within the map's `radius` at 16 spp, so that the estimates there are k-nearest estimates with their k photons, not starved fixed-radius ones; at n spp they must see `lookup` × √(n/16) (`auto_photon_goal`). 287k photons on the Cornell box and 1.31M on veach-ajar at 16 spp (half the points: 164k and 905k). Was 1000000, which veach-ajar needs (16 spp relMSE 0.060 / 0.052 / 0.050 with 250k / 500k / 1M, no gain at 2M or 4M) and the Cornell box does not (0.00148 / 0.00144 with 200k / 1M, 0.13 s against 0.74 s of photons); `docs/results/decomp-defaults.md`, session 7 |
+//! | `photons` | 0 | photons of the coarse solution; 0 = automatic: shot in rounds until half the shading points see `lookup` photons within the map's `radius` at 16 spp, so that the estimates there are k-nearest estimates with their k photons, not starved fixed-radius ones; at n spp they must see `lookup` × √(n/16) (`auto_photon_goal`). 164k photons on the Cornell box and 934k on veach-ajar at 16 spp, 352k and 2.1M at 64 spp. Was 1000000, which veach-ajar needs (16 spp relMSE 0.060 / 0.052 / 0.050 with 250k / 500k / 1M, no gain at 2M or 4M) and the Cornell box does not (0.00148 / 0.00144 with 200k / 1M, 0.13 s against 0.74 s of photons); `docs/results/decomp-defaults.md`, session 7 |
 //! | `max_photons` | 8000000 | the most photons the automatic count shoots (a warning says when it stops there) |
 //! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them): about as many as `photon`'s 1/8 of its 200k-photon map. Measured at 16 spp against 1/8: Cornell box 3.3 s instead of 4.9 s at equal relMSE (0.00150) and mean luminance 0.9998 instead of 0.9975; veach-ajar relMSE 0.0516 instead of 0.0511, mean luminance 0.9975 instead of 0.9884, same time |
 //! | `lookup`, `radius`, `radiance_lookup` | as `photon` | the coarse solution's lookups |
@@ -104,13 +104,13 @@ use crate::Color;
 pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.01;
 /// Photons of the coarse solution by default: 0, the automatic count (`photon::auto_count`).
 pub const DEFAULT_PHOTONS: u64 = 0;
-/// The fraction of the probes that must meet the automatic count's goal. Indirect light,
-/// 16 spp, seeds 0–2, relMSE / robust relMSE, 0.5 (the median, until session 11) → 0.75:
-/// Cornell box 1.78e-4 / 7.7e-5 → 1.61e-4 / 6.4e-5 with 164k → 287k photons, 1.1 → 1.2–1.3
-/// s; veach-ajar 0.04246 / 0.005879 → 0.04171 / 0.005583 with 905k → 1.31M, +13–19% time;
-/// every seed better on both. 0.9: Cornell 1.50e-4 / 5.4e-5 in 1.7 s (676k), veach-ajar
-/// (seed 1) 0.0342 / 0.00501 in 9.0 s (2.3M).
-pub const AUTO_PHOTON_FRACTION: f32 = 0.75;
+/// The fraction of the probes that must meet the automatic count's goal: the median.
+/// Three quarters gave better images on both scenes (indirect light, 16 spp, seeds 0–2,
+/// relMSE / robust: Cornell box 1.78e-4 / 7.7e-5 → 1.61e-4 / 6.4e-5, veach-ajar 0.04246 /
+/// 0.005879 → 0.04171 / 0.005583), but veach-ajar's 1.4M photons made its 16-spp bench run
+/// 4.6 → 7.0 s, and its equal-error ratio against irrcache fell 0.87 → 0.61 while the Cornell
+/// box's rose 0.81 → 0.91 (`docs/results/decomp-defaults.md`, session 11).
+pub const AUTO_PHOTON_FRACTION: f32 = 0.5;
 /// At most this many shading points are the automatic count's probes (every m-th).
 pub const AUTO_PHOTON_PROBES: usize = 4096;
 /// The samples per pixel at which the automatic count asks for `lookup` photons within
@@ -446,7 +446,7 @@ impl DecompIntegrator {
         (map, settings)
     }
 
-    /// The photons the automatic count asks `AUTO_PHOTON_FRACTION` of the shading points to see within the
+    /// The photons the automatic count asks half the shading points to see within the
     /// map's radius at `spp` samples per pixel: `lookup` at 16 spp, times √(spp / 16)
     /// (rounded, at least 1). The photon map's error is a fixed pattern that more samples
     /// do not average, so a render with more samples needs a denser map; growing the
