@@ -324,23 +324,26 @@ fn bench_component_indirect_with_a_matched_direct_image_is_the_references_own_in
     let indirect = dir.join("indirect.exr");
     render_with(scene, "64", "7", &indirect, &["--component", "indirect"]);
 
-    let out = scratch("bench-indirect-matched-out");
-    let o = parallax(&[
-        "bench",
-        scene,
-        "--quick",
-        "--methods",
-        "path",
-        "--component",
-        "indirect",
-        "-D",
-        "res=16",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    // A quick path-only indirect bench into `OUT`; its results.json.
+    let bench = |name: &str| -> serde_json::Value {
+        let out = scratch(name);
+        let o = parallax(&[
+            "bench",
+            scene,
+            "--quick",
+            "--methods",
+            "path",
+            "--component",
+            "indirect",
+            "-D",
+            "res=16",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap()
+    };
+    let json = bench("bench-indirect-matched-out");
     let s = &json["scenes"][0];
     assert_eq!(s["reference"]["source"], "beside_scene_minus_matched_direct");
     let floor_source = s["noise_floor"]["source"].as_str().unwrap();
@@ -359,22 +362,6 @@ fn bench_component_indirect_with_a_matched_direct_image_is_the_references_own_in
 
     // Metadata of another seed: the two renders are not matched.
     std::fs::write(dir.join("direct.meta.json"), settings("64", "9")).unwrap();
-    let out = scratch("bench-indirect-unmatched-out");
-    let o = parallax(&[
-        "bench",
-        scene,
-        "--quick",
-        "--methods",
-        "path",
-        "--component",
-        "indirect",
-        "-D",
-        "res=16",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let json = bench("bench-indirect-unmatched-out");
     assert_eq!(json["scenes"][0]["reference"]["source"], "beside_scene_minus_direct");
 }

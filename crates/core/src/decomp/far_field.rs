@@ -814,12 +814,10 @@ fn widest_axis(points: &[FarPoint], x: f32) -> usize {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_gradient_carries_its_sample_at_most_one_set_radius() {
-        let settings = FarSettings {
+impl FarSettings {
+    /// Settings for unit tests: threshold 0.1, 16 rays, `shared`, falloff 2.5, no gradients.
+    pub(crate) fn for_tests() -> FarSettings {
+        FarSettings {
             threshold: 0.1,
             rays: 16,
             far_rays: FarRays::Shared,
@@ -827,10 +825,20 @@ mod tests {
             falloff: 2.5,
             split_reach: 4.0,
             ray_growth: 8.0,
-            gradients: true,
+            gradients: false,
             split_gradient: 0.0,
             seed: 1,
-        };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gradient_carries_its_sample_at_most_one_set_radius() {
+        let settings = FarSettings { gradients: true, ..FarSettings::for_tests() };
         // Constant radiance 1 that grows by 0.1 per unit along x.
         let mut sh = Sh9::ZERO;
         sh.c[0] = Color::ONE;

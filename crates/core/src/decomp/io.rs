@@ -180,18 +180,7 @@ mod tests {
 
     #[test]
     fn an_unknown_far_rays_value_is_named() {
-        let settings = FarSettings {
-            threshold: 1.0,
-            rays: 16,
-            far_rays: FarRays::Shared,
-            normal_split: true,
-            falloff: 2.5,
-            split_reach: 4.0,
-            ray_growth: 8.0,
-            gradients: false,
-            split_gradient: 0.0,
-            seed: 1,
-        };
+        let settings = FarSettings::for_tests();
         let sample =
             FarSample { p: Vec3::ZERO, n: Vec3::Y, radius: 1.0, sh: Sh9::ZERO, gradient: ShGradient::ZERO };
         let far = FarField::from_samples(vec![sample], settings);
