@@ -225,16 +225,21 @@ fn bench_compare_with_mitsuba() {
     assert!(s["headline"].get("mitsuba_error_target_met").is_some(), "{}", s["headline"]);
 }
 
+/// A copy of the bundled Cornell box in a fresh scratch folder `name`: (the folder, the scene).
+fn bundled_box_in(name: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = scratch(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("scene.xml");
+    std::fs::copy(workspace_root().join("scenes/cornell-box.xml"), &scene).unwrap();
+    (dir, scene)
+}
+
 /// `--component indirect`: every run renders indirect light only, against `ref.exr` minus
 /// `direct.exr` beside the scene; without `direct.exr` the scene is a clear error, and
 /// Mitsuba's row says why it cannot take part.
 #[test]
 fn bench_component_indirect_uses_the_reference_minus_its_direct_light() {
-    let bundled = workspace_root().join("scenes/cornell-box.xml");
-    let dir = scratch("bench-indirect-refs");
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("scene.xml");
-    std::fs::copy(&bundled, &scene).unwrap();
+    let (dir, scene) = bundled_box_in("bench-indirect-refs");
     let scene = scene.to_str().unwrap();
     render(scene, "64", "7", &dir.join("ref.exr"));
     std::fs::write(dir.join("ref.meta.json"), r#"{"spp": 64}"#).unwrap();
@@ -305,11 +310,7 @@ fn bench_component_indirect_uses_the_reference_minus_its_direct_light() {
 /// `spp256.exr`'s own matched direct light.
 #[test]
 fn bench_component_indirect_with_a_matched_direct_image_is_the_references_own_indirect_light() {
-    let bundled = workspace_root().join("scenes/cornell-box.xml");
-    let dir = scratch("bench-indirect-matched-refs");
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("scene.xml");
-    std::fs::copy(&bundled, &scene).unwrap();
+    let (dir, scene) = bundled_box_in("bench-indirect-matched-refs");
     let scene = scene.to_str().unwrap();
     let settings = |spp: &str, seed: &str| format!(r#"{{"spp": {spp}, "pass_spp": {spp}, "seed": {seed}}}"#);
     render(scene, "64", "7", &dir.join("ref.exr"));
