@@ -440,12 +440,15 @@ impl PhotonMap {
             if !(r2 > 0.0) {
                 return Some(Color::ZERO);
             }
-            let Some(scene) = covered else {
+            let plain = |out: &[Neighbour]| -> Color {
                 let sum: Color = out
                     .iter()
                     .map(|nb| self.photons[nb.index as usize].power * self.kernel.weight(nb.d2, r2))
                     .sum();
-                return Some(sum / (PI * r2));
+                sum / (PI * r2)
+            };
+            let Some(scene) = covered else {
+                return Some(plain(out));
             };
             let cover = coverage::DiscCoverage::probe(scene, p, n, r2.sqrt());
             let mut on_surface = 0usize;
@@ -464,11 +467,7 @@ impl PhotonMap {
             // 15 -> 7 / 8 / 7, relMSE and robust relMSE within 0.2%; leaving such pieces
             // to the far field instead overshot: relMSE +2.9%).
             if on_surface == 0 {
-                let sum: Color = out
-                    .iter()
-                    .map(|nb| self.photons[nb.index as usize].power * self.kernel.weight(nb.d2, r2))
-                    .sum();
-                return Some(sum / (PI * r2));
+                return Some(plain(out));
             }
             Some(sum / (PI * r2 * cover.fraction()))
         })
