@@ -126,6 +126,50 @@ fn headline_table(h: &mut String, scenes: &[Value]) {
     }
     h.push_str("</table>\n");
     peer_headline(h, scenes);
+    irrcache_targets(h, scenes);
+}
+
+/// Issue 6's targets against irrcache, per scene and metric (`bench_scenes::targets`).
+fn irrcache_targets(h: &mut String, scenes: &[Value]) {
+    if !scenes.iter().any(|s| s["headline"].get("irrcache_over_decomp_ceiling").is_some()) {
+        return;
+    }
+    h.push_str(
+        "<p class=\"meta\">Issue 6's targets against irrcache, geometric means over decomp's errors: \
+         irrcache time / decomp time (target &ge; 10); the same with decomp's far field, near field \
+         and pixel near sums taking no time (a ceiling: below 10, no speed-up of the decomposition \
+         meets the target); decomp's far-field samples / the records of irrcache's cheapest run at \
+         decomp's error (target &le; 0.1). In brackets the number of targets.</p>\n\
+         <table class=\"headline\">\n<tr><th>scene</th><th>metric</th><th>irrcache / decomp</th>\
+         <th>met</th><th>ceiling</th><th>samples / records</th><th>met</th></tr>\n",
+    );
+    let cell = |v: &Value, n: &Value| match v.as_f64() {
+        Some(v) => format!("<td class=\"num\">{v:.2} <small>({})</small></td>", n.as_u64().unwrap_or(0)),
+        None => "<td class=\"num\">&ndash;</td>".to_string(),
+    };
+    let met = |v: &Value| match v.as_bool() {
+        Some(true) => "yes",
+        Some(false) => "no",
+        None => "&ndash;",
+    };
+    for s in scenes {
+        for (label, hl) in [("relMSE", &s["headline"]), ("robust", &s["headline"]["robust_rel_mse"])] {
+            if hl.get("irrcache_over_decomp_ceiling").is_none() {
+                continue;
+            }
+            let _ = writeln!(
+                h,
+                "<tr><td>{}</td><td>{label}</td>{}<td>{}</td>{}{}<td>{}</td></tr>",
+                esc(s["name"].as_str().unwrap_or("?")),
+                cell(&hl["irrcache_over_decomp"], &hl["irrcache_targets"]),
+                met(&hl["irrcache_time_target_met"]),
+                cell(&hl["irrcache_over_decomp_ceiling"], &hl["irrcache_ceiling_targets"]),
+                cell(&hl["samples_over_records"], &hl["samples_over_records_targets"]),
+                met(&hl["samples_target_met"]),
+            );
+        }
+    }
+    h.push_str("</table>\n");
 }
 
 /// Mitsuba's rows of the headline: time at equal error and error at equal time over

@@ -7,6 +7,7 @@ use serde_json::{json, Map, Value};
 
 use super::execute::Run;
 use super::mitsuba::{MITSUBA, MITSUBA_ERROR_TARGET};
+use super::targets;
 use super::{SceneResult, FLOOR_FACTOR, RUN_METHODS};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -175,7 +176,12 @@ pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map
     let others: Vec<&(&str, Vec<Point>)> =
         fronts.iter().filter(|(m, f)| *m != "decomp" && !f.is_empty()).collect();
 
+    let irrcache_front =
+        fronts.iter().find(|(m, _)| *m == "irrcache").map(|(_, f)| f.as_slice()).unwrap_or(&[]);
+    let run_named = |name: &str| scene.runs.iter().find(|r| r.name == name);
+
     let mut log_ratios: Vec<(&str, Vec<f64>)> = others.iter().map(|(m, _)| (*m, Vec::new())).collect();
+    let (mut ceiling_logs, mut samples_logs) = (Vec::new(), Vec::new());
     let mut tte = Vec::new();
     for target in decomp {
         let on_floor = floor.as_ref().map(|f| target.error < FLOOR_FACTOR * f.of(metric));
@@ -194,10 +200,23 @@ pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map
             }
             ratios.insert(m.to_string(), r);
         }
-        tte.push(json!({
+        let mut entry = json!({
             "target": target.error, "from_run": target.run, "on_noise_floor": on_floor,
             "seconds": methods, "ratio_over_decomp": ratios,
-        }));
+        });
+        if let Some(run) = run_named(&target.run).filter(|_| !irrcache_front.is_empty()) {
+            let irrcache = time_to_error(irrcache_front, target.error);
+            let seconds = irrcache.value.filter(|_| irrcache.status.measured());
+            let reaching =
+                irrcache_front.iter().find(|p| p.error <= target.error).and_then(|p| run_named(&p.run));
+            let (value, checks) = targets::check(run, seconds, reaching);
+            if on_floor != Some(true) && seconds.is_some() {
+                ceiling_logs.extend(checks.ceiling_log);
+                samples_logs.extend(checks.samples_log);
+            }
+            entry["irrcache_targets"] = value;
+        }
+        tte.push(entry);
     }
 
     // Logs of Mitsuba's error over decomp's at decomp's times: measured, and measured or a
@@ -257,6 +276,9 @@ pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map
         headline.insert(format!("{m}_over_decomp"), json!(geometric_mean(logs)));
         headline.insert(format!("{m}_targets"), json!(logs.len()));
     }
+    if !irrcache_front.is_empty() {
+        targets::headline(&mut headline, &ceiling_logs, &samples_logs);
+    }
     if peers {
         let measured = geometric_mean(&peer_measured);
         let at_least = geometric_mean(&peer_at_least);
@@ -276,7 +298,7 @@ pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map
 }
 
 /// exp of the mean of `logs`; `None` when empty.
-fn geometric_mean(logs: &[f64]) -> Option<f64> {
+pub(super) fn geometric_mean(logs: &[f64]) -> Option<f64> {
     (!logs.is_empty()).then(|| (logs.iter().sum::<f64>() / logs.len() as f64).exp())
 }
 

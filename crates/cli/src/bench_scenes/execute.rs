@@ -145,14 +145,13 @@ pub(super) fn execute(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::bench_scenes::ladder::ladder;
-
-    fn run(pre: f64, render: f64) -> Run {
+impl Run {
+    /// Run `<method>-<k>` of the quick ladder's first step, with the given times and
+    /// relMSE (robust relMSE a tenth of it), no phases and no counts.
+    pub(super) fn for_tests(method: &'static str, k: usize, pre: f64, render: f64, rel_mse: f64) -> Run {
         Run {
-            name: "decomp-1".into(),
-            step: ladder("decomp", true, 0.1)[0].clone(),
+            name: format!("{method}-{k}"),
+            step: super::ladder::ladder(method, true, 0.1)[0].clone(),
             image: PathBuf::new(),
             stats: PathBuf::new(),
             spp_done: 1,
@@ -163,8 +162,8 @@ mod tests {
             counts: Map::new(),
             cmp: metrics::Comparison {
                 rmse: 0.1,
-                rel_mse: 0.01,
-                robust_rel_mse: 0.001,
+                rel_mse,
+                robust_rel_mse: rel_mse / 10.0,
                 mean_luminance_ratio: 1.0,
                 mean_luminance_ratio_unlit: 1.0,
                 bright_pixels: 0,
@@ -172,6 +171,15 @@ mod tests {
             },
             repeats: Vec::new(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(pre: f64, render: f64) -> Run {
+        Run::for_tests("decomp", 1, pre, render, 0.01)
     }
 
     #[test]

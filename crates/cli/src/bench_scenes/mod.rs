@@ -90,6 +90,14 @@
 //! both times are exact or interpolated and the target is not on the noise floor (bounds
 //! are listed per target but not averaged); `null` when no target qualifies.
 //!
+//! It also checks issue 6's two targets against `irrcache` ([`targets`]): the time ratio
+//! against 10 (`irrcache_time_target_met`), its *ceiling* `irrcache_over_decomp_ceiling`
+//! (the ratio if decomp's far-field, near-field and pixel near-sum phases took no time:
+//! below 10, speeding up the decomposition cannot meet the target on that scene), and
+//! `samples_over_records`, decomp's far-field samples over the records of irrcache's
+//! cheapest run at decomp's error, against 1/10 (`samples_target_met`); each target lists
+//! its values under `irrcache_targets`.
+//!
 //! # Peers
 //!
 //! `--compare-with mitsuba` adds Mitsuba 3's path tracer, run by
@@ -125,6 +133,7 @@ mod mitsuba_schedule;
 mod reference;
 mod results;
 mod summary;
+mod targets;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};

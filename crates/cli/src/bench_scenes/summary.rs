@@ -22,6 +22,14 @@ fn fmt_ratio(v: &Value) -> String {
     v.as_f64().map_or("-".into(), |x| format!("{x:.2}"))
 }
 
+fn fmt_met(v: &Value) -> &'static str {
+    match v.as_bool() {
+        Some(true) => "met",
+        Some(false) => "not met",
+        None => "undecided",
+    }
+}
+
 pub(super) fn print_summary(results: &[SceneResult]) {
     for s in results {
         outln!("== {} ({})", s.name, s.scene.display());
@@ -159,6 +167,20 @@ pub(super) fn print_summary(results: &[SceneResult]) {
                 fmt_ratio(&h["path_over_decomp"]),
                 h["path_targets"],
             );
+            if h.get("irrcache_over_decomp_ceiling").is_some() {
+                outln!(
+                    "   issue-6 targets ({label}): irrcache / decomp {} (target >= {}: {}); with decomp's far field, near field and pixel near sums free at most {} ({} targets); far-field samples / irrcache records at equal error {} ({} targets; target <= {}: {})",
+                    fmt_ratio(&h["irrcache_over_decomp"]),
+                    h["irrcache_time_target"],
+                    fmt_met(&h["irrcache_time_target_met"]),
+                    fmt_ratio(&h["irrcache_over_decomp_ceiling"]),
+                    h["irrcache_ceiling_targets"],
+                    fmt_ratio(&h["samples_over_records"]),
+                    h["samples_over_records_targets"],
+                    h["samples_over_records_target"],
+                    fmt_met(&h["samples_target_met"]),
+                );
+            }
             if h.get("mitsuba_over_decomp").is_some() {
                 outln!(
                     "   headline ({label}, time / decomp time at equal error): mitsuba {} ({} targets)",
@@ -174,11 +196,7 @@ pub(super) fn print_summary(results: &[SceneResult]) {
                     h["mitsuba_error_targets"],
                     fmt_ratio(&h["mitsuba_error_at_least"]),
                     h["mitsuba_error_at_least_targets"],
-                    match h["mitsuba_error_target_met"].as_bool() {
-                        Some(true) => "met",
-                        Some(false) => "not met",
-                        None => "undecided",
-                    }
+                    fmt_met(&h["mitsuba_error_target_met"])
                 );
             }
         }

@@ -1,0 +1,146 @@
+//! Issue 6's two targets against `irrcache`, per decomp target error, and how far the
+//! decomposition itself could move the first one.
+//!
+//! * **Time:** decomp takes at most 1/[`IRRCACHE_TIME_TARGET`] of irrcache's time to reach
+//!   the same error (`irrcache_over_decomp` ≥ 10).
+//! * **Ceiling:** the ratio decomp would have if the phases the decomposition adds
+//!   ([`DECOMPOSITION_PHASES`]: far-field build, near-field mesh, the pixels' near sums)
+//!   took no time at all: irrcache's time over decomp's time outside them (its photon map,
+//!   shading points and render pass, which holds the camera paths, their direct light and
+//!   the per-sample far-field lookups). A ceiling below the target says that no speed-up of
+//!   the far and near fields can meet it on that scene: the rest of decomp's time, most of
+//!   which irrcache spends too, already exceeds a tenth of irrcache's.
+//! * **Samples:** decomp's far-field samples over the records of irrcache's cheapest run
+//!   that reaches decomp's error (its first front point at or below it), at most
+//!   [`SAMPLES_OVER_RECORDS_TARGET`].
+//!
+//! Headline values are geometric means over the targets where irrcache's time is measured
+//! (exact or interpolated) and the target is not on the noise floor, as for the other
+//! headline ratios.
+
+use serde_json::{json, Map, Value};
+
+use super::analysis::geometric_mean;
+use super::execute::Run;
+
+/// Issue 6: irrcache's time over decomp's at equal error, at least.
+pub(super) const IRRCACHE_TIME_TARGET: f64 = 10.0;
+
+/// Issue 6: decomp's far-field samples over irrcache's records at equal error, at most.
+pub(super) const SAMPLES_OVER_RECORDS_TARGET: f64 = 0.1;
+
+/// The `--stats` phases that only the decomposition has.
+pub(super) const DECOMPOSITION_PHASES: [&str; 3] = ["far_field", "near_field", "pixel_near"];
+
+/// Method seconds of `run` outside [`DECOMPOSITION_PHASES`].
+fn seconds_outside_decomposition(run: &Run) -> f64 {
+    let own: f64 =
+        DECOMPOSITION_PHASES.iter().filter_map(|k| run.phases.get(*k).and_then(Value::as_f64)).sum();
+    run.seconds() - own
+}
+
+/// One decomp target's checks, with the logs the headline averages.
+#[derive(Default)]
+pub(super) struct TargetChecks {
+    pub(super) ceiling_log: Option<f64>,
+    pub(super) samples_log: Option<f64>,
+}
+
+/// The checks of the target set by `decomp_run`: `irrcache_seconds` is irrcache's time to
+/// its error when measured, `irrcache_reaching` the cheapest irrcache run at or below it.
+/// Returns the per-target JSON and the logs to average.
+pub(super) fn check(
+    decomp_run: &Run,
+    irrcache_seconds: Option<f64>,
+    irrcache_reaching: Option<&Run>,
+) -> (Value, TargetChecks) {
+    let mut checks = TargetChecks::default();
+    let outside = seconds_outside_decomposition(decomp_run);
+    let ceiling = irrcache_seconds.filter(|_| outside > 0.0).map(|ic| ic / outside);
+    checks.ceiling_log = ceiling.filter(|c| *c > 0.0).map(f64::ln);
+
+    let count = |run: &Run, key: &str| run.counts.get(key).and_then(Value::as_f64).filter(|v| *v > 0.0);
+    let samples = count(decomp_run, "far_samples");
+    let records = irrcache_reaching.and_then(|r| count(r, "records"));
+    let samples_over_records = samples.zip(records).map(|(s, r)| s / r);
+    checks.samples_log = samples_over_records.map(f64::ln);
+
+    let value = json!({
+        "decomp_seconds_outside_decomposition": outside,
+        "irrcache_over_decomp_ceiling": ceiling,
+        "far_samples": samples,
+        "irrcache_records": records,
+        "records_from_run": irrcache_reaching.map(|r| r.name.clone()),
+        "samples_over_records": samples_over_records,
+    });
+    (value, checks)
+}
+
+/// Adds the targets' headline values: `irrcache_over_decomp` (already in `headline`)
+/// against the time target, the mean ceiling, and the mean samples over records.
+pub(super) fn headline(headline: &mut Map<String, Value>, ceiling_logs: &[f64], samples_logs: &[f64]) {
+    let ratio = headline.get("irrcache_over_decomp").and_then(Value::as_f64);
+    headline.insert("irrcache_time_target".into(), json!(IRRCACHE_TIME_TARGET));
+    headline.insert("irrcache_time_target_met".into(), json!(ratio.map(|r| r >= IRRCACHE_TIME_TARGET)));
+    headline.insert("irrcache_over_decomp_ceiling".into(), json!(geometric_mean(ceiling_logs)));
+    headline.insert("irrcache_ceiling_targets".into(), json!(ceiling_logs.len()));
+    let samples = geometric_mean(samples_logs);
+    headline.insert("samples_over_records".into(), json!(samples));
+    headline.insert("samples_over_records_targets".into(), json!(samples_logs.len()));
+    headline.insert("samples_over_records_target".into(), json!(SAMPLES_OVER_RECORDS_TARGET));
+    headline.insert("samples_target_met".into(), json!(samples.map(|s| s <= SAMPLES_OVER_RECORDS_TARGET)));
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use serde_json::json;
+
+    use super::super::analysis::{analyse, Metric};
+    use super::super::execute::Run;
+    use super::super::SceneResult;
+
+    fn with(mut run: Run, phases: serde_json::Value, counts: serde_json::Value) -> Run {
+        run.phases = phases.as_object().unwrap().clone();
+        run.counts = counts.as_object().unwrap().clone();
+        run
+    }
+
+    #[test]
+    fn targets_take_irrcache_at_decomps_error_and_decomp_without_its_own_phases() {
+        // decomp: relMSE 0.01 in 1 s, 0.7 s of it in the decomposition's phases.
+        let decomp = with(
+            Run::for_tests("decomp", 1, 0.8, 0.2, 0.01),
+            json!({"photons": 0.1, "far_field": 0.5, "near_field": 0.1, "pixel_near": 0.1, "render": 0.2}),
+            json!({"far_samples": 400.0}),
+        );
+        // irrcache: 0.02 in 1 s with 1000 records, 0.005 in 4 s with 3000: it reaches 0.01
+        // halfway in log-log, at 2 s, and its first run at or below 0.01 is the second.
+        let fast = with(Run::for_tests("irrcache", 1, 0.5, 0.5, 0.02), json!({}), json!({"records": 1000.0}));
+        let slow =
+            with(Run::for_tests("irrcache", 2, 1.0, 3.0, 0.005), json!({}), json!({"records": 3000.0}));
+        let scene = SceneResult {
+            name: "box".into(),
+            scene: PathBuf::new(),
+            reference: None,
+            runs: vec![decomp, fast, slow],
+            skipped: Vec::new(),
+            failed: Vec::new(),
+            peers: Vec::new(),
+            error: None,
+        };
+        let (tte, _, headline) = analyse(&scene, Metric::RelMse);
+        let t = &tte[0]["irrcache_targets"];
+        let close = |v: &serde_json::Value, want: f64| (v.as_f64().unwrap() - want).abs() < 1e-9;
+        assert!(close(&t["decomp_seconds_outside_decomposition"], 0.3), "{t}");
+        assert!(close(&t["irrcache_over_decomp_ceiling"], 2.0 / 0.3), "{t}");
+        assert_eq!(t["records_from_run"], "irrcache-2");
+        assert!(close(&t["samples_over_records"], 400.0 / 3000.0), "{t}");
+        assert!(close(&headline["irrcache_over_decomp"], 2.0));
+        assert_eq!(headline["irrcache_time_target_met"], false);
+        assert!(close(&headline["irrcache_over_decomp_ceiling"], 2.0 / 0.3));
+        assert!(close(&headline["samples_over_records"], 400.0 / 3000.0));
+        assert_eq!(headline["samples_target_met"], false);
+    }
+}
