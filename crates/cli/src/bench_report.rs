@@ -136,9 +136,10 @@ fn irrcache_targets(h: &mut String, scenes: &[Value]) {
     }
     h.push_str(
         "<p class=\"meta\">Issue 6's targets against irrcache, geometric means over decomp's errors: \
-         irrcache time / decomp time (target &ge; 10); the same with decomp's far field, near field \
-         and pixel near sums taking no time (a ceiling: below 10, no speed-up of the decomposition \
-         meets the target); decomp's far-field samples / the records of irrcache's cheapest run at \
+         irrcache time / decomp time (target &ge; 10); the same with the decomposition taking no \
+         time (its far-field, near-field and pixel near-sum phases and its per-sample estimate in \
+         the render phase: a ceiling; below 10, no speed-up of the decomposition meets the \
+         target); decomp's far-field samples / the records of irrcache's cheapest run at \
          decomp's error (target &le; 0.1). In brackets the number of targets.</p>\n\
          <table class=\"headline\">\n<tr><th>scene</th><th>metric</th><th>irrcache / decomp</th>\
          <th>met</th><th>ceiling</th><th>samples / records</th><th>met</th></tr>\n",

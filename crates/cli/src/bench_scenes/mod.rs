@@ -92,8 +92,9 @@
 //!
 //! It also checks issue 6's two targets against `irrcache` ([`targets`]): the time ratio
 //! against 10 (`irrcache_time_target_met`), its *ceiling* `irrcache_over_decomp_ceiling`
-//! (the ratio if decomp's far-field, near-field and pixel near-sum phases took no time:
-//! below 10, speeding up the decomposition cannot meet the target on that scene), and
+//! (the ratio if the decomposition took no time: its far-field, near-field and pixel
+//! near-sum phases and its per-sample estimate in the render phase; below 10, speeding up
+//! the decomposition cannot meet the target on that scene), and
 //! `samples_over_records`, decomp's far-field samples over the records of irrcache's
 //! cheapest run at decomp's error, against 1/10 (`samples_target_met`); each target lists
 //! its values under `irrcache_targets`.

@@ -3,13 +3,14 @@
 //!
 //! * **Time:** decomp takes at most 1/[`IRRCACHE_TIME_TARGET`] of irrcache's time to reach
 //!   the same error (`irrcache_over_decomp` ≥ 10).
-//! * **Ceiling:** the ratio decomp would have if the phases the decomposition adds
-//!   ([`DECOMPOSITION_PHASES`]: far-field build, near-field mesh, the pixels' near sums)
-//!   took no time at all: irrcache's time over decomp's time outside them (its photon map,
-//!   shading points and render pass, which holds the camera paths, their direct light and
-//!   the per-sample far-field lookups). A ceiling below the target says that no speed-up of
-//!   the far and near fields can meet it on that scene: the rest of decomp's time, most of
-//!   which irrcache spends too, already exceeds a tenth of irrcache's.
+//! * **Ceiling:** the ratio decomp would have if the decomposition took no time at all:
+//!   its phases ([`DECOMPOSITION_PHASES`]: far-field build, near-field mesh, the pixels'
+//!   near sums) and its per-sample estimate inside the render phase (the far-field lookups
+//!   and the near sums no pixel served, the count [`RENDER_DECOMPOSITION_COUNT`]). That is
+//!   irrcache's time over what is left of decomp's: its photon map, shading points, and the
+//!   render pass's camera paths with their direct light. A ceiling below the target says
+//!   that no speed-up of the far and near fields can meet it on that scene: the rest of
+//!   decomp's time, which irrcache spends too, already exceeds a tenth of irrcache's.
 //! * **Samples:** decomp's far-field samples over the records of irrcache's cheapest run
 //!   that reaches decomp's error (its first front point at or below it), at most
 //!   [`SAMPLES_OVER_RECORDS_TARGET`].
@@ -32,11 +33,17 @@ pub(super) const SAMPLES_OVER_RECORDS_TARGET: f64 = 0.1;
 /// The `--stats` phases that only the decomposition has.
 pub(super) const DECOMPOSITION_PHASES: [&str; 3] = ["far_field", "near_field", "pixel_near"];
 
-/// Method seconds of `run` outside [`DECOMPOSITION_PHASES`].
+/// The `--stats` count of the decomposition's time inside the render phase (wall-time
+/// equivalent).
+pub(super) const RENDER_DECOMPOSITION_COUNT: &str = "render_decomposition_seconds";
+
+/// Method seconds of `run` outside [`DECOMPOSITION_PHASES`] and outside the
+/// decomposition's share of the render phase.
 fn seconds_outside_decomposition(run: &Run) -> f64 {
     let own: f64 =
         DECOMPOSITION_PHASES.iter().filter_map(|k| run.phases.get(*k).and_then(Value::as_f64)).sum();
-    run.seconds() - own
+    let in_render = run.counts.get(RENDER_DECOMPOSITION_COUNT).and_then(Value::as_f64).unwrap_or(0.0);
+    run.seconds() - own - in_render
 }
 
 /// One decomp target's checks, with the logs the headline averages.
@@ -109,11 +116,12 @@ mod tests {
 
     #[test]
     fn targets_take_irrcache_at_decomps_error_and_decomp_without_its_own_phases() {
-        // decomp: relMSE 0.01 in 1 s, 0.7 s of it in the decomposition's phases.
+        // decomp: relMSE 0.01 in 1 s, 0.7 s of it in the decomposition's phases and 0.05 s
+        // in its share of the render phase.
         let decomp = with(
             Run::for_tests("decomp", 1, 0.8, 0.2, 0.01),
             json!({"photons": 0.1, "far_field": 0.5, "near_field": 0.1, "pixel_near": 0.1, "render": 0.2}),
-            json!({"far_samples": 400.0}),
+            json!({"far_samples": 400.0, "render_decomposition_seconds": 0.05}),
         );
         // irrcache: 0.02 in 1 s with 1000 records, 0.005 in 4 s with 3000: it reaches 0.01
         // halfway in log-log, at 2 s, and its first run at or below 0.01 is the second.
@@ -133,13 +141,13 @@ mod tests {
         let (tte, _, headline) = analyse(&scene, Metric::RelMse);
         let t = &tte[0]["irrcache_targets"];
         let close = |v: &serde_json::Value, want: f64| (v.as_f64().unwrap() - want).abs() < 1e-9;
-        assert!(close(&t["decomp_seconds_outside_decomposition"], 0.3), "{t}");
-        assert!(close(&t["irrcache_over_decomp_ceiling"], 2.0 / 0.3), "{t}");
+        assert!(close(&t["decomp_seconds_outside_decomposition"], 0.25), "{t}");
+        assert!(close(&t["irrcache_over_decomp_ceiling"], 2.0 / 0.25), "{t}");
         assert_eq!(t["records_from_run"], "irrcache-2");
         assert!(close(&t["samples_over_records"], 400.0 / 3000.0), "{t}");
         assert!(close(&headline["irrcache_over_decomp"], 2.0));
         assert_eq!(headline["irrcache_time_target_met"], false);
-        assert!(close(&headline["irrcache_over_decomp_ceiling"], 2.0 / 0.3));
+        assert!(close(&headline["irrcache_over_decomp_ceiling"], 2.0 / 0.25));
         assert!(close(&headline["samples_over_records"], 400.0 / 3000.0));
         assert_eq!(headline["samples_target_met"], false);
     }

@@ -23,7 +23,12 @@
 //! adds (ρ/π)·E_indirect, E_indirect = `combine`(E_far, near sums) with E_far the
 //! Ramamoorthi–Hanrahan irradiance of the interpolated SH for the shading normal, plus the
 //! MIS-weighted emission its BSDF sample finds (the other half of direct light). Paths
-//! that meet no diffuse surface within `MAX_DEPTH` vertices end there.
+//! that meet no diffuse surface within `MAX_DEPTH` vertices end there. The time spent in
+//! that estimate (far-field lookups, and near sums for the samples no pixel sum serves) is
+//! counted per sample and reported as `render_decomposition_seconds` (summed over threads
+//! and divided by their number): the decomposition's share of the render phase, which the
+//! bench takes out with the phases above when it bounds what a faster decomposition could
+//! gain. On veach-ajar at 16 spp it was 76% of the render phase, on the Cornell box 48%.
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
@@ -622,6 +627,9 @@ impl Integrator for DecompIntegrator {
         outcome.counters.rays += report.rays;
         let c = outcome.counters;
         report.count("near_sums", c.near_sums as f64);
+        // Wall-time equivalent, as if the render's threads shared the work evenly.
+        let threads = rayon::current_num_threads().max(1) as f64;
+        report.count("render_decomposition_seconds", c.decomposition_nanos as f64 * 1e-9 / threads);
         report.count("near_reused", c.near_reused as f64);
         report.count("far_reused", c.far_reused as f64);
         report.count("mean_viable_triangles", c.near_viable as f64 / c.near_sums.max(1) as f64);
@@ -751,6 +759,7 @@ impl IndirectIrradiance for DecompEstimator<'_> {
         _sampler: &mut Sampler,
         counters: &mut TraceCounters,
     ) -> (Color, [Color; AUX_LAYERS]) {
+        let start = Instant::now();
         let (near, sh) = match self.pixel_near.and_then(|table| table.get(pixel, v)) {
             Some((&(near, sh), d2)) => {
                 counters.near_reused += 1;
@@ -773,6 +782,7 @@ impl IndirectIrradiance for DecompEstimator<'_> {
         };
         let e_far = sh.irradiance(v.n);
         let e = combine(self.params.near_combine, e_far, &near);
+        counters.decomposition_nanos += start.elapsed().as_nanos() as u64;
         (e, [e_far, e - e_far])
     }
 }

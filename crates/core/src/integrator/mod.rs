@@ -44,6 +44,10 @@ pub struct TraceCounters {
     pub far_reused: u64,
     /// Final-gather rays (`photon`), counted apart from the rays they are part of.
     pub gather_rays: u64,
+    /// Nanoseconds spent in `decomp`'s per-sample estimate (far-field lookups and the near
+    /// sums no pixel served), summed over threads: the decomposition's share of the render
+    /// pass, which its phases do not show.
+    pub decomposition_nanos: u64,
 }
 
 impl TraceCounters {
@@ -56,6 +60,7 @@ impl TraceCounters {
         self.near_reused += other.near_reused;
         self.far_reused += other.far_reused;
         self.gather_rays += other.gather_rays;
+        self.decomposition_nanos += other.decomposition_nanos;
     }
 }
 
