@@ -13,8 +13,16 @@
 //! footprints of that point (the footprint of `irrcache::PixelFootprint`, distance to the
 //! eye times one pixel's angle, divided by the cosine between the view ray and the normal,
 //! at most by 4, since a pixel covers more of a surface seen obliquely) and with a normal within `REUSE_NORMAL_COS` of its
-//! normal, uses the stored sums; any other sample (another surface in the pixel, a vertex
-//! seen through a mirror, a silhouette) sums on its own, as without reuse. The table
+//! normal, uses the stored sums. A sample its own pixel's point does not serve (another
+//! surface in the pixel, a vertex seen through a glossy reflection) tries the 8
+//! neighbouring pixels' points by the same test and uses the closest that serves it; only
+//! a sample none serves sums on its own, as without reuse. The neighbours took veach-ajar's
+//! own sums at 16 spp from 160k to 113k (render phase 1.56 → 1.21 s, seed 2) and the
+//! Cornell box's from 14k to about 50, with indirect light's relMSE / robust relMSE no worse
+//! (veach-ajar seeds 1–3: 0.035203 / 0.005339 → 0.035174 / 0.005261, 0.041749 / 0.005862
+//! → 0.041643 / 0.005751, 0.048732 / 0.007102 → 0.048694 / 0.007025; Cornell box seeds
+//! 0–2: 1.75e-4 / 7.5e-5 → 1.73e-4 / 7.4e-5, 1.76e-4 / 7.4e-5 → 1.74e-4 / 7.3e-5, 1.84e-4 /
+//! 8.3e-5 → 1.83e-4 / 8.2e-5). The table
 //! stores what its caller computes per point (`decomp` keeps the far field's interpolated
 //! SH there too, evaluated at each sample's own normal: the far field varies over x,
 //! not over a pixel).
@@ -38,6 +46,9 @@ pub const REUSE_NORMAL_COS: f32 = 0.99;
 pub const PLANE_TOLERANCE: f32 = 0.05;
 /// The obliquity allowance 1/cos θ of the reuse distance stops at 4 (θ ≈ 76°).
 pub const MIN_VIEW_COS: f32 = 0.25;
+
+/// The pixels around a pixel, tried when its own point does not serve a sample.
+const NEIGHBOURS: [(i64, i64); 8] = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)];
 
 /// One pixel's shading point, what was computed there and how far it may be reused
 /// (squared).
@@ -94,15 +105,37 @@ impl<T: Send + Sync> PixelNearSums<T> {
         self.len() == 0
     }
 
-    /// The stored sums of film pixel `pixel` (y·width + x) if `v` may use them, with the
-    /// squared distance from `v` to the point they were computed at.
+    /// The stored sums of film pixel `pixel` (y·width + x) if `v` may use them, else the
+    /// closest of its neighbours' that `v` may use, with the squared distance from `v` to
+    /// the point they were computed at.
     pub fn get(&self, pixel: u64, v: &DiffuseVertex) -> Option<(&T, f32)> {
         let (x, y) = ((pixel % self.width) as u32, (pixel / self.width) as u32);
         let w = &self.window;
         if pixel == super::NO_PIXEL || x < w.x || y < w.y || x >= w.x + w.width || y >= w.y + w.height {
             return None;
         }
-        let entry = self.pixels[((y - w.y) * w.width + (x - w.x)) as usize].as_ref()?;
+        let (cx, cy) = (x - w.x, y - w.y);
+        if let Some(found) = self.serves(cx, cy, v) {
+            return Some(found);
+        }
+        let mut best: Option<(&T, f32)> = None;
+        for (dx, dy) in NEIGHBOURS {
+            let (nx, ny) = (cx as i64 + dx, cy as i64 + dy);
+            if nx < 0 || ny < 0 || nx >= w.width as i64 || ny >= w.height as i64 {
+                continue;
+            }
+            if let Some(found) = self.serves(nx as u32, ny as u32, v) {
+                if best.is_none_or(|b| found.1 < b.1) {
+                    best = Some(found);
+                }
+            }
+        }
+        best
+    }
+
+    /// The sums of the window pixel (cx, cy) if `v` may use them (see the module docs).
+    fn serves(&self, cx: u32, cy: u32, v: &DiffuseVertex) -> Option<(&T, f32)> {
+        let entry = self.pixels[(cy * self.window.width + cx) as usize].as_ref()?;
         let d = v.p - entry.vertex.p;
         let d2 = d.length_squared();
         let close = d2 <= entry.reach2;
@@ -115,5 +148,45 @@ impl<T: Send + Sync> PixelNearSums<T> {
     /// The shading points (for tests and layers).
     pub fn points(&self) -> impl Iterator<Item = Vec3> + '_ {
         self.pixels.iter().flatten().map(|e| e.vertex.p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vertex(x: f32, prim: u32) -> DiffuseVertex {
+        DiffuseVertex { p: Vec3::new(x, 0.0, 0.0), n: Vec3::Z, ng: Vec3::Z, prim }
+    }
+
+    /// A 3x1 window: pixel 0 has no point, pixel 1 a point at x = 0 on triangle 1, pixel 2
+    /// a point at x = 1 on triangle 2 (a different surface: one unit above the plane).
+    fn table() -> PixelNearSums<&'static str> {
+        let at = |p: Vec3, prim: u32, sum| {
+            Some(PixelNear { vertex: DiffuseVertex { p, n: Vec3::Z, ng: Vec3::Z, prim }, sum, reach2: 0.25 })
+        };
+        PixelNearSums {
+            window: CropWindow { x: 0, y: 0, width: 3, height: 1 },
+            width: 3,
+            pixels: vec![None, at(Vec3::ZERO, 1, "one"), at(Vec3::new(1.0, 0.0, 1.0), 2, "two")],
+        }
+    }
+
+    #[test]
+    fn a_sample_its_pixel_does_not_serve_takes_a_neighbours_sums() {
+        let t = table();
+        // Its own pixel's point serves it.
+        assert_eq!(t.get(1, &vertex(0.1, 1)).map(|(s, _)| *s), Some("one"));
+        // Pixel 0 has no point and pixel 2's is on another surface: the neighbour serves.
+        assert_eq!(t.get(0, &vertex(0.2, 1)).map(|(s, _)| *s), Some("one"));
+        assert_eq!(t.get(2, &vertex(0.2, 1)).map(|(s, _)| *s), Some("one"));
+        let (_, d2) = t.get(2, &vertex(0.2, 1)).unwrap();
+        assert!((d2 - 0.04).abs() < 1e-6);
+        // Beyond every reach, or facing another way, nothing serves: the sample sums alone.
+        assert!(t.get(0, &vertex(0.6, 1)).is_none());
+        let tilted = DiffuseVertex { n: Vec3::X, ..vertex(0.1, 1) };
+        assert!(t.get(1, &tilted).is_none());
+        // A pixel outside the window or no pixel at all is never served.
+        assert!(t.get(super::super::NO_PIXEL, &vertex(0.1, 1)).is_none());
     }
 }
