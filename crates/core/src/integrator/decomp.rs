@@ -28,7 +28,8 @@
 //! counted per sample and reported as `render_decomposition_seconds` (summed over threads
 //! and divided by their number): the decomposition's share of the render phase, which the
 //! bench takes out with the phases above when it bounds what a faster decomposition could
-//! gain. On veach-ajar at 16 spp it was 76% of the render phase, on the Cornell box 48%.
+//! gain. At 16 spp it was 78–81% of the render phase on veach-ajar and 31–53% on the Cornell
+//! box (indirect light / full image; `docs/results/bench-2026-12-23-session12/`).
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
