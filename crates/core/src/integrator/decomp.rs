@@ -29,7 +29,7 @@
 //! and divided by their number): the decomposition's share of the render phase, which the
 //! bench takes out with the phases above when it bounds what a faster decomposition could
 //! gain. At 16 spp it was 78–81% of the render phase on veach-ajar and 31–53% on the Cornell
-//! box (indirect light / full image; `docs/results/bench-2026-12-23-session12/`).
+//! box (full images and indirect light; `docs/results/bench-2026-12-23-session12/`).
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
