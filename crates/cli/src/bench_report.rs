@@ -144,15 +144,6 @@ fn irrcache_targets(h: &mut String, scenes: &[Value]) {
          <table class=\"headline\">\n<tr><th>scene</th><th>metric</th><th>irrcache / decomp</th>\
          <th>met</th><th>ceiling</th><th>samples / records</th><th>met</th></tr>\n",
     );
-    let cell = |v: &Value, n: &Value| match v.as_f64() {
-        Some(v) => format!("<td class=\"num\">{v:.2} <small>({})</small></td>", n.as_u64().unwrap_or(0)),
-        None => "<td class=\"num\">&ndash;</td>".to_string(),
-    };
-    let met = |v: &Value| match v.as_bool() {
-        Some(true) => "yes",
-        Some(false) => "no",
-        None => "&ndash;",
-    };
     for s in scenes {
         for (label, hl) in [("relMSE", &s["headline"]), ("robust", &s["headline"]["robust_rel_mse"])] {
             if hl.get("irrcache_over_decomp_ceiling").is_none() {
@@ -162,11 +153,11 @@ fn irrcache_targets(h: &mut String, scenes: &[Value]) {
                 h,
                 "<tr><td>{}</td><td>{label}</td>{}<td>{}</td>{}{}<td>{}</td></tr>",
                 esc(s["name"].as_str().unwrap_or("?")),
-                cell(&hl["irrcache_over_decomp"], &hl["irrcache_targets"]),
-                met(&hl["irrcache_time_target_met"]),
-                cell(&hl["irrcache_over_decomp_ceiling"], &hl["irrcache_ceiling_targets"]),
-                cell(&hl["samples_over_records"], &hl["samples_over_records_targets"]),
-                met(&hl["samples_target_met"]),
+                ratio_cell(&hl["irrcache_over_decomp"], &hl["irrcache_targets"]),
+                yes_no(&hl["irrcache_time_target_met"]),
+                ratio_cell(&hl["irrcache_over_decomp_ceiling"], &hl["irrcache_ceiling_targets"]),
+                ratio_cell(&hl["samples_over_records"], &hl["samples_over_records_targets"]),
+                yes_no(&hl["samples_target_met"]),
             );
         }
     }
@@ -187,10 +178,6 @@ fn peer_headline(h: &mut String, scenes: &[Value]) {
          (relMSE)</th><th>mitsuba relMSE / decomp at equal time</th><th>&ge;</th><th>target met</th>\
          <th>peer</th></tr>\n",
     );
-    let ratio = |v: &Value, n: &Value| match v.as_f64() {
-        Some(v) => format!("<td class=\"num\">{v:.2} <small>({})</small></td>", n.as_u64().unwrap_or(0)),
-        None => "<td class=\"num\">&ndash;</td>".to_string(),
-    };
     for s in scenes {
         let name = s["name"].as_str().unwrap_or("?");
         let hl = &s["headline"];
@@ -200,22 +187,37 @@ fn peer_headline(h: &mut String, scenes: &[Value]) {
             .flatten()
             .map(|p| format!("{}: {}", p["status"].as_str().unwrap_or("?"), p["note"].as_str().unwrap_or("")))
             .collect();
-        let met = match hl["mitsuba_error_target_met"].as_bool() {
-            Some(true) => "yes",
-            Some(false) => "no",
-            None => "&ndash;",
-        };
         let _ = writeln!(
             h,
-            "<tr><td>{}</td>{}{}{}<td>{met}</td><td>{}</td></tr>",
+            "<tr><td>{}</td>{}{}{}<td>{}</td><td>{}</td></tr>",
             esc(name),
-            ratio(&hl["mitsuba_over_decomp"], &hl["mitsuba_targets"]),
-            ratio(&hl["mitsuba_error_over_decomp"], &hl["mitsuba_error_targets"]),
-            ratio(&hl["mitsuba_error_at_least"], &hl["mitsuba_error_at_least_targets"]),
+            ratio_cell(&hl["mitsuba_over_decomp"], &hl["mitsuba_targets"]),
+            ratio_cell(&hl["mitsuba_error_over_decomp"], &hl["mitsuba_error_targets"]),
+            ratio_cell(&hl["mitsuba_error_at_least"], &hl["mitsuba_error_at_least_targets"]),
+            yes_no(&hl["mitsuba_error_target_met"]),
             esc(&notes.join("; "))
         );
     }
     h.push_str("</table>\n");
+}
+
+/// A headline ratio as a table cell, with its number of targets in brackets.
+fn ratio_cell(v: &Value, targets: &Value) -> String {
+    match v.as_f64() {
+        Some(v) => {
+            format!("<td class=\"num\">{v:.2} <small>({})</small></td>", targets.as_u64().unwrap_or(0))
+        }
+        None => "<td class=\"num\">&ndash;</td>".to_string(),
+    }
+}
+
+/// Whether a target is met, for a table cell.
+fn yes_no(met: &Value) -> &'static str {
+    match met.as_bool() {
+        Some(true) => "yes",
+        Some(false) => "no",
+        None => "&ndash;",
+    }
 }
 
 /// An image path from results.json, else the same file name in `out/<scene>/`.

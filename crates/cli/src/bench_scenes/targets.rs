@@ -47,7 +47,6 @@ fn seconds_outside_decomposition(run: &Run) -> f64 {
 }
 
 /// One decomp target's checks, with the logs the headline averages.
-#[derive(Default)]
 pub(super) struct TargetChecks {
     pub(super) ceiling_log: Option<f64>,
     pub(super) samples_log: Option<f64>,
@@ -61,16 +60,17 @@ pub(super) fn check(
     irrcache_seconds: Option<f64>,
     irrcache_reaching: Option<&Run>,
 ) -> (Value, TargetChecks) {
-    let mut checks = TargetChecks::default();
     let outside = seconds_outside_decomposition(decomp_run);
     let ceiling = irrcache_seconds.filter(|_| outside > 0.0).map(|ic| ic / outside);
-    checks.ceiling_log = ceiling.filter(|c| *c > 0.0).map(f64::ln);
 
     let count = |run: &Run, key: &str| run.counts.get(key).and_then(Value::as_f64).filter(|v| *v > 0.0);
     let samples = count(decomp_run, "far_samples");
     let records = irrcache_reaching.and_then(|r| count(r, "records"));
     let samples_over_records = samples.zip(records).map(|(s, r)| s / r);
-    checks.samples_log = samples_over_records.map(f64::ln);
+    let checks = TargetChecks {
+        ceiling_log: ceiling.filter(|c| *c > 0.0).map(f64::ln),
+        samples_log: samples_over_records.map(f64::ln),
+    };
 
     let value = json!({
         "decomp_seconds_outside_decomposition": outside,
