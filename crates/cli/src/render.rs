@@ -5,12 +5,12 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use clap::Args;
-use parallax_core::decomp::io as far_io;
 use parallax_core::image::{self, Layers, ToneMap};
+use parallax_core::integrator::decomp::io as far_io;
+use parallax_core::integrator::irrcache::io as irrcache_io;
 use parallax_core::integrator::{self, ParamValue, Params};
-use parallax_core::irrcache::io as irrcache_io;
-use parallax_core::photon::caustic::CausticMap;
-use parallax_core::photon::{io as photon_io, PhotonMap};
+use parallax_core::photon_map::caustic::CausticMap;
+use parallax_core::photon_map::{io as photon_io, PhotonMap};
 use parallax_core::render::{Cancel, Component, RenderSettings};
 
 use crate::progress::Progress;
@@ -184,8 +184,8 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             None
         };
         let p = match (&decomp, &irrcache) {
-            (Some(d), _) => d.photon.clone(),
-            (_, Some(i)) => i.photon.clone(),
+            (Some(d), _) => integrator::photon::PhotonIntegrator { map: d.photon_map, ..Default::default() },
+            (_, Some(i)) => integrator::photon::PhotonIntegrator { map: i.photon_map, ..Default::default() },
             _ => integrator::photon::PhotonIntegrator::from_params(&mut params)?,
         };
         params.finish()?;
@@ -222,7 +222,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
             photon_map_json = serde_json::json!({ "source": "loaded", "file": path });
             (map, file, caustic)
         } else if let Some(d) = decomp.as_ref().filter(|_| automatic) {
-            let mut report = integrator::decomp::PhaseReport::default();
+            let mut report = parallax_core::render::PhaseReport::default();
             let points = d.shading_point_phase(scene, args.seed, &progress, &mut report);
             let (map, made_with) = d.build_photon_map(scene, args.seed, spp, &points, &progress, &mut report);
             photon_phases.extend(report.phases);
@@ -270,7 +270,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
                         serde_json::json!({ "source": "loaded", "file": path, "records": cache.len() });
                     ic = ic.with_cache(cache);
                 } else if let Some(path) = &args.save_cache {
-                    let mut report = integrator::decomp::PhaseReport::default();
+                    let mut report = parallax_core::render::PhaseReport::default();
                     let cache =
                         ic.build_cache(scene, Some(&map), args.seed, &progress, &Cancel::new(), &mut report);
                     photon_phases.extend(report.phases);
@@ -300,7 +300,7 @@ fn render_in_pool(args: &RenderArgs, output: &Path, threads: usize) -> anyhow::R
                         serde_json::json!({ "source": "loaded", "file": path, "samples": far.len() });
                     d = d.with_far_field(far);
                 } else if let Some(path) = &args.save_cache {
-                    let mut report = integrator::decomp::PhaseReport::default();
+                    let mut report = parallax_core::render::PhaseReport::default();
                     let far = match decomp_points.as_mut() {
                         Some(points) => {
                             d.build_far_field_at(scene, &map, points, args.seed, &progress, &mut report)

@@ -4,9 +4,11 @@
 //! (`scene::SceneBuilder`), progress leaves through `render::ProgressSink`.
 //!
 //! Layout: `math` and `sampling` at the bottom; `geometry` and `accel` for ray queries;
-//! `bsdf`, `light`, `camera` for what a ray meets; `scene` binds them; `integrator`
-//! estimates radiance per pixel sample; `render` drives tiles and waves; `film` and
-//! `image` hold and write the result.
+//! `bsdf`, `light`, `camera` for what a ray meets; `scene` binds them; `photon_map` is the
+//! coarse solution the GI methods read; `render` drives tiles and waves and defines the
+//! per-sample interface; `integrator` holds the methods, one folder each, and what they
+//! share (`integrator::common`); `film` and `image` hold and write the result. Nothing
+//! below `integrator` imports from it, and no method imports another.
 
 // Only `accel::embree` may opt out (it binds a C library); everything else is safe Rust.
 #![deny(unsafe_code)]
@@ -17,17 +19,15 @@ pub mod accel;
 pub mod bsdf;
 pub mod cache_file;
 pub mod camera;
-pub mod decomp;
 pub mod film;
 pub mod filter;
 pub mod geometry;
 pub mod image;
 pub mod integrator;
-pub mod irrcache;
 pub mod light;
 pub mod material;
 pub mod math;
-pub mod photon;
+pub mod photon_map;
 pub mod render;
 pub mod sampling;
 pub mod scene;

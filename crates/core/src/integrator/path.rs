@@ -18,17 +18,11 @@
 //!
 //! Scene snippet: `<integrator type="path"><integer name="max_depth" value="-1"/></integrator>`
 
-use super::direct::{emission_mis_weight, escaped_radiance, estimate_direct_if, ShadingPoint};
-use super::mask::MaskPassThroughs;
-use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
-use crate::film::PixelSample;
-use crate::geometry::ray::offset_origin;
-use crate::geometry::Ray;
-use crate::math::Frame;
-use crate::render::{self, Cancel, Component, ProgressSink, RenderOutcome, RenderSettings};
-use crate::sampling::Sampler;
+use super::common::{PathEstimator, PathSettings};
+use super::method::Integrator;
+use super::params::{ParamError, Params};
+use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::scene::Scene;
-use crate::Color;
 
 #[derive(Clone, Debug)]
 pub struct PathIntegrator {
@@ -92,6 +86,13 @@ impl PathIntegrator {
     }
 }
 
+impl PathIntegrator {
+    /// What its paths do.
+    pub fn settings(&self) -> PathSettings {
+        PathSettings { max_depth: self.max_depth, rr_depth: self.rr_depth, hide_emitters: self.hide_emitters }
+    }
+}
+
 impl Integrator for PathIntegrator {
     fn name(&self) -> &'static str {
         self.name
@@ -104,122 +105,7 @@ impl Integrator for PathIntegrator {
         progress: &dyn ProgressSink,
         cancel: &Cancel,
     ) -> RenderOutcome {
-        let estimator = PathEstimator { params: self, component: settings.component };
-        render::render_tiles(scene, &estimator, settings, progress, cancel)
-    }
-}
-
-/// The path tracer's per-ray estimator: `params` restricted to `component`'s paths.
-#[derive(Clone, Copy, Debug)]
-pub struct PathEstimator<'a> {
-    pub params: &'a PathIntegrator,
-    pub component: Component,
-}
-
-impl<'a> PathEstimator<'a> {
-    /// Every light path (what other methods' gathers read).
-    pub fn all(params: &'a PathIntegrator) -> Self {
-        PathEstimator { params, component: Component::All }
-    }
-}
-
-impl PixelEstimator for PathEstimator<'_> {
-    fn estimate(
-        &self,
-        scene: &Scene,
-        _pixel: u64,
-        mut ray: Ray,
-        sampler: &mut Sampler,
-        counters: &mut TraceCounters,
-    ) -> PixelSample {
-        let mut out = PixelSample::default();
-        let mut radiance = Color::ZERO;
-        let mut throughput = Color::ONE;
-        let mut depth: u32 = 0;
-        // The previous vertex and how the current ray left it, for MIS on emission hits.
-        let mut prev_p = ray.o;
-        let mut prev_pdf = 0.0f32;
-        let mut prev_delta = true;
-        // Surfaces a ray passed through by their opacity (`mask`), bounded for safety.
-        let mut masks = MaskPassThroughs::default();
-        loop {
-            counters.rays += 1;
-            let Some(hit) = scene.intersect(&ray) else {
-                if (depth > 0 || !self.params.hide_emitters) && self.component.keeps(depth + 1) {
-                    radiance += throughput * escaped_radiance(scene, ray.d, prev_pdf, prev_delta);
-                }
-                break;
-            };
-            let si = scene.geometry.surface(&hit);
-            let wo = -ray.d;
-
-            if let Some((light_index, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
-                if le != Color::ZERO && self.component.keeps(depth + 1) {
-                    if depth == 0 {
-                        if !self.params.hide_emitters {
-                            radiance += throughput * le;
-                        }
-                    } else if prev_delta {
-                        radiance += throughput * le;
-                    } else {
-                        let w = emission_mis_weight(scene, light_index, prev_p, prev_pdf, si.p, si.ng);
-                        radiance += throughput * le * w;
-                    }
-                }
-            }
-
-            let material = scene.material(si.prim);
-            if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
-                // Reached only by passing (shadow rays see masks as opaque): no MIS.
-                prev_delta = true;
-                ray = beyond;
-                continue;
-            }
-            let bsdf = material.at(si.uv);
-            if depth == 0 {
-                out.albedo = bsdf.bsdf.albedo();
-                out.normal = si.ns;
-            }
-            depth += 1;
-            let max_depth = self.params.max_depth;
-            if (max_depth >= 0 && depth >= max_depth as u32) || !self.component.keeps_longer_than(depth) {
-                break;
-            }
-            let frame = Frame::from_normal(si.ns);
-            let wo_local = frame.to_local(wo);
-            let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
-            if !sp.sides_agree(wo, wo_local) {
-                break;
-            }
-
-            let keep = self.component.keeps(depth + 1);
-            radiance += throughput * estimate_direct_if(keep, scene, &sp, sampler, counters);
-
-            let u_lobe = sampler.next_1d();
-            let u = sampler.next_2d();
-            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
-                break;
-            };
-            let wi = frame.to_world(bs.wi);
-            if !sp.sides_agree(wi, bs.wi) {
-                break;
-            }
-            throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
-            prev_p = si.p;
-            prev_pdf = bs.pdf;
-            prev_delta = bs.is_delta;
-            ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
-
-            let u_rr = sampler.next_1d();
-            if depth >= self.params.rr_depth {
-                let q = throughput.max_element().min(0.95);
-                if !(u_rr < q) {
-                    break;
-                }
-                throughput /= q;
-            }
-        }
-        out.radiance = radiance;
-        out
+        let estimator = PathEstimator { params: self.settings(), component: settings.component };
+        render::render_tiles(scene, &estimator, settings, progress, cancel).0
     }
 }

@@ -6,8 +6,14 @@
 //! number of threads.
 
 pub mod component;
+pub mod counters;
+pub mod estimator;
+pub mod phases;
 
 pub use component::Component;
+pub use counters::{RayCounters, Tally};
+pub use estimator::{PixelEstimator, NO_PIXEL};
+pub use phases::PhaseReport;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -17,7 +23,6 @@ use glam::Vec2;
 use rayon::prelude::*;
 
 use crate::film::{Film, PixelSums};
-use crate::integrator::{PixelEstimator, TraceCounters};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 
@@ -80,7 +85,7 @@ pub struct RenderOutcome {
     pub spp_done: u32,
     /// Ended before `spp` by cancel or time limit.
     pub stopped_early: bool,
-    pub counters: TraceCounters,
+    pub counters: RayCounters,
     /// Seconds per named phase, in order.
     pub phases: Vec<(String, f64)>,
     /// Names of the film's method-specific layers in use (`PixelSample::aux`), in order;
@@ -126,14 +131,15 @@ pub fn wave_sizes(spp: u32) -> Vec<u32> {
     out
 }
 
-/// Renders `settings.spp` samples per pixel of `estimator` over the scene's camera.
+/// Renders `settings.spp` samples per pixel of `estimator` over the scene's camera; also
+/// returns the estimator's tally, merged over the tiles of the committed waves.
 pub fn render_tiles<E: PixelEstimator>(
     scene: &Scene,
     estimator: &E,
     settings: &RenderSettings,
     progress: &dyn ProgressSink,
     cancel: &Cancel,
-) -> RenderOutcome {
+) -> (RenderOutcome, E::Tally) {
     let start = Instant::now();
     let width = scene.camera.width;
     let crop = scene.film_window();
@@ -141,7 +147,8 @@ pub fn render_tiles<E: PixelEstimator>(
     // Tiles in film coordinates; samplers are keyed by full-image pixels, so a crop
     // renders exactly the pixels the full image would have.
     let tile_list = tiles(crop.width, crop.height, settings.tile_size);
-    let mut counters = TraceCounters::default();
+    let mut counters = RayCounters::default();
+    let mut tally = E::Tally::default();
     let mut spp_done = 0;
     let mut stopped_early = false;
     let out_of_time = || settings.time_limit.is_some_and(|limit| start.elapsed() >= limit);
@@ -153,14 +160,15 @@ pub fn render_tiles<E: PixelEstimator>(
             break;
         }
         let first_sample = spp_done;
-        let results: Vec<Option<(Vec<PixelSums>, TraceCounters)>> = tile_list
+        let results: Vec<Option<(Vec<PixelSums>, RayCounters, E::Tally)>> = tile_list
             .par_iter()
             .map(|tile| {
                 if cancel.is_cancelled() || out_of_time() {
                     return None;
                 }
                 let mut sums = Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
-                let mut tile_counters = TraceCounters::default();
+                let mut tile_counters = RayCounters::default();
+                let mut tile_tally = E::Tally::default();
                 for y in tile.y0..tile.y1 {
                     for x in tile.x0..tile.x1 {
                         let (fx, fy) = (x + crop.x, y + crop.y);
@@ -171,15 +179,21 @@ pub fn render_tiles<E: PixelEstimator>(
                             let offset = scene.film.filter.sample_offset(sampler.next_2d());
                             let centre = Vec2::new(fx as f32 + 0.5, fy as f32 + 0.5);
                             let ray = scene.camera.generate_ray(centre + offset);
-                            let sample =
-                                estimator.estimate(scene, pixel_index, ray, &mut sampler, &mut tile_counters);
+                            let sample = estimator.estimate(
+                                scene,
+                                pixel_index,
+                                ray,
+                                &mut sampler,
+                                &mut tile_counters,
+                                &mut tile_tally,
+                            );
                             acc.add(&sanitize(sample));
                         }
                         sums.push(acc);
                     }
                 }
                 progress.advance(sums.len() as u64 * wave as u64);
-                Some((sums, tile_counters))
+                Some((sums, tile_counters, tile_tally))
             })
             .collect();
         if results.iter().any(Option::is_none) {
@@ -187,8 +201,9 @@ pub fn render_tiles<E: PixelEstimator>(
             break;
         }
         for (tile, result) in tile_list.iter().zip(results) {
-            let (sums, c) = result.expect("checked above");
+            let (sums, c, t) = result.expect("checked above");
             counters.merge(&c);
+            tally.merge(&t);
             let mut k = 0;
             for y in tile.y0..tile.y1 {
                 for x in tile.x0..tile.x1 {
@@ -200,7 +215,7 @@ pub fn render_tiles<E: PixelEstimator>(
         spp_done += wave;
     }
     progress.end();
-    RenderOutcome {
+    let outcome = RenderOutcome {
         film,
         spp_done,
         stopped_early,
@@ -209,7 +224,8 @@ pub fn render_tiles<E: PixelEstimator>(
         aux_names: Vec::new(),
         extra_layers: Vec::new(),
         counts: Vec::new(),
-    }
+    };
+    (outcome, tally)
 }
 
 /// A NaN or infinite sample would poison its pixel forever; it is dropped to zero (and

@@ -4,11 +4,13 @@
 //! it does not depend on the thread count.
 
 use parallax_core::accel::AccelKind;
+use parallax_core::integrator::common::PhotonMapParams;
 use parallax_core::integrator::decomp::{shading_points, DecompIntegrator};
-use parallax_core::integrator::photon::PhotonIntegrator;
 use parallax_core::integrator::Integrator;
-use parallax_core::photon::auto_count::{build_to_density, AutoCountReport, CountLimits, DensityGoal, Probe};
-use parallax_core::photon::{Photon, PhotonMap, PhotonSettings, NORMAL_COS};
+use parallax_core::photon_map::auto_count::{
+    build_to_density, AutoCountReport, CountLimits, DensityGoal, Probe,
+};
+use parallax_core::photon_map::{Photon, PhotonMap, PhotonSettings, NORMAL_COS};
 use parallax_core::render::{Cancel, NoProgress, RenderSettings};
 use parallax_core::scene::Scene;
 
@@ -21,7 +23,7 @@ fn probes(scene: &Scene) -> Vec<Probe> {
 }
 
 fn settings(scene: &Scene) -> PhotonSettings {
-    DecompIntegrator::default().photon.photon_settings(scene, SEED)
+    DecompIntegrator::default().photon_map.photon_settings(scene, SEED)
 }
 
 /// A goal of `photons` photons within `radius_x` thresholds at half the probes.
@@ -129,7 +131,7 @@ fn decomp_counts_photons_by_default_and_reports_the_count() {
     assert!(outcome.film.develop().beauty.pixels.iter().all(|p| p.is_finite()));
     // A fixed count is still a fixed count.
     let fixed =
-        DecompIntegrator { photon: PhotonIntegrator { photons: 5000, ..decomp.photon.clone() }, ..decomp };
+        DecompIntegrator { photon_map: PhotonMapParams { photons: 5000, ..decomp.photon_map }, ..decomp };
     let outcome = fixed.render(
         &scene,
         &RenderSettings { spp: 1, seed: SEED, ..Default::default() },
@@ -144,7 +146,7 @@ fn decomp_counts_photons_by_default_and_reports_the_count() {
 fn more_samples_per_pixel_ask_for_a_denser_map() {
     // The goal's photon count grows as the square root of spp, and so does the map.
     let decomp = DecompIntegrator::default();
-    let lookup = decomp.photon.lookup;
+    let lookup = decomp.photon_map.lookup;
     assert_eq!(decomp.auto_photon_goal(16), lookup);
     assert_eq!(decomp.auto_photon_goal(256), 4 * lookup);
     assert!(decomp.auto_photon_goal(0) == decomp.auto_photon_goal(1) && decomp.auto_photon_goal(1) >= 1);

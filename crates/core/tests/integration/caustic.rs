@@ -4,11 +4,12 @@
 use parallax_core::accel::AccelKind;
 use parallax_core::camera::{Camera, FovAxis};
 use parallax_core::image::metrics::rel_mse;
+use parallax_core::integrator::common::PhotonMapParams;
 use parallax_core::integrator::path::PathIntegrator;
 use parallax_core::integrator::photon::PhotonIntegrator;
 use parallax_core::integrator::{create, Integrator, ParamValue, Params};
 use parallax_core::material::{Material, MaterialModel};
-use parallax_core::photon::caustic::{CausticMap, CausticSettings};
+use parallax_core::photon_map::caustic::{CausticMap, CausticSettings};
 use parallax_core::render::{Cancel, NoProgress, RenderSettings};
 use parallax_core::scene::{MeshInput, Scene, SceneBuilder};
 use parallax_core::texture::Texture;
@@ -187,8 +188,12 @@ fn caustic_map_brings_the_glass_sphere_closer_to_the_path_tracer() {
         .develop()
         .beauty;
     let render = |caustic_photons: u64| {
-        let photon =
-            PhotonIntegrator { photons: 40_000, fg_samples: 16, caustic_photons, ..Default::default() };
+        let photon = PhotonIntegrator {
+            map: PhotonMapParams { photons: 40_000, ..Default::default() },
+            fg_samples: 16,
+            caustic_photons,
+            ..Default::default()
+        };
         photon
             .render(
                 &scene,

@@ -5,8 +5,8 @@
 use std::f32::consts::PI;
 
 use parallax_core::accel::AccelKind;
-use parallax_core::photon::coverage::{DiscCoverage, COVERAGE_PROBES};
-use parallax_core::photon::{Photon, PhotonMap, PhotonSettings};
+use parallax_core::photon_map::coverage::{DiscCoverage, COVERAGE_PROBES};
+use parallax_core::photon_map::{Photon, PhotonMap, PhotonSettings};
 use parallax_core::Color;
 use parallax_core::Vec3;
 

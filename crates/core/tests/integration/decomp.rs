@@ -5,11 +5,12 @@
 
 use parallax_core::accel::AccelKind;
 use parallax_core::camera::{Camera, FovAxis};
-use parallax_core::decomp::NearField;
 use parallax_core::geometry::ray::offset_origin;
 use parallax_core::geometry::Ray;
 use parallax_core::image::metrics::rel_mse;
 use parallax_core::image::Image;
+use parallax_core::integrator::common::PhotonMapParams;
+use parallax_core::integrator::decomp::NearField;
 use parallax_core::integrator::decomp::{DecompIntegrator, DecompMode};
 use parallax_core::integrator::path::PathIntegrator;
 use parallax_core::integrator::photon::PhotonIntegrator;
@@ -217,17 +218,16 @@ fn the_near_sum_is_served_by_the_spatial_index() {
 fn far_field_approaches_the_photon_final_gather_as_the_threshold_shrinks() {
     let scene = little_room(24, 24, AccelKind::Bvh);
     let photon = PhotonIntegrator {
-        photons: 60_000,
+        map: PhotonMapParams { photons: 60_000, radiance_lookup: false, ..Default::default() },
         caustic_photons: 0,
         fg_samples: 256,
-        radiance_lookup: false,
         ..Default::default()
     };
     let reference = render(&photon, &scene, 16, 3);
     let mut errors = Vec::new();
     for x in [0.3f32, 0.1, 0.03] {
         let far_only = DecompIntegrator {
-            photon: photon.clone(),
+            photon_map: photon.map,
             threshold: x,
             rays: 256,
             points_per_pixel: 4,
@@ -248,7 +248,7 @@ fn furnace_image_is_exact_within_the_photon_map_error() {
     // ρ = 0.5, Le = 0.5: L = 1 everywhere inside; the near and far fields share it.
     let scene = furnace_box(0.5, 0.5, 16, 16, AccelKind::Bvh);
     let decomp = DecompIntegrator {
-        photon: PhotonIntegrator { photons: 100_000, lookup: 100, ..Default::default() },
+        photon_map: PhotonMapParams { photons: 100_000, lookup: 100, ..Default::default() },
         threshold: 0.5,
         rays: 128,
         ..Default::default()
@@ -266,7 +266,7 @@ fn little_room_is_close_to_the_path_tracer_and_independent_of_threads() {
     let scene = little_room(32, 32, AccelKind::Bvh);
     let reference = render(&PathIntegrator::default(), &scene, 512, 1);
     let decomp = DecompIntegrator {
-        photon: PhotonIntegrator { photons: 60_000, ..Default::default() },
+        photon_map: PhotonMapParams { photons: 60_000, ..Default::default() },
         ..Default::default()
     };
     let run = |threads: usize| {
@@ -300,7 +300,7 @@ fn pixel_sums_serve_samples(size: u32, reference_spp: u32, spp: u32, far_reused:
     let scene = little_room(size, size, AccelKind::Bvh);
     let reference = render(&PathIntegrator::default(), &scene, reference_spp, 1);
     let base = DecompIntegrator {
-        photon: PhotonIntegrator { photons: 60_000, ..Default::default() },
+        photon_map: PhotonMapParams { photons: 60_000, ..Default::default() },
         ..Default::default()
     };
     assert_eq!(base.near_reuse, 1.5);
@@ -364,7 +364,7 @@ fn bad_parameters_are_typed_errors() {
         let err = create("decomp", &mut params).err().map(|e| e.to_string());
         assert!(err.as_deref().is_some_and(|e| e.contains(name)), "{name} = {value}: {err:?}");
     }
-    use parallax_core::decomp::FarRays;
+    use parallax_core::integrator::decomp::FarRays;
     for far_rays in FarRays::NAMES {
         let mut params = Params::new();
         params.push("threshold", ParamValue::Float(0.25), "--set");
@@ -385,16 +385,16 @@ fn bad_parameters_are_typed_errors() {
 #[test]
 fn far_field_cache_round_trips_and_rejects_stale_or_damaged_files() {
     use parallax_core::cache_file::{scene_hash, CacheFileError};
-    use parallax_core::decomp::io;
-    use parallax_core::integrator::decomp::PhaseReport;
-    use parallax_core::photon::PhotonMap;
+    use parallax_core::integrator::decomp::io;
+    use parallax_core::photon_map::PhotonMap;
+    use parallax_core::render::PhaseReport;
     let scene = little_room(16, 16, AccelKind::Bvh);
     let decomp = DecompIntegrator {
-        photon: PhotonIntegrator { photons: 20_000, ..Default::default() },
+        photon_map: PhotonMapParams { photons: 20_000, ..Default::default() },
         rays: 32,
         ..Default::default()
     };
-    let (map, _) = PhotonMap::build(&scene, &decomp.photon.photon_settings(&scene, 1));
+    let (map, _) = PhotonMap::build(&scene, &decomp.photon_map.photon_settings(&scene, 1));
     let mut report = PhaseReport::default();
     let far = decomp.build_far_field(&scene, &map, 1, &NoProgress, &mut report);
     assert!(far.len() > 4, "{} samples", far.len());
@@ -426,8 +426,12 @@ fn far_field_cache_round_trips_and_rejects_stale_or_damaged_files() {
         let err = io::decode(path, &bytes[..len], hash).unwrap_err();
         assert!(matches!(err, CacheFileError::Truncated { .. }), "length {len}: {err}");
     }
-    let photon_file =
-        parallax_core::photon::io::encode(&scene, &map, &decomp.photon.photon_settings(&scene, 1), None);
+    let photon_file = parallax_core::photon_map::io::encode(
+        &scene,
+        &map,
+        &decomp.photon_map.photon_settings(&scene, 1),
+        None,
+    );
     assert!(matches!(io::decode(path, &photon_file, hash).unwrap_err(), CacheFileError::BadMagic { .. }));
 }
 
@@ -468,8 +472,8 @@ fn grey_box_with(extra: &[(&[Vec3], &[[u32; 3]])]) -> Scene {
 
 /// The order-2 SH projection of `radiance` over the hemisphere about `up_y` × (0, 1, 0),
 /// zero below, on a dense 512 × 512 midpoint grid (the exact far field to compare with).
-fn dense_projection(up_y: f32, radiance: impl Fn(Vec3) -> Color) -> parallax_core::decomp::Sh9 {
-    let mut exact = parallax_core::decomp::Sh9::ZERO;
+fn dense_projection(up_y: f32, radiance: impl Fn(Vec3) -> Color) -> parallax_core::integrator::decomp::Sh9 {
+    let mut exact = parallax_core::integrator::decomp::Sh9::ZERO;
     let side = 512;
     for i in 0..side {
         for j in 0..side {
@@ -492,9 +496,10 @@ const QUAD_OVER_ORIGIN: [Vec3; 4] = [
 
 #[test]
 fn far_rays_see_what_the_near_field_does_not_hold() {
-    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
     use parallax_core::geometry::Hit;
-    use parallax_core::integrator::TraceCounters;
+    use parallax_core::integrator::common::{CoarseRadiance, OrientedPoint};
+    use parallax_core::integrator::decomp::{FarField, FarRays, FarSettings};
+    use parallax_core::render::RayCounters;
     // P on a floor under a one-sided quad turned away from it (P sees its black back) at
     // height 0.2, inside a tall box whose walls glow (radiance 1 on their front sides).
     let quad = QUAD_OVER_ORIGIN;
@@ -509,7 +514,7 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
             ray: &Ray,
             hit: Hit,
             _: &mut Sampler,
-            _: &mut TraceCounters,
+            _: &mut RayCounters,
         ) -> Color {
             if ray.d.dot(scene.geometry.face_normal(hit.prim)) < 0.0 {
                 Color::ONE
@@ -518,7 +523,7 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
             }
         }
     }
-    let p = FarPoint { p: Vec3::new(0.0, 0.0, 0.0), n: Vec3::Y, ng: Vec3::Y };
+    let p = OrientedPoint { p: Vec3::new(0.0, 0.0, 0.0), n: Vec3::Y, ng: Vec3::Y };
     let settings = FarSettings {
         threshold: 1.0,
         rays: 4096,
@@ -537,7 +542,7 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
     // weight. The far field must see it black: the order-2 projection of "0 under the
     // quad, 1 elsewhere above the horizon" (projected here densely), not π (the glowing
     // walls' mean filled into the quad's directions).
-    let f_quad = parallax_core::decomp::form_factor::polygon_form_factor(p.p, p.n, &quad);
+    let f_quad = parallax_core::integrator::decomp::form_factor::polygon_form_factor(p.p, p.n, &quad);
     let exact = dense_projection(1.0, |w| {
         let t = (0.2 / w.y.max(1e-9)) * w;
         let under_quad = t.x.abs() < 0.5 && t.z.abs() < 0.5;
@@ -557,9 +562,10 @@ fn far_rays_see_what_the_near_field_does_not_hold() {
 
 #[test]
 fn near_hits_are_kept_unless_the_whole_set_shares_them() {
-    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
     use parallax_core::geometry::Hit;
-    use parallax_core::integrator::TraceCounters;
+    use parallax_core::integrator::common::{CoarseRadiance, OrientedPoint};
+    use parallax_core::integrator::decomp::{FarField, FarRays, FarSettings};
+    use parallax_core::render::RayCounters;
     // Points on the floor of the glowing box (radiance 1), under a quad at height 0.2 that
     // faces them and glows twice as bright: a near surface (x = 1) the near field holds.
     let quad = QUAD_OVER_ORIGIN;
@@ -568,14 +574,14 @@ fn near_hits_are_kept_unless_the_whole_set_shares_them() {
     assert!(scene.geometry.face_normal(first_quad_triangle).y < -0.5, "the quad faces the floor");
     struct BrightQuad(u32);
     impl CoarseRadiance for BrightQuad {
-        fn incident(&self, _: &Scene, _: &Ray, hit: Hit, _: &mut Sampler, _: &mut TraceCounters) -> Color {
+        fn incident(&self, _: &Scene, _: &Ray, hit: Hit, _: &mut Sampler, _: &mut RayCounters) -> Color {
             Color::splat(if hit.prim >= self.0 { 2.0 } else { 1.0 })
         }
     }
-    let on_floor = |x: f32| FarPoint { p: Vec3::new(x, 0.0, 0.0), n: Vec3::Y, ng: Vec3::Y };
+    let on_floor = |x: f32| OrientedPoint { p: Vec3::new(x, 0.0, 0.0), n: Vec3::Y, ng: Vec3::Y };
     // `split_reach` 0.1 keeps a pair of points one set: no ray meets anything that close
     // to their centroid.
-    let build = |far_rays, points: &[FarPoint]| {
+    let build = |far_rays, points: &[OrientedPoint]| {
         let settings = FarSettings {
             threshold: 1.0,
             rays: 4096,
@@ -593,7 +599,7 @@ fn near_hits_are_kept_unless_the_whole_set_shares_them() {
         assert_eq!(far.len(), 1, "{stats:?}");
         (far.samples()[0], stats)
     };
-    let e = |sample: &parallax_core::decomp::FarSample| sample.sh.irradiance(Vec3::Y).x;
+    let e = |sample: &parallax_core::integrator::decomp::FarSample| sample.sh.irradiance(Vec3::Y).x;
 
     // One point under the quad. `keep` sees the quad as it is: the order-2 projection of "2
     // under the quad, 1 elsewhere"; `discard` fills its directions with the others' mean, 1.
@@ -655,7 +661,7 @@ fn a_near_mirror_is_seen_by_the_far_field_not_summed_as_radiosity() {
     );
     let reference = render(&PathIntegrator::default(), &scene, 512, 1);
     let decomp = DecompIntegrator {
-        photon: PhotonIntegrator { photons: 60_000, ..Default::default() },
+        photon_map: PhotonMapParams { photons: 60_000, ..Default::default() },
         ..Default::default()
     };
     let image = render(&decomp, &scene, 16, 2);
@@ -668,10 +674,11 @@ fn a_near_mirror_is_seen_by_the_far_field_not_summed_as_radiosity() {
 
 #[test]
 fn far_samples_serving_many_points_get_more_rays_and_less_noise() {
-    use parallax_core::decomp::far_field::sample_rays;
-    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings};
     use parallax_core::geometry::Hit;
-    use parallax_core::integrator::TraceCounters;
+    use parallax_core::integrator::common::{CoarseRadiance, OrientedPoint};
+    use parallax_core::integrator::decomp::far_field::sample_rays;
+    use parallax_core::integrator::decomp::{FarField, FarRays, FarSettings};
+    use parallax_core::render::RayCounters;
 
     // The rule: √(n / n̄) times `rays` rounded to a power of two, never fewer than `rays`,
     // at most `ray_growth` times (rounded down to a power of two).
@@ -692,7 +699,7 @@ fn far_samples_serving_many_points_get_more_rays_and_less_noise() {
     let scene = grey_box_with(&[]);
     struct Tilted;
     impl CoarseRadiance for Tilted {
-        fn incident(&self, _: &Scene, ray: &Ray, _: Hit, _: &mut Sampler, _: &mut TraceCounters) -> Color {
+        fn incident(&self, _: &Scene, ray: &Ray, _: Hit, _: &mut Sampler, _: &mut RayCounters) -> Color {
             Color::splat(1.0 + 0.8 * ray.d.x)
         }
     }
@@ -700,13 +707,13 @@ fn far_samples_serving_many_points_get_more_rays_and_less_noise() {
     for i in 0..20 {
         for j in 0..25 {
             let p = Vec3::new(-1.0 + (i as f32 + 0.5) / 10.0, 6.0, -1.0 + (j as f32 + 0.5) / 12.5);
-            points.push(FarPoint { p, n: -Vec3::Y, ng: -Vec3::Y });
+            points.push(OrientedPoint { p, n: -Vec3::Y, ng: -Vec3::Y });
         }
     }
     for i in 0..10 {
         for j in 0..50 {
             let p = Vec3::new(-2.9 + 0.1 * i as f32, 0.0, -2.45 + 0.1 * j as f32);
-            points.push(FarPoint { p, n: Vec3::Y, ng: Vec3::Y });
+            points.push(OrientedPoint { p, n: Vec3::Y, ng: Vec3::Y });
         }
     }
     let exact = dense_projection(-1.0, |w| Color::splat(1.0 + 0.8 * w.x));
@@ -767,9 +774,10 @@ fn far_samples_serving_many_points_get_more_rays_and_less_noise() {
 
 #[test]
 fn far_field_gradients_follow_radiance_that_changes_across_a_sample() {
-    use parallax_core::decomp::{CoarseRadiance, FarField, FarPoint, FarRays, FarSettings, Sh9};
     use parallax_core::geometry::Hit;
-    use parallax_core::integrator::TraceCounters;
+    use parallax_core::integrator::common::{CoarseRadiance, OrientedPoint};
+    use parallax_core::integrator::decomp::{FarField, FarRays, FarSettings, Sh9};
+    use parallax_core::render::RayCounters;
     // A strip of floor 3 long in the grey box (walls at x = ±3), whose walls send
     // L = 1 + 0.3 x_hit: the far field brightens toward +x. With x = 0.5 and the seed's
     // split rule, the strip sees nothing within its bounding sphere and stays one sample,
@@ -781,7 +789,7 @@ fn far_field_gradients_follow_radiance_that_changes_across_a_sample() {
         Color::splat(1.0 + 0.3 * ray.at(hit.t).x)
     }
     impl CoarseRadiance for Sloped {
-        fn incident(&self, _: &Scene, ray: &Ray, hit: Hit, _: &mut Sampler, _: &mut TraceCounters) -> Color {
+        fn incident(&self, _: &Scene, ray: &Ray, hit: Hit, _: &mut Sampler, _: &mut RayCounters) -> Color {
             sloped(ray, hit)
         }
     }
@@ -789,7 +797,7 @@ fn far_field_gradients_follow_radiance_that_changes_across_a_sample() {
     for i in 0..60 {
         for j in 0..10 {
             let p = Vec3::new(-1.5 + (i as f32 + 0.5) * 0.05, 0.0, -0.25 + (j as f32 + 0.5) * 0.05);
-            points.push(FarPoint { p, n: Vec3::Y, ng: Vec3::Y });
+            points.push(OrientedPoint { p, n: Vec3::Y, ng: Vec3::Y });
         }
     }
     // The exact projection at q, by a dense ray-cast hemisphere.

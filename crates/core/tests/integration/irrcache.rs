@@ -8,18 +8,19 @@ use parallax_core::accel::AccelKind;
 use parallax_core::camera::{Camera, FovAxis};
 use parallax_core::image::metrics::rel_mse;
 use parallax_core::image::Image;
-use parallax_core::integrator::decomp::PhaseReport;
+use parallax_core::integrator::common::{PhotonCoarse, PhotonMapParams};
+use parallax_core::integrator::irrcache::hemisphere::{gather, HemisphereLayout};
+use parallax_core::integrator::irrcache::io::{self, CacheFileError};
 use parallax_core::integrator::irrcache::IrrCacheIntegrator;
+use parallax_core::integrator::irrcache::{CacheSettings, GatherKind, IrrCache, Record, WeightKind};
 use parallax_core::integrator::path::PathIntegrator;
-use parallax_core::integrator::photon::{PhotonEstimator, PhotonIntegrator};
-use parallax_core::integrator::{create, Integrator, ParamValue, Params, TraceCounters};
-use parallax_core::irrcache::hemisphere::{gather, HemisphereLayout};
-use parallax_core::irrcache::io::{self, CacheFileError};
-use parallax_core::irrcache::{CacheSettings, GatherKind, IrrCache, Record, WeightKind};
+use parallax_core::integrator::{create, Integrator, ParamValue, Params};
 use parallax_core::light::{ConstantLight, Light};
 use parallax_core::material::Material;
 use parallax_core::math::luminance;
-use parallax_core::photon::PhotonMap;
+use parallax_core::photon_map::PhotonMap;
+use parallax_core::render::PhaseReport;
+use parallax_core::render::RayCounters;
 use parallax_core::render::{Cancel, Component, NoProgress, RenderSettings};
 use parallax_core::sampling::Sampler;
 use parallax_core::scene::{MeshInput, Scene, SceneBuilder};
@@ -50,7 +51,7 @@ fn count(outcome_counts: &[(String, f64)], name: &str) -> f64 {
 
 /// The first pass of `ic` over `scene` with its own photon map (as `render` makes them).
 fn build(ic: &IrrCacheIntegrator, scene: &Scene, seed: u64) -> IrrCache {
-    let (map, _) = PhotonMap::build(scene, &ic.photon.photon_settings(scene, seed));
+    let (map, _) = PhotonMap::build(scene, &ic.photon_map.photon_settings(scene, seed));
     let mut report = PhaseReport::default();
     let cache = ic.build_cache(scene, Some(&map), seed, &NoProgress, &Cancel::new(), &mut report);
     let names: Vec<&str> = report.phases.iter().map(|(n, _)| n.as_str()).collect();
@@ -62,7 +63,7 @@ fn build(ic: &IrrCacheIntegrator, scene: &Scene, seed: u64) -> IrrCache {
 /// A small, fast configuration.
 fn quick(photons: u64, rays: u32) -> IrrCacheIntegrator {
     IrrCacheIntegrator {
-        photon: PhotonIntegrator { photons, ..Default::default() },
+        photon_map: PhotonMapParams { photons, ..Default::default() },
         rays,
         ..Default::default()
     }
@@ -75,13 +76,13 @@ fn gradients_make_interpolation_closer_to_a_dense_gather() {
     // without gradients at the points between them, against a dense gather there (the
     // same photon-map radiance, 16 times the rays).
     let scene = little_room(8, 8, AccelKind::Bvh);
-    let photon = PhotonIntegrator { photons: 100_000, ..Default::default() };
+    let photon = PhotonMapParams { photons: 100_000, ..Default::default() };
     let (map, _) = PhotonMap::build(&scene, &photon.photon_settings(&scene, 5));
-    let source = PhotonEstimator::at_hits(&photon, &map);
+    let source = PhotonCoarse::at_hits(&map, photon.radiance_lookup);
     let (up, floor) = (Vec3::Y, |x: f32, z: f32| Vec3::new(x, 0.0, z));
     let e_at = |p: Vec3, rays: u32, key: u64, gradients: bool| {
         let mut sampler = Sampler::for_domain(0x7465_7374, key, 1);
-        let mut counters = TraceCounters::default();
+        let mut counters = RayCounters::default();
         let layout = HemisphereLayout::for_rays(rays);
         gather(&scene, p, up, up, layout, &source, gradients, &mut sampler, &mut counters)
     };

@@ -4,10 +4,11 @@
 
 use parallax_core::accel::AccelKind;
 use parallax_core::image::metrics::rel_mse;
+use parallax_core::integrator::common::PhotonMapParams;
 use parallax_core::integrator::path::PathIntegrator;
 use parallax_core::integrator::photon::PhotonIntegrator;
 use parallax_core::integrator::{create, Integrator, ParamValue, Params};
-use parallax_core::photon::{PhotonMap, PhotonSettings};
+use parallax_core::photon_map::{PhotonMap, PhotonSettings};
 use parallax_core::render::{Cancel, NoProgress, RenderSettings};
 use parallax_core::{Color, Vec3};
 
@@ -231,7 +232,11 @@ fn final_gather_image_is_close_to_the_path_tracer() {
         .film
         .develop()
         .beauty;
-    let photon = PhotonIntegrator { photons: 40_000, fg_samples: 16, ..Default::default() };
+    let photon = PhotonIntegrator {
+        map: PhotonMapParams { photons: 40_000, ..Default::default() },
+        fg_samples: 16,
+        ..Default::default()
+    };
     let image = photon
         .render(
             &scene,
@@ -263,7 +268,11 @@ fn gathers_reach_a_near_mirror_as_exactly_as_a_mirror() {
             .beauty
     };
     let reference = render(&PathIntegrator::default(), 512, 1);
-    let photon = PhotonIntegrator { photons: 40_000, fg_samples: 16, ..Default::default() };
+    let photon = PhotonIntegrator {
+        map: PhotonMapParams { photons: 40_000, ..Default::default() },
+        fg_samples: 16,
+        ..Default::default()
+    };
     let image = render(&photon, 8, 2);
     let err = rel_mse(&image, &reference).unwrap();
     let mean = |im: &parallax_core::image::Image| im.pixels.iter().map(|p| p.x as f64).sum::<f64>();
@@ -281,8 +290,7 @@ fn close_gather_hits_shaded_exactly_keep_the_furnace_exact() {
     let scene = furnace_box(0.5, 0.5, 12, 12, AccelKind::Obvhs);
     let exact_mean = |fg_bounces: u32| {
         let photon = PhotonIntegrator {
-            photons: 40_000,
-            lookup: 100,
+            map: PhotonMapParams { photons: 40_000, lookup: 100, ..Default::default() },
             fg_samples: 8,
             fg_bounces,
             fg_min_dist: 10.0,
@@ -362,7 +370,7 @@ fn lit_floor(light: Option<parallax_core::light::Light>) -> parallax_core::scene
 #[test]
 fn emitted_photons_carry_each_light_types_exact_power() {
     use parallax_core::light::{ConstantLight, DirectionalLight, Light, PointLight, SpotLight};
-    use parallax_core::photon::emit::{emit, BoundingSphere};
+    use parallax_core::photon_map::emit::{emit, BoundingSphere};
     use parallax_core::sampling::Sampler;
     use std::f64::consts::PI;
     let intensity = Color::new(1.0, 2.0, 3.0);
@@ -433,7 +441,7 @@ fn emitted_photons_carry_each_light_types_exact_power() {
 
 #[test]
 fn epanechnikov_estimate_is_unbiased_in_the_furnace_and_weighs_near_photons_more() {
-    use parallax_core::photon::Kernel;
+    use parallax_core::photon_map::Kernel;
     let (rho, le) = (0.5f32, 0.5f32);
     let exact = (le * rho / (1.0 - rho)) as f64;
     let scene = furnace_box(rho, le, 4, 4, AccelKind::Obvhs);

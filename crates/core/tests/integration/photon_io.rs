@@ -4,10 +4,11 @@
 use std::path::PathBuf;
 
 use parallax_core::accel::AccelKind;
+use parallax_core::integrator::common::PhotonMapParams;
 use parallax_core::integrator::photon::PhotonIntegrator;
 use parallax_core::integrator::Integrator;
-use parallax_core::photon::io::{self, PhotonFileError};
-use parallax_core::photon::{PhotonMap, PhotonSettings};
+use parallax_core::photon_map::io::{self, PhotonFileError};
+use parallax_core::photon_map::{PhotonMap, PhotonSettings};
 use parallax_core::render::{Cancel, NoProgress, RenderSettings};
 use parallax_core::scene::Scene;
 
@@ -44,7 +45,11 @@ fn render_bits(scene: &Scene, integrator: &PhotonIntegrator) -> Vec<u32> {
 /// A small saved map of the little room and its file.
 fn saved(name: &str) -> (Scene, PhotonIntegrator, PhotonMap, PathBuf) {
     let scene = little_room(12, 12, AccelKind::Obvhs);
-    let integrator = PhotonIntegrator { photons: 6_000, fg_samples: 4, ..Default::default() };
+    let integrator = PhotonIntegrator {
+        map: PhotonMapParams { photons: 6_000, ..Default::default() },
+        fg_samples: 4,
+        ..Default::default()
+    };
     let settings = integrator.photon_settings(&scene, 4);
     let (map, _) = PhotonMap::build(&scene, &settings);
     let path = scratch(name);
@@ -59,8 +64,8 @@ fn a_saved_map_loads_bit_for_bit_and_renders_the_same_image() {
     assert!(caustic.is_none());
     assert!(map.len() > 1000 && !map.radiance_photons(&scene).is_empty());
     assert_eq!(map_bits(&scene, &map), map_bits(&scene, &loaded));
-    assert_eq!((settings.photons, settings.seed, settings.lookup), (6_000, 4, integrator.lookup));
-    assert_eq!(settings.radiance_photons, integrator.radiance_photons);
+    assert_eq!((settings.photons, settings.seed, settings.lookup), (6_000, 4, integrator.map.lookup));
+    assert_eq!(settings.radiance_photons, integrator.map.radiance_photons);
     // Rendering with the map as built and with the map as loaded gives the same image.
     let built = render_bits(&scene, &integrator.clone().with_map(map));
     let reused = render_bits(&scene, &integrator.clone().with_map(loaded));
@@ -168,9 +173,13 @@ fn a_huge_photon_count_with_a_valid_checksum_is_malformed_not_an_allocation() {
 
 #[test]
 fn a_caustic_map_round_trips_with_the_global_map() {
-    use parallax_core::photon::caustic::CausticMap;
+    use parallax_core::photon_map::caustic::CausticMap;
     let scene = crate::caustic::glass_sphere_scene(8, 8);
-    let integrator = PhotonIntegrator { photons: 4_000, caustic_photons: 20_000, ..Default::default() };
+    let integrator = PhotonIntegrator {
+        map: PhotonMapParams { photons: 4_000, ..Default::default() },
+        caustic_photons: 20_000,
+        ..Default::default()
+    };
     assert!(integrator.wants_caustic_map(&scene));
     let settings = integrator.photon_settings(&scene, 2);
     let (map, _) = PhotonMap::build(&scene, &settings);

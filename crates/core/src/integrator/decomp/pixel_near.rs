@@ -5,7 +5,7 @@
 //!
 //! Before the image, each pixel's first shading point (the first diffuse vertex of its
 //! first `shading_points` path, so the same jittered ray) gets its near sums
-//! ([`crate::decomp::NearSum`]), computed in parallel and stored by pixel: a pure function
+//! ([`crate::integrator::decomp::NearSum`]), computed in parallel and stored by pixel: a pure function
 //! of the pixel, so the table does not depend on the thread count. A pixel sample whose
 //! first diffuse vertex lies on the same surface (the same scene triangle, or another one
 //! within `PLANE_TOLERANCE` of the reuse distance from the point's tangent plane: fine
@@ -34,9 +34,8 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::cached_indirect::DiffuseVertex;
 use crate::filter::CropWindow;
-use crate::irrcache::PixelFootprint;
+use crate::integrator::common::{DiffuseVertex, PixelFootprint};
 use crate::scene::Scene;
 
 /// A sample reuses its pixel's sums only if its normal is within ~8° of the point's.
@@ -111,7 +110,8 @@ impl<T: Send + Sync> PixelNearSums<T> {
     pub fn get(&self, pixel: u64, v: &DiffuseVertex) -> Option<(&T, f32)> {
         let (x, y) = ((pixel % self.width) as u32, (pixel / self.width) as u32);
         let w = &self.window;
-        if pixel == super::NO_PIXEL || x < w.x || y < w.y || x >= w.x + w.width || y >= w.y + w.height {
+        if pixel == crate::render::NO_PIXEL || x < w.x || y < w.y || x >= w.x + w.width || y >= w.y + w.height
+        {
             return None;
         }
         let (cx, cy) = (x - w.x, y - w.y);
@@ -187,6 +187,6 @@ mod tests {
         let tilted = DiffuseVertex { n: Vec3::X, ..vertex(0.1, 1) };
         assert!(t.get(1, &tilted).is_none());
         // A pixel outside the window or no pixel at all is never served.
-        assert!(t.get(super::super::NO_PIXEL, &vertex(0.1, 1)).is_none());
+        assert!(t.get(crate::render::NO_PIXEL, &vertex(0.1, 1)).is_none());
     }
 }

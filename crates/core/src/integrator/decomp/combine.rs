@@ -1,32 +1,6 @@
-//! Irradiance decomposition (O. Arikan, D. A. Forsyth, J. F. O'Brien, "Fast and Detailed
-//! Approximate Global Illumination by Irradiance Decomposition", ACM TOG 24(3), SIGGRAPH
-//! 2005), the method Parallax exists for; `../shared/docs/method.md` is the normative
-//! description. Indirect diffuse irradiance at P is split at the threshold distance x:
-//!
-//! ```text
-//! E_indirect = E_far + E_near,
-//! E_far  = ∫ L_far cos θ dω                    (far field: far_field, sh)
-//! E_near = Σ_t F(P, t) (B_t − π L_far(ω_t))     (near field: near_field, form_factor)
-//! ```
-//!
-//! where L_far is the radiance of the first surface farther than x, cached sparsely as
-//! 9 spherical-harmonic coefficients per channel, and the near sum runs over the scene's
-//! triangles (split to the threshold's scale) within x, with a coarse radiosity B_t from
-//! the photon map and no visibility test. Both read their radiances from the coarse
-//! solution, the global photon map (`crate::photon`). The integrator that puts the
-//! pieces together, with its parameters and defaults, is `integrator::decomp`.
+//! How the near sums and the far field's irradiance make E_indirect (`near_combine`).
 
-pub mod far_field;
-pub mod form_factor;
-pub mod gradient;
-pub mod io;
-pub mod near_field;
-pub mod sh;
-
-pub use far_field::{CoarseRadiance, FarField, FarPoint, FarRays, FarSample, FarSettings, FarStats};
-pub use near_field::{NearField, NearStats, NearSum, NearTriangle};
-pub use sh::Sh9;
-
+use super::near_field::NearSum;
 use crate::Color;
 
 /// How the near and far fields are combined (`near_combine`).

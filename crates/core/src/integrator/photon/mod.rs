@@ -21,7 +21,7 @@
 //!    the full estimate.
 //!
 //! 4. adds caustics (light → one or more delta bounces → this vertex) from the caustic
-//!    map (`crate::photon::caustic`), read directly with its cone filter. With a caustic
+//!    map (`crate::photon_map::caustic`), read directly with its cone filter. With a caustic
 //!    map the gather rays of step 3 no longer add the emission (or escaped environment
 //!    radiance) they see through delta bounces: those are exactly the caustic map's paths.
 //!    The global map keeps caustic photons (a gather ray landing in a caustic must see
@@ -58,81 +58,61 @@
 //! `--integrator photon --set photons=500000 --set lookup=50`.
 //!
 
+use std::sync::Arc;
 use std::time::Instant;
 
-use super::direct::{
-    bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct, estimate_direct_if,
-    ShadingPoint,
-};
-use super::mask::MaskPassThroughs;
-use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters};
-use crate::bsdf::{Bsdf, SurfaceBsdf};
+use super::common::coarse::{CoarseRadiance, PhotonCoarse};
+use super::common::direct::{bsdf_sampled_emission, escaped_radiance, estimate_direct_if, ShadingPoint};
+use super::common::mask::MaskPassThroughs;
+use super::common::PhotonMapParams;
+use super::method::Integrator;
+use super::params::{ParamError, Params};
 use crate::film::PixelSample;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::math::Frame;
-use crate::photon::caustic::{CausticMap, CausticSettings};
-use crate::photon::{Kernel, PhotonMap, PhotonSettings};
-use crate::render::{self, Cancel, Component, ProgressSink, RenderOutcome, RenderSettings};
+use crate::photon_map::caustic::{CausticMap, CausticSettings};
+use crate::photon_map::{PhotonMap, PhotonSettings};
+use crate::render::{
+    self, Cancel, Component, PixelEstimator, ProgressSink, RayCounters, RenderOutcome, RenderSettings, Tally,
+};
 use crate::sampling::warp::square_to_cosine_hemisphere;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
-use glam::Vec3;
 
-/// The automatic maximum search radius is the scene's bounding radius over this.
-pub const AUTO_RADIUS_DIVISOR: f32 = 40.0;
 /// Most delta bounces of a camera path before its first non-delta vertex.
 const MAX_SPECULAR_DEPTH: u32 = 16;
-/// Most delta bounces a gather ray follows before reading the map.
-const GATHER_SPECULAR_BOUNCES: u32 = 4;
 
 #[derive(Clone, Debug)]
 pub struct PhotonIntegrator {
-    pub photons: u64,
-    pub lookup: usize,
-    /// 0: automatic (see the module docs).
-    pub radius: f32,
+    /// The global map's parameters.
+    pub map: PhotonMapParams,
     pub fg_samples: u32,
     /// Close gather hits shaded exactly before the map is read (YafaRay's `fg_bounces`).
     pub fg_bounces: u32,
     /// The distance below which a gather hit counts as close; 0 = the map's radius.
     pub fg_min_dist: f32,
     pub show_map: bool,
-    /// Read radiance photons at diffuse gather hits.
-    pub radiance_lookup: bool,
-    /// Fraction of stored photons made radiance photons (when `radiance_lookup`).
-    pub radiance_photons: f32,
-    /// The density-estimation kernel of the global map.
-    pub kernel: Kernel,
-    /// Radiance photons' irradiance over the surface part of their disc
-    /// (`photon::coverage`).
-    pub boundary_correction: bool,
     /// Photons emitted for the caustic map; 0 = none.
     pub caustic_photons: u64,
     /// k of the caustic estimate.
     pub caustic_lookup: usize,
-    /// A map to render with instead of shooting one (e.g. loaded by `photon::io`); the
+    /// A map to render with instead of shooting one (e.g. loaded by `photon_map::io`); the
     /// photon phase is skipped. Set by [`PhotonIntegrator::with_map`].
-    pub preloaded: Option<std::sync::Arc<PhotonMap>>,
+    pub preloaded: Option<Arc<PhotonMap>>,
     /// The caustic map to render with beside a preloaded global map (`with_caustic_map`).
-    pub preloaded_caustic: Option<std::sync::Arc<CausticMap>>,
+    pub preloaded_caustic: Option<Arc<CausticMap>>,
 }
 
 impl Default for PhotonIntegrator {
     fn default() -> Self {
         PhotonIntegrator {
-            photons: 200_000,
-            lookup: 50,
-            radius: 0.0,
+            map: PhotonMapParams::default(),
             fg_samples: 4,
             fg_bounces: 0,
             fg_min_dist: 0.0,
             show_map: false,
-            radiance_lookup: true,
-            radiance_photons: 0.125,
-            kernel: Kernel::Box,
-            boundary_correction: false,
             caustic_photons: 500_000,
             caustic_lookup: 50,
             preloaded: None,
@@ -144,8 +124,8 @@ impl Default for PhotonIntegrator {
 impl PhotonIntegrator {
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("photon");
-        let map = Self::map_from_params(params)?;
         let d = Self::default();
+        let map = PhotonMapParams::from_params_with(params, &d.map)?;
         let fg_samples = params.integer("fg_samples", d.fg_samples as i64)?;
         if !(1..=65_536).contains(&fg_samples) {
             return Err(params.out_of_range("fg_samples", "must be between 1 and 65536"));
@@ -168,83 +148,26 @@ impl PhotonIntegrator {
             return Err(params.out_of_range("caustic_lookup", "must be between 2 and 10000"));
         }
         Ok(PhotonIntegrator {
+            map,
             fg_samples: fg_samples as u32,
             fg_bounces: fg_bounces as u32,
             fg_min_dist: fg_min_dist as f32,
             show_map,
             caustic_photons: caustic_photons as u64,
             caustic_lookup: caustic_lookup as usize,
-            ..map
-        })
-    }
-
-    /// Only the global map's parameters (`photons`, `lookup`, `radius`,
-    /// `radiance_lookup`, `radiance_photons`, validated as for `photon`), the rest at
-    /// their defaults: for methods that read the map without gathering from it.
-    pub fn map_from_params(params: &mut Params) -> Result<Self, ParamError> {
-        Self::map_from_params_with(params, &Self::default())
-    }
-
-    /// [`Self::map_from_params`] with other defaults for `photons` and `radiance_photons`
-    /// (taken from `defaults`). A default of 0 photons means the caller counts them
-    /// automatically, and then 0 is also accepted as a value.
-    pub fn map_from_params_with(
-        params: &mut Params,
-        defaults: &PhotonIntegrator,
-    ) -> Result<Self, ParamError> {
-        let d = Self {
-            photons: defaults.photons,
-            radiance_photons: defaults.radiance_photons,
-            boundary_correction: defaults.boundary_correction,
-            ..Self::default()
-        };
-        let photons = params.integer("photons", d.photons as i64)?;
-        let (fewest, why) = match d.photons {
-            0 => (0, "must be between 0 (automatic) and 10^9"),
-            _ => (1, "must be between 1 and 10^9"),
-        };
-        if !(fewest..=1_000_000_000).contains(&photons) {
-            return Err(params.out_of_range("photons", why));
-        }
-        let lookup = params.integer("lookup", d.lookup as i64)?;
-        if !(1..=10_000).contains(&lookup) {
-            return Err(params.out_of_range("lookup", "must be between 1 and 10000"));
-        }
-        let radius = params.float("radius", d.radius as f64)?;
-        if !(radius >= 0.0 && radius < f32::MAX as f64) {
-            return Err(params.out_of_range("radius", "must be non-negative (0 = automatic)"));
-        }
-        let radiance_lookup = params.boolean("radiance_lookup", d.radiance_lookup)?;
-        let radiance_photons = params.float("radiance_photons", d.radiance_photons as f64)?;
-        if !(radiance_photons > 0.0 && radiance_photons <= 1.0) {
-            return Err(params.out_of_range("radiance_photons", "must be in (0, 1]"));
-        }
-        let kernel = match params.choice("kernel", &["box", "epanechnikov"], "box")? {
-            "epanechnikov" => Kernel::Epanechnikov,
-            _ => Kernel::Box,
-        };
-        let boundary_correction = params.boolean("boundary_correction", d.boundary_correction)?;
-        Ok(PhotonIntegrator {
-            photons: photons as u64,
-            lookup: lookup as usize,
-            radius: radius as f32,
-            radiance_lookup,
-            radiance_photons: radiance_photons as f32,
-            kernel,
-            boundary_correction,
             ..d
         })
     }
 
     /// Renders with `map` (built or loaded beforehand) instead of shooting photons.
     pub fn with_map(mut self, map: PhotonMap) -> Self {
-        self.preloaded = Some(std::sync::Arc::new(map));
+        self.preloaded = Some(Arc::new(map));
         self
     }
 
     /// With a preloaded global map, also render with this caustic map (else none).
     pub fn with_caustic_map(mut self, caustic: CausticMap) -> Self {
-        self.preloaded_caustic = Some(std::sync::Arc::new(caustic));
+        self.preloaded_caustic = Some(Arc::new(caustic));
         self
     }
 
@@ -262,18 +185,7 @@ impl PhotonIntegrator {
 
     /// The map's settings for `scene` (resolving the automatic radius).
     pub fn photon_settings(&self, scene: &Scene, seed: u64) -> PhotonSettings {
-        let radius =
-            if self.radius > 0.0 { self.radius } else { scene.lights.scene_radius() / AUTO_RADIUS_DIVISOR };
-        let radiance_photons = if self.radiance_lookup { self.radiance_photons } else { 0.0 };
-        PhotonSettings {
-            photons: self.photons,
-            lookup: self.lookup,
-            radius,
-            seed,
-            radiance_photons,
-            kernel: self.kernel,
-            boundary_correction: self.boundary_correction,
-        }
+        self.map.photon_settings(scene, seed)
     }
 }
 
@@ -296,25 +208,19 @@ impl Integrator for PhotonIntegrator {
                 map.radiance_photon_count()
             );
             let caustic = self.preloaded_caustic.as_deref();
-            let estimator = PhotonEstimator {
-                params: self,
-                map,
-                caustic,
-                close_bounces: self.fg_bounces,
-                component: settings.component,
-            };
-            let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+            let estimator = PhotonEstimator::new(self, map, caustic, settings.component);
+            let (mut outcome, tally) = render::render_tiles(scene, &estimator, settings, progress, cancel);
             outcome.counts = vec![
                 ("photons_stored".to_string(), map.len() as f64),
                 ("radiance_photons".to_string(), map.radiance_photon_count() as f64),
-                ("gather_rays".to_string(), outcome.counters.gather_rays as f64),
+                ("gather_rays".to_string(), tally.gather_rays as f64),
             ];
             return outcome;
         }
         let start = Instant::now();
-        progress.begin("photons", self.photons);
+        progress.begin("photons", self.map.photons);
         let (map, stats) = PhotonMap::build(scene, &self.photon_settings(scene, settings.seed));
-        progress.advance(self.photons);
+        progress.advance(self.map.photons);
         progress.end();
         tracing::info!(
             "photon map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building \
@@ -348,53 +254,68 @@ impl Integrator for PhotonIntegrator {
         if let Some((c, _)) = &caustic {
             counts.push(("caustic_photons_stored".to_string(), c.len() as f64));
         }
-        let estimator = PhotonEstimator {
-            params: self,
-            map: &map,
-            caustic: caustic.as_ref().map(|c| &c.0),
-            close_bounces: self.fg_bounces,
-            component: settings.component,
-        };
-        let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+        let estimator = PhotonEstimator::new(self, &map, caustic.as_ref().map(|c| &c.0), settings.component);
+        let (mut outcome, tally) = render::render_tiles(scene, &estimator, settings, progress, cancel);
         outcome.counters.rays += stats.rays + caustic.as_ref().map_or(0, |c| c.1);
         outcome.phases.insert(0, ("photons".to_string(), photon_seconds));
-        counts.push(("gather_rays".to_string(), outcome.counters.gather_rays as f64));
+        counts.push(("gather_rays".to_string(), tally.gather_rays as f64));
         counts.push(("radiance_photons_computed".to_string(), map.radiance_photons_computed() as f64));
         outcome.counts = counts;
         outcome
     }
 }
 
-/// The per-ray estimator over a built map.
+/// The photon method's per-ray estimator.
 pub struct PhotonEstimator<'a> {
     pub params: &'a PhotonIntegrator,
-    pub map: &'a PhotonMap,
-    /// The caustic map, read at camera vertices; `None`: gather rays see lights through
-    /// delta bounces instead.
+    /// The global map as the gather rays read it.
+    pub coarse: PhotonCoarse<'a>,
     pub caustic: Option<&'a CausticMap>,
-    /// Close hits a gather path shades exactly before reading the map (`fg_bounces` for
-    /// `photon`'s final gather; 0 for methods that read the map at their own rays' hits).
-    pub close_bounces: u32,
-    /// The light paths the image keeps.
     pub component: Component,
 }
 
 impl<'a> PhotonEstimator<'a> {
-    /// The map's radiance at ray hits, as other methods read it: no caustic map, no
-    /// close-hit paths.
-    pub fn at_hits(params: &'a PhotonIntegrator, map: &'a PhotonMap) -> Self {
-        PhotonEstimator { params, map, caustic: None, close_bounces: 0, component: Component::All }
+    pub fn new(
+        params: &'a PhotonIntegrator,
+        map: &'a PhotonMap,
+        caustic: Option<&'a CausticMap>,
+        component: Component,
+    ) -> Self {
+        let close_distance = if params.fg_min_dist > 0.0 { params.fg_min_dist } else { map.radius() };
+        let coarse = PhotonCoarse {
+            map,
+            radiance_lookup: params.map.radiance_lookup,
+            close_bounces: params.fg_bounces,
+            close_distance,
+            caustics_apart: caustic.is_some(),
+        };
+        PhotonEstimator { params, coarse, caustic, component }
+    }
+}
+
+/// Final-gather rays, counted apart from the rays they are part of.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PhotonTally {
+    pub gather_rays: u64,
+}
+
+impl Tally for PhotonTally {
+    fn merge(&mut self, other: &Self) {
+        self.gather_rays += other.gather_rays;
     }
 }
 
 impl PixelEstimator for PhotonEstimator<'_> {
+    type Tally = PhotonTally;
+
     fn estimate(
         &self,
         scene: &Scene,
         _pixel: u64,
         mut ray: Ray,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
+        tally: &mut PhotonTally,
     ) -> PixelSample {
         let mut out = PixelSample::default();
         let mut radiance = Color::ZERO;
@@ -436,7 +357,7 @@ impl PixelEstimator for PhotonEstimator<'_> {
             }
             let smooth = bsdf.bsdf.has_smooth_component();
             if smooth && self.params.show_map {
-                radiance += throughput * self.map_radiance(scene, si.p, si.ng, &frame, &bsdf, wo);
+                radiance += throughput * self.coarse.map_radiance(scene, si.p, si.ng, &frame, &bsdf, wo);
                 break;
             }
             // Paths from here have at least depth + 1 segments: a light sample exactly that,
@@ -445,7 +366,7 @@ impl PixelEstimator for PhotonEstimator<'_> {
             if smooth {
                 radiance += throughput * estimate_direct_if(direct_here, scene, &sp, sampler, counters);
                 // Computed even when dropped: the numbers after it must stay a full render's.
-                let gathered = self.gather(scene, &sp, sampler, counters);
+                let gathered = self.gather(scene, &sp, sampler, counters, tally);
                 radiance += throughput * self.component.weight(depth + 2) * gathered;
                 if let Some(caustic) = self.caustic.filter(|_| self.component.keeps(depth + 2)) {
                     radiance += throughput * caustic.radiance(si.p, si.ng, &frame, &bsdf, wo);
@@ -480,30 +401,6 @@ impl PixelEstimator for PhotonEstimator<'_> {
 }
 
 impl PhotonEstimator<'_> {
-    /// The map's outgoing radiance toward `wo` at a hit: from the radiance photons for a
-    /// diffuse BSDF when `radiance_lookup` is on, else the full estimate.
-    fn map_radiance(
-        &self,
-        scene: &Scene,
-        p: Vec3,
-        ng: Vec3,
-        frame: &Frame,
-        bsdf: &SurfaceBsdf,
-        wo: Vec3,
-    ) -> Color {
-        if self.params.radiance_lookup {
-            if let Bsdf::Diffuse(d) = &bsdf.bsdf {
-                // Same sides as the full estimate: a one-sided diffuse seen from behind is black.
-                if !(frame.to_local(wo).z > 0.0 || bsdf.two_sided) {
-                    return Color::ZERO;
-                }
-                let n = if ng.dot(wo) >= 0.0 { ng } else { -ng };
-                return self.map.fast_diffuse_radiance(scene, p, n, d.reflectance);
-            }
-        }
-        self.map.radiance(p, ng, frame, bsdf, wo)
-    }
-
     /// Indirect radiance toward `sp.wo_local` by `fg_samples` cosine-weighted gather rays
     /// on the side of `wo` (reflection only), each reading the photon map where it lands:
     /// (1/N) Σ f(ωo, ωi) π L_map (the cosine cancels against the pdf cos/π).
@@ -512,7 +409,8 @@ impl PhotonEstimator<'_> {
         scene: &Scene,
         sp: &ShadingPoint<'_>,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
+        tally: &mut PhotonTally,
     ) -> Color {
         let n = self.params.fg_samples;
         let side = if sp.wo_local.z >= 0.0 { 1.0 } else { -1.0 };
@@ -529,159 +427,24 @@ impl PhotonEstimator<'_> {
                 continue;
             }
             let ray = Ray::new(offset_origin(sp.p, sp.ng, wi), wi);
-            counters.gather_rays += 1;
+            tally.gather_rays += 1;
             sum += f * std::f32::consts::PI * self.gather_ray(scene, ray, sampler, counters);
         }
         sum / n as f32
     }
 
-    /// Radiance arriving along a gather ray: the map's estimate at the first non-delta
-    /// surface, after following up to `GATHER_SPECULAR_BOUNCES` delta bounces (emission
-    /// seen only through delta bounces counts, and only without a caustic map, which holds
-    /// those paths; direct emission is next-event estimation's).
+    /// Radiance arriving along a gather ray: the coarse solution where it lands.
     fn gather_ray(
         &self,
         scene: &Scene,
         ray: Ray,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
     ) -> Color {
         counters.rays += 1;
         match scene.intersect(&ray) {
-            Some(hit) => self.incident(scene, &ray, hit, sampler, counters),
+            Some(hit) => self.coarse.incident(scene, &ray, hit, sampler, counters),
             None => Color::ZERO,
         }
     }
-
-    /// Radiance arriving along `ray` whose first hit `hit` is already known: the
-    /// coarse solution's "outgoing radiance at a ray hit" (see [`Self::gather_ray`]).
-    pub fn incident(
-        &self,
-        scene: &Scene,
-        ray: &Ray,
-        hit: crate::geometry::Hit,
-        sampler: &mut Sampler,
-        counters: &mut TraceCounters,
-    ) -> Color {
-        let mut ray = *ray;
-        let mut first = Some(hit);
-        let mut throughput = Color::ONE;
-        let mut acc = Color::ZERO;
-        let mut bounces = 0u32;
-        let mut masks = MaskPassThroughs::default();
-        let mut close_left = self.close_bounces;
-        let min_dist = self.fg_min_dist();
-        // Emission from the gather origin's direction is its next-event estimate's.
-        let mut seen = Seen::Nothing;
-        loop {
-            let found = match first.take() {
-                Some(h) => Some(h),
-                None => {
-                    counters.rays += 1;
-                    scene.intersect(&ray)
-                }
-            };
-            let Some(hit) = found else {
-                acc += throughput
-                    * match seen {
-                        Seen::Nothing => Color::ZERO,
-                        Seen::Unweighted => escaped_radiance(scene, ray.d, 0.0, true),
-                        Seen::Mis { pdf, .. } => escaped_radiance(scene, ray.d, pdf, false),
-                    };
-                return acc;
-            };
-            let si = scene.geometry.surface(&hit);
-            let wo = -ray.d;
-            if seen != Seen::Nothing {
-                if let Some((light, le)) = scene.emitted(si.prim, si.ng, wo, si.uv) {
-                    let w = match seen {
-                        Seen::Mis { p, pdf } => emission_mis_weight(scene, light, p, pdf, si.p, si.ng),
-                        _ => 1.0,
-                    };
-                    acc += throughput * le * w;
-                }
-            }
-            let material = scene.material(si.prim);
-            if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
-                ray = beyond;
-                continue;
-            }
-            let bsdf = material.at(si.uv);
-            let frame = Frame::from_normal(si.ns);
-            let wo_local = frame.to_local(wo);
-            let smooth = bsdf.bsdf.has_smooth_component();
-            // A near-mirror is not read through the map: it is shaded exactly and the path
-            // goes on, as through a delta surface (with the same bounce budget). On the
-            // bathroom, decomp's far-field rays that read the map on its α = 0.001 mirror
-            // averaged 0.066 with 64 rays per sample and 1.09 with 256 (98% from a few rays
-            // above 100); traced, the far field's total E moves 2.7% between 64 and 256.
-            let sharp = smooth && bsdf.bsdf.is_near_mirror();
-            // YafaRay's fg_bounces: a hit closer than fg_min_dist is shaded exactly (direct
-            // light) and the path goes on, instead of reading the map's blur right where
-            // it is worst (corners, contact).
-            let close = smooth && !sharp && close_left > 0 && hit.t < min_dist;
-            if smooth && !close && !sharp {
-                return acc + throughput * self.map_radiance(scene, si.p, si.ng, &frame, &bsdf, wo);
-            }
-            if sharp && bounces >= GATHER_SPECULAR_BOUNCES {
-                return acc;
-            }
-            if close || sharp {
-                if close {
-                    close_left -= 1;
-                } else {
-                    bounces += 1;
-                }
-                let sp = ShadingPoint { p: si.p, ng: si.ng, frame, wo_local, bsdf: &bsdf };
-                if !sp.sides_agree(wo, wo_local) {
-                    return acc;
-                }
-                acc += throughput * estimate_direct(scene, &sp, sampler, counters);
-            } else {
-                if bounces >= GATHER_SPECULAR_BOUNCES {
-                    return acc;
-                }
-                bounces += 1;
-            }
-            let u_lobe = sampler.next_1d();
-            let u = sampler.next_2d();
-            let Some(bs) = bsdf.sample(wo_local, u_lobe, u) else {
-                return acc;
-            };
-            let wi = frame.to_world(bs.wi);
-            if !(wi.dot(si.ng) * bs.wi.z > 0.0 && wo.dot(si.ng) * wo_local.z > 0.0) {
-                return acc;
-            }
-            throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
-            seen = match (bs.is_delta, seen) {
-                (false, _) => Seen::Mis { p: si.p, pdf: bs.pdf },
-                // Light through delta bounces from the gather origin is a caustic: the
-                // caustic map's if there is one. From a close vertex no map holds it.
-                (true, Seen::Nothing) if self.caustic.is_some() => Seen::Nothing,
-                (true, _) => Seen::Unweighted,
-            };
-            ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
-        }
-    }
-
-    /// Hits closer than this continue the gather path (`fg_min_dist`; 0 = the map's radius).
-    fn fg_min_dist(&self) -> f32 {
-        if self.params.fg_min_dist > 0.0 {
-            self.params.fg_min_dist
-        } else {
-            self.map.radius()
-        }
-    }
-}
-
-/// What emission a gather path may count at its next hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Seen {
-    /// None: it is a next-event estimate's (or the caustic map's).
-    Nothing,
-    /// All of it: it arrives through delta bounces no estimate samples.
-    Unweighted,
-    /// MIS-weighted: the ray was BSDF-sampled with density `pdf` at `p`, which also
-    /// sampled the lights.
-    Mis { p: Vec3, pdf: f32 },
 }

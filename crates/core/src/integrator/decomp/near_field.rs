@@ -54,7 +54,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::form_factor::{clip_above, polygon_form_factor};
-use crate::photon::kdtree::KdTree;
+use crate::photon_map::kdtree::KdTree;
 use crate::scene::Scene;
 use crate::Color;
 

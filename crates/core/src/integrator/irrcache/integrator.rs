@@ -11,7 +11,7 @@
 //!    sequential insertion decisions and parallel gathers (`irrcache::build`); the cache
 //!    is then frozen. A cache given by [`IrrCacheIntegrator::with_cache`] skips 2 and 3.
 //!
-//! For cache files (`crate::irrcache::io`), as `decomp` does with its far field: build
+//! For cache files (`crate::integrator::irrcache::io`), as `decomp` does with its far field: build
 //! the map, run [`IrrCacheIntegrator::build_cache`] (phases 2–3, reported in a
 //! `PhaseReport`), save it, then render with `with_cache(cache).with_map(map)`; or load a
 //! cache and render with `with_cache`. The photon map is still needed with a loaded cache
@@ -32,7 +32,7 @@
 //! | `rays` | 512 | gather rays per record |
 //! | `min_spacing` | 3 | smallest record radius, pixels |
 //! | `max_spacing` | 20 | largest record radius, pixels |
-//! | `gradients` | true | extrapolate by the records' gradients (Ward & Heckbert; limited as `crate::irrcache::build` says) |
+//! | `gradients` | true | extrapolate by the records' gradients (Ward & Heckbert; limited as `crate::integrator::irrcache::build` says) |
 //! | `weight` | `ward` | `ward` or `tabellion` |
 //! | `gather` | `photon` | `photon` (photon-map radiance at the gather hits) or `path` (path tracing from them) |
 //! | `photons`, `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the photon map read by `gather = photon` |
@@ -62,19 +62,22 @@ use std::time::Instant;
 use glam::Vec2;
 use rayon::prelude::*;
 
-use super::cached_indirect::{visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance};
-use super::decomp::{first_diffuse_vertex, PhaseReport};
-use super::path::{PathEstimator, PathIntegrator};
-use super::photon::{PhotonEstimator, PhotonIntegrator};
-use super::{Integrator, ParamError, Params, PixelEstimator, TraceCounters, NO_PIXEL};
-use crate::decomp::CoarseRadiance;
+use super::build::{self, coarse_to_fine, Candidate};
+use super::hemisphere::{self, HemisphereLayout};
+use super::{CacheSettings, GatherKind, IrrCache, WeightKind, MAX_RAYS};
 use crate::film::AUX_LAYERS;
 use crate::geometry::{Hit, Ray};
-use crate::irrcache::build::{self, coarse_to_fine, Candidate, PixelFootprint};
-use crate::irrcache::hemisphere::{self, HemisphereLayout};
-use crate::irrcache::{CacheSettings, GatherKind, IrrCache, WeightKind, MAX_RAYS};
-use crate::photon::PhotonMap;
-use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::integrator::common::{
+    first_diffuse_vertex, visible_points_layer, CachedIndirectPaths, CoarseRadiance, DiffuseVertex,
+    IndirectIrradiance, PathEstimator, PathSettings, PhotonCoarse, PhotonMapParams, PixelFootprint,
+};
+use crate::integrator::method::Integrator;
+use crate::integrator::params::{ParamError, Params};
+use crate::photon_map::PhotonMap;
+use crate::render::{
+    self, Cancel, PhaseReport, PixelEstimator, ProgressSink, RayCounters, RenderOutcome, RenderSettings,
+    NO_PIXEL,
+};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
@@ -84,8 +87,10 @@ const POINTS_DOMAIN: u64 = 0x4943_5054; // "ICPT"
 
 #[derive(Clone, Debug)]
 pub struct IrrCacheIntegrator {
-    /// The photon map's parameters (for `gather = photon`; only the global map's are used).
-    pub photon: PhotonIntegrator,
+    /// The photon map's parameters (for `gather = photon`).
+    pub photon_map: PhotonMapParams,
+    /// A photon map to gather from instead of shooting one (`with_map`).
+    pub preloaded_map: Option<Arc<PhotonMap>>,
     pub accuracy: f32,
     pub rays: u32,
     pub min_spacing: f32,
@@ -100,7 +105,8 @@ pub struct IrrCacheIntegrator {
 impl Default for IrrCacheIntegrator {
     fn default() -> Self {
         IrrCacheIntegrator {
-            photon: PhotonIntegrator::default(),
+            photon_map: PhotonMapParams::default(),
+            preloaded_map: None,
             accuracy: 0.5,
             rays: 512,
             min_spacing: 3.0,
@@ -117,7 +123,7 @@ impl IrrCacheIntegrator {
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("irrcache");
         let d = Self::default();
-        let photon = PhotonIntegrator::map_from_params(params)?;
+        let photon_map = PhotonMapParams::from_params_with(params, &d.photon_map)?;
         let accuracy = params.float("accuracy", d.accuracy as f64)?;
         if !(accuracy > 0.0 && accuracy <= 10.0) {
             return Err(params.out_of_range("accuracy", "must be in (0, 10]"));
@@ -144,7 +150,8 @@ impl IrrCacheIntegrator {
             _ => GatherKind::Photon,
         };
         Ok(IrrCacheIntegrator {
-            photon,
+            photon_map,
+            preloaded_map: None,
             accuracy: accuracy as f32,
             rays: rays as u32,
             min_spacing: min_spacing as f32,
@@ -165,7 +172,7 @@ impl IrrCacheIntegrator {
 
     /// Gathers read `map` instead of a photon map shot for the render.
     pub fn with_map(mut self, map: PhotonMap) -> Self {
-        self.photon.preloaded = Some(Arc::new(map));
+        self.preloaded_map = Some(Arc::new(map));
         self
     }
 
@@ -255,14 +262,14 @@ impl IrrCacheIntegrator {
         cancel: &Cancel,
         report: &mut PhaseReport,
     ) -> (Option<Arc<PhotonMap>>, Arc<IrrCache>) {
-        let map = match (self.gather, &self.photon.preloaded) {
+        let map = match (self.gather, &self.preloaded_map) {
             (GatherKind::Path, _) => None,
             (GatherKind::Photon, Some(map)) => Some(map.clone()),
             (GatherKind::Photon, None) => {
                 let start = Instant::now();
                 progress.begin("photons", 1);
                 let (map, stats) =
-                    PhotonMap::build(scene, &self.photon.photon_settings(scene, settings.seed));
+                    PhotonMap::build(scene, &self.photon_map.photon_settings(scene, settings.seed));
                 progress.advance(1);
                 progress.end();
                 report.phases.push(("photons".to_string(), start.elapsed().as_secs_f64()));
@@ -328,7 +335,7 @@ impl Integrator for IrrCacheIntegrator {
             final_gathers: AtomicU64::new(0),
         };
         let paths = CachedIndirectPaths { indirect: &estimator, component: settings.component };
-        let mut outcome = render::render_tiles(scene, &paths, settings, progress, cancel);
+        let (mut outcome, ()) = render::render_tiles(scene, &paths, settings, progress, cancel);
         outcome.counters.rays += report.rays;
         let mut counts = report.counts;
         counts.push(("lookups".into(), estimator.lookups.load(Ordering::Relaxed) as f64));
@@ -359,8 +366,7 @@ fn candidates(scene: &Scene, seed: u64) -> Vec<Candidate> {
                 let offset = scene.film.filter.sample_offset(sampler.next_2d());
                 let film = Vec2::new((x + crop.x) as f32 + 0.5, (y + crop.y) as f32 + 0.5) + offset;
                 let ray = scene.camera.generate_ray(film);
-                first_diffuse_vertex(scene, ray, &mut sampler)
-                    .map(|v| Candidate { key, point: v.far_point() })
+                first_diffuse_vertex(scene, ray, &mut sampler).map(|v| Candidate { key, point: v.point() })
             })
         })
         .collect();
@@ -374,7 +380,7 @@ fn candidates(scene: &Scene, seed: u64) -> Vec<Candidate> {
 /// origin, its own emission excluded (`hide_emitters` hides emission and the escaped
 /// environment at depth 0). The first segment is traced again by the path tracer.
 struct PathGather {
-    path: PathIntegrator,
+    path: PathSettings,
 }
 
 impl CoarseRadiance for PathGather {
@@ -384,15 +390,15 @@ impl CoarseRadiance for PathGather {
         ray: &Ray,
         _hit: Hit,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
     ) -> Color {
-        PathEstimator::all(&self.path).estimate(scene, NO_PIXEL, *ray, sampler, counters).radiance
+        PathEstimator::all(self.path).estimate(scene, NO_PIXEL, *ray, sampler, counters, &mut ()).radiance
     }
 }
 
 /// What gather rays read: the photon map or a path.
 enum Source<'a> {
-    Photon(PhotonEstimator<'a>),
+    Photon(PhotonCoarse<'a>),
     Path(PathGather),
     /// `gather = photon` without a map (cannot happen through `preprocess`).
     Nothing,
@@ -401,11 +407,11 @@ enum Source<'a> {
 impl<'a> Source<'a> {
     fn new(integrator: &'a IrrCacheIntegrator, map: Option<&'a PhotonMap>) -> Self {
         match (integrator.gather, map) {
-            (GatherKind::Path, _) => Source::Path(PathGather {
-                path: PathIntegrator { hide_emitters: true, ..Default::default() },
-            }),
+            (GatherKind::Path, _) => {
+                Source::Path(PathGather { path: PathSettings { hide_emitters: true, ..Default::default() } })
+            }
             (GatherKind::Photon, Some(map)) => {
-                Source::Photon(PhotonEstimator::at_hits(&integrator.photon, map))
+                Source::Photon(PhotonCoarse::at_hits(map, integrator.photon_map.radiance_lookup))
             }
             (GatherKind::Photon, None) => Source::Nothing,
         }
@@ -419,7 +425,7 @@ impl CoarseRadiance for Source<'_> {
         ray: &Ray,
         hit: Hit,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
     ) -> Color {
         match self {
             Source::Photon(p) => p.incident(scene, ray, hit, sampler, counters),
@@ -440,6 +446,8 @@ struct IrrCacheEstimator<'a> {
 }
 
 impl IndirectIrradiance for IrrCacheEstimator<'_> {
+    type Tally = ();
+
     /// The interpolated irradiance, or a fresh gather (not kept) where no record serves;
     /// the first layer is E_indirect.
     fn indirect(
@@ -448,7 +456,8 @@ impl IndirectIrradiance for IrrCacheEstimator<'_> {
         _pixel: u64,
         v: &DiffuseVertex,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
+        _: &mut (),
     ) -> (Color, [Color; AUX_LAYERS]) {
         self.lookups.fetch_add(1, Ordering::Relaxed);
         let e = match self.cache.interpolate(v.p, v.n, self.gradients) {

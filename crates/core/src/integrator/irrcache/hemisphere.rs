@@ -13,11 +13,11 @@ use std::f32::consts::{PI, TAU};
 use glam::Vec3;
 
 use super::gradients::{self, Cells};
-use crate::decomp::CoarseRadiance;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
-use crate::integrator::TraceCounters;
+use crate::integrator::common::CoarseRadiance;
 use crate::math::Frame;
+use crate::render::RayCounters;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
@@ -71,7 +71,7 @@ pub fn gather(
     source: &dyn CoarseRadiance,
     with_gradients: bool,
     sampler: &mut Sampler,
-    counters: &mut TraceCounters,
+    counters: &mut RayCounters,
 ) -> Gathered {
     let (m, nn) = (layout.m as usize, layout.n as usize);
     let frame = Frame::from_normal(n);

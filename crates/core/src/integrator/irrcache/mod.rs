@@ -51,13 +51,15 @@ pub mod cache;
 pub mod gradients;
 pub mod hemisphere;
 pub mod index;
+mod integrator;
 pub mod io;
 pub mod record;
 pub mod weight;
 
-pub use build::{BuildStats, Candidate, PixelFootprint};
+pub use build::{BuildStats, Candidate};
 pub use cache::IrrCache;
 pub use hemisphere::{Gathered, HemisphereLayout};
+pub use integrator::IrrCacheIntegrator;
 pub use record::Record;
 pub use weight::Weighting;
 

@@ -16,49 +16,30 @@ use std::f32::consts::PI;
 
 use glam::Vec3;
 
+use super::diffuse_vertex::{DiffuseVertex, MAX_DEPTH};
 use super::direct::{
     bsdf_sampled_emission, emission_mis_weight, escaped_radiance, estimate_direct_if, ShadingPoint,
 };
 use super::mask::MaskPassThroughs;
-use super::{PixelEstimator, TraceCounters};
 use crate::bsdf::Bsdf;
-use crate::decomp::FarPoint;
 use crate::film::{PixelSample, AUX_LAYERS};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::image::Image;
 use crate::math::Frame;
-use crate::render::Component;
+use crate::render::{Component, PixelEstimator, RayCounters, Tally};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
 
-/// Most vertices of a camera path before its first diffuse vertex.
-pub const MAX_DEPTH: u32 = 16;
 /// Vertex from which Russian roulette may end glossy chains.
 pub const RR_DEPTH: u32 = 5;
 
-/// A diffuse vertex as the cache sees it.
-#[derive(Clone, Copy, Debug)]
-pub struct DiffuseVertex {
-    pub p: Vec3,
-    /// Unit shading normal on the side being shaded.
-    pub n: Vec3,
-    /// Unit geometric normal on the same side.
-    pub ng: Vec3,
-    /// The scene triangle.
-    pub prim: u32,
-}
-
-impl DiffuseVertex {
-    /// The vertex as a far-field shading point.
-    pub fn far_point(&self) -> FarPoint {
-        FarPoint { p: self.p, n: self.n, ng: self.ng }
-    }
-}
-
 /// A method's indirect irradiance at diffuse vertices.
 pub trait IndirectIrradiance: Sync {
+    /// What the method counts per tile.
+    type Tally: Tally;
+
     /// E_indirect (W/m²) at `vertex`, the first diffuse vertex of a sample of film pixel
     /// `pixel`, and the method's layer values there (`PixelSample::aux`).
     fn indirect(
@@ -67,7 +48,8 @@ pub trait IndirectIrradiance: Sync {
         pixel: u64,
         vertex: &DiffuseVertex,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
+        tally: &mut Self::Tally,
     ) -> (Color, [Color; AUX_LAYERS]);
 }
 
@@ -106,13 +88,16 @@ pub struct CachedIndirectPaths<'a, I: ?Sized> {
 }
 
 impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, I> {
+    type Tally = I::Tally;
+
     fn estimate(
         &self,
         scene: &Scene,
         pixel: u64,
         mut ray: Ray,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
+        tally: &mut I::Tally,
     ) -> PixelSample {
         let mut out = PixelSample::default();
         let mut radiance = Color::ZERO;
@@ -172,7 +157,7 @@ impl<I: IndirectIrradiance + ?Sized> PixelEstimator for CachedIndirectPaths<'_, 
                 if wo_local.z > 0.0 || bsdf.two_sided {
                     let side = wo_local.z.signum();
                     let vertex = DiffuseVertex { p: si.p, n: si.ns * side, ng: si.ng * side, prim: si.prim };
-                    let (e, layers) = self.indirect.indirect(scene, pixel, &vertex, sampler, counters);
+                    let (e, layers) = self.indirect.indirect(scene, pixel, &vertex, sampler, counters, tally);
                     // Light that reached the vertex after a bounce: at least depth + 2 segments.
                     radiance += throughput * rho * (self.component.weight(depth + 2) / PI) * e;
                     if !layers_done {

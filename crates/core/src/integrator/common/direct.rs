@@ -5,11 +5,11 @@
 
 use glam::Vec3;
 
-use super::TraceCounters;
 use crate::bsdf::SurfaceBsdf;
 use crate::geometry::ray::{offset_origin, shadow_segment};
 use crate::geometry::Ray;
 use crate::math::Frame;
+use crate::render::RayCounters;
 use crate::sampling::warp::power_heuristic;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
@@ -46,7 +46,7 @@ pub fn estimate_direct_if(
     scene: &Scene,
     sp: &ShadingPoint<'_>,
     sampler: &mut Sampler,
-    counters: &mut TraceCounters,
+    counters: &mut RayCounters,
 ) -> Color {
     if keep {
         return estimate_direct(scene, sp, sampler, counters);
@@ -63,7 +63,7 @@ pub fn estimate_direct(
     scene: &Scene,
     sp: &ShadingPoint<'_>,
     sampler: &mut Sampler,
-    counters: &mut TraceCounters,
+    counters: &mut RayCounters,
 ) -> Color {
     let u_select = sampler.next_1d();
     let u_light = sampler.next_2d();
@@ -114,7 +114,7 @@ pub fn bsdf_sampled_emission(
     ray: &Ray,
     bsdf_pdf: f32,
     beta: Color,
-    counters: &mut TraceCounters,
+    counters: &mut RayCounters,
 ) -> Color {
     counters.rays += 1;
     match scene.intersect(ray) {

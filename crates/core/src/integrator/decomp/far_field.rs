@@ -123,9 +123,10 @@ use super::gradient::ShGradient;
 use super::sh::Sh9;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::{Hit, Ray};
-use crate::integrator::TraceCounters;
+use crate::integrator::common::{CoarseRadiance, OrientedPoint};
 use crate::math::{luminance, Frame};
-use crate::photon::kdtree::KdTree;
+use crate::photon_map::kdtree::KdTree;
+use crate::render::RayCounters;
 use crate::sampling::warp::{
     mixed_cosine_hemisphere_pdf, square_to_mixed_cosine_hemisphere, UNIFORM_HEMISPHERE_PDF,
 };
@@ -154,16 +155,6 @@ const PARALLEL_SET: usize = 2048;
 /// 0.75 was better at 8% (3.92e-4 / 2.37e-4) and worse at 1% (1.79e-4 / 7.85e-5); 0.5
 /// worse at both.
 pub const EXTRAPOLATION_REACH: f32 = 1.0;
-
-/// A point the far field must serve: a camera path's first diffuse vertex.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FarPoint {
-    pub p: Vec3,
-    /// Unit shading normal on the side being shaded.
-    pub n: Vec3,
-    /// Unit geometric normal on the same side (rays leave along it).
-    pub ng: Vec3,
-}
 
 /// One far-field cache sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -259,18 +250,6 @@ impl FarStats {
     }
 }
 
-/// The radiance the coarse solution sends back along a ray whose first hit is known.
-pub trait CoarseRadiance: Sync {
-    fn incident(
-        &self,
-        scene: &Scene,
-        ray: &Ray,
-        hit: Hit,
-        sampler: &mut Sampler,
-        counters: &mut TraceCounters,
-    ) -> Color;
-}
-
 /// Samples of one radius class in their own kd-tree.
 #[derive(Clone, Debug, Default)]
 struct RadiusClass {
@@ -312,7 +291,7 @@ impl FarField {
     /// Builds the cache over `points` (reordered in place).
     pub fn build(
         scene: &Scene,
-        points: &mut [FarPoint],
+        points: &mut [OrientedPoint],
         settings: &FarSettings,
         coarse: &dyn CoarseRadiance,
     ) -> (FarField, FarStats) {
@@ -559,10 +538,10 @@ impl Builder<'_> {
     /// whether to go on.
     fn trace_rays(
         &self,
-        points: &[FarPoint],
+        points: &[OrientedPoint],
         n_rays: usize,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
         mut visit: impl FnMut(TracedRay) -> bool,
     ) {
         for (member, u) in ray_pattern(points.len(), n_rays, sampler) {
@@ -586,7 +565,7 @@ impl Builder<'_> {
         traced: TracedRay,
         set: SetSphere,
         sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        counters: &mut RayCounters,
         stats: &mut FarStats,
     ) {
         let TracedRay { ray, hit, weight } = traced;
@@ -646,7 +625,7 @@ impl Builder<'_> {
 
     /// Splits the set `points` (at `offset` in the whole array) and returns its leaves,
     /// each with its first `rays` rays projected.
-    fn set(&self, points: &mut [FarPoint], offset: usize) -> (Vec<Leaf>, FarStats) {
+    fn set(&self, points: &mut [OrientedPoint], offset: usize) -> (Vec<Leaf>, FarStats) {
         let x = self.settings.threshold;
         let len = points.len();
         let inv = 1.0 / len as f32;
@@ -662,7 +641,7 @@ impl Builder<'_> {
         let mut rays: Vec<TracedRay> = Vec::new();
         let mut sampler =
             Sampler::for_domain(FAR_DOMAIN, ((offset as u64) << 32) | len as u64, self.settings.seed);
-        let mut counters = TraceCounters::default();
+        let mut counters = RayCounters::default();
         if !split {
             let test_inside = len > 1 && r > x;
             let reach = r * self.settings.split_reach;
@@ -697,7 +676,7 @@ impl Builder<'_> {
     /// Splits `points` at the median of its widest coordinate and recurses into both halves.
     fn split_set(
         &self,
-        points: &mut [FarPoint],
+        points: &mut [OrientedPoint],
         offset: usize,
         x: f32,
         mut stats: FarStats,
@@ -733,7 +712,7 @@ impl Builder<'_> {
 
     /// Makes `leaf` a sample; one that is owed more rays than its split test traced (see
     /// [`sample_rays`]) is built again from one pattern of that many.
-    fn finish(&self, points: &[FarPoint], leaf: Leaf, mean_len: f32) -> (FarSample, FarStats) {
+    fn finish(&self, points: &[OrientedPoint], leaf: Leaf, mean_len: f32) -> (FarSample, FarStats) {
         let x = self.settings.threshold;
         let mut stats = FarStats { samples: 1, ..Default::default() };
         let rays = self.settings.rays;
@@ -744,7 +723,7 @@ impl Builder<'_> {
             stats.grown_samples = 1;
             let key = ((leaf.offset as u64) << 32) | leaf.len as u64;
             let mut sampler = Sampler::for_domain(FAR_GROWTH_DOMAIN, key, self.settings.seed);
-            let mut counters = TraceCounters::default();
+            let mut counters = RayCounters::default();
             let members = &points[leaf.offset..leaf.offset + leaf.len];
             let mut batch = Vec::with_capacity(total as usize);
             self.trace_rays(members, total as usize, &mut sampler, &mut counters, |traced| {
@@ -792,7 +771,7 @@ impl Builder<'_> {
 
 /// Coordinate `axis` of a point in the split metric: position, then normal × x.
 #[inline]
-fn coordinate(q: &FarPoint, axis: usize, x: f32) -> f32 {
+fn coordinate(q: &OrientedPoint, axis: usize, x: f32) -> f32 {
     if axis < 3 {
         q.p[axis]
     } else {
@@ -800,7 +779,7 @@ fn coordinate(q: &FarPoint, axis: usize, x: f32) -> f32 {
     }
 }
 
-fn widest_axis(points: &[FarPoint], x: f32) -> usize {
+fn widest_axis(points: &[OrientedPoint], x: f32) -> usize {
     let mut lo = [f32::INFINITY; 6];
     let mut hi = [f32::NEG_INFINITY; 6];
     for q in points {

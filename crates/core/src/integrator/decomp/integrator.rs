@@ -83,25 +83,21 @@ use std::time::Instant;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::cached_indirect::{
-    visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance, MAX_DEPTH,
-};
-use super::mask::MaskPassThroughs;
-use super::photon::{PhotonEstimator, PhotonIntegrator};
+use super::near_field::Irradiance;
 use super::pixel_near::PixelNearSums;
-use super::{Integrator, ParamError, Params, TraceCounters};
-use crate::bsdf::Bsdf;
-use crate::decomp::near_field::Irradiance;
-use crate::decomp::{
-    combine, CoarseRadiance, FarField, FarPoint, FarRays, FarSettings, NearCombine, NearField, NearSum, Sh9,
-};
+use super::{combine, FarField, FarRays, FarSettings, NearCombine, NearField, NearSum, Sh9};
 use crate::film::AUX_LAYERS;
-use crate::geometry::ray::offset_origin;
-use crate::geometry::{Hit, Ray};
-use crate::math::Frame;
-use crate::photon::auto_count::{build_to_density, CountLimits, DensityGoal, Probe};
-use crate::photon::{PhotonMap, PhotonSettings};
-use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
+use crate::integrator::common::{
+    first_diffuse_vertex, visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance,
+    OrientedPoint, PhotonCoarse, PhotonMapParams,
+};
+use crate::integrator::method::Integrator;
+use crate::integrator::params::{ParamError, Params};
+use crate::photon_map::auto_count::{build_to_density, CountLimits, DensityGoal, Probe};
+use crate::photon_map::{PhotonMap, PhotonSettings};
+use crate::render::{
+    self, Cancel, PhaseReport, ProgressSink, RayCounters, RenderOutcome, RenderSettings, Tally,
+};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::Color;
@@ -123,7 +119,7 @@ pub const AUTO_PHOTON_PROBES: usize = 4096;
 /// the map's radius; at n spp it asks for √(n / AUTO_PHOTON_SPP) times as many.
 pub const AUTO_PHOTON_SPP: u32 = 16;
 /// Photons of the automatic count's first round (32 batches).
-pub const AUTO_PHOTONS_FIRST_ROUND: u64 = 32 * crate::photon::BATCH;
+pub const AUTO_PHOTONS_FIRST_ROUND: u64 = 32 * crate::photon_map::BATCH;
 /// The most photons the automatic count shoots by default (`max_photons`).
 pub const DEFAULT_MAX_PHOTONS: u64 = 8_000_000;
 /// Fraction of stored photons made radiance photons by default: 1/32 of a 1M map is about
@@ -150,8 +146,10 @@ pub enum DecompMode {
 
 #[derive(Clone, Debug)]
 pub struct DecompIntegrator {
-    /// The coarse solution's parameters (only the global map's are used).
-    pub photon: PhotonIntegrator,
+    /// The coarse solution's parameters.
+    pub photon_map: PhotonMapParams,
+    /// A photon map to render with instead of shooting one (`with_map`).
+    pub preloaded_map: Option<Arc<PhotonMap>>,
     /// 0: automatic.
     pub threshold: f32,
     pub rays: u32,
@@ -183,12 +181,13 @@ pub struct DecompIntegrator {
 impl Default for DecompIntegrator {
     fn default() -> Self {
         DecompIntegrator {
-            photon: PhotonIntegrator {
+            photon_map: PhotonMapParams {
                 photons: DEFAULT_PHOTONS,
                 radiance_photons: DEFAULT_RADIANCE_PHOTONS,
                 boundary_correction: true,
-                ..PhotonIntegrator::default()
+                ..PhotonMapParams::default()
             },
+            preloaded_map: None,
             threshold: 0.0,
             rays: 128,
             far_rays: FarRays::Shared,
@@ -213,7 +212,7 @@ impl DecompIntegrator {
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("decomp");
         let d = Self::default();
-        let photon = PhotonIntegrator::map_from_params_with(params, &d.photon)?;
+        let photon_map = PhotonMapParams::from_params_with(params, &d.photon_map)?;
         let threshold = params.float("threshold", d.threshold as f64)?;
         if !(threshold >= 0.0 && threshold < f32::MAX as f64) {
             return Err(params.out_of_range("threshold", "must be positive (or 0 = automatic)"));
@@ -278,7 +277,8 @@ impl DecompIntegrator {
             _ => DecompMode::Full,
         };
         Ok(DecompIntegrator {
-            photon,
+            photon_map,
+            preloaded_map: None,
             threshold: threshold as f32,
             rays: rays as u32,
             far_rays,
@@ -314,50 +314,12 @@ impl DecompIntegrator {
 
     /// Renders with `map` (built or loaded beforehand) instead of shooting photons.
     pub fn with_map(mut self, map: PhotonMap) -> Self {
-        self.photon.preloaded = Some(Arc::new(map));
+        self.preloaded_map = Some(Arc::new(map));
         self
     }
 }
 
 /// The photon map as the far field's coarse solution.
-impl CoarseRadiance for PhotonEstimator<'_> {
-    fn incident(
-        &self,
-        scene: &Scene,
-        ray: &Ray,
-        hit: Hit,
-        sampler: &mut Sampler,
-        counters: &mut TraceCounters,
-    ) -> Color {
-        PhotonEstimator::incident(self, scene, ray, hit, sampler, counters)
-    }
-}
-
-/// What preprocessing phases did: their times, counts for statistics, rays traced.
-#[derive(Clone, Debug, Default)]
-pub struct PhaseReport {
-    pub phases: Vec<(String, f64)>,
-    pub counts: Vec<(String, f64)>,
-    pub rays: u64,
-}
-
-impl PhaseReport {
-    /// Runs `f` as the phase `name`: timed and shown as a one-step progress phase.
-    fn phase<R>(&mut self, progress: &dyn ProgressSink, name: &str, f: impl FnOnce() -> R) -> R {
-        let start = Instant::now();
-        progress.begin(name, 1);
-        let r = f();
-        progress.advance(1);
-        progress.end();
-        self.phases.push((name.to_string(), start.elapsed().as_secs_f64()));
-        r
-    }
-
-    fn count(&mut self, name: &str, value: f64) {
-        self.counts.push((name.to_string(), value));
-    }
-}
-
 impl DecompIntegrator {
     /// The far-field cache for `scene` over `map`: the shading-point pass and the set
     /// splitting, each a timed phase in `report`.
@@ -381,7 +343,7 @@ impl DecompIntegrator {
         seed: u64,
         progress: &dyn ProgressSink,
         report: &mut PhaseReport,
-    ) -> Vec<FarPoint> {
+    ) -> Vec<OrientedPoint> {
         let points =
             report.phase(progress, "shading_points", || shading_points(scene, self.points_per_pixel, seed));
         report.rays += points.len() as u64;
@@ -390,7 +352,7 @@ impl DecompIntegrator {
 
     /// Whether the photon map is shot by the automatic count (`photons` = 0).
     pub fn automatic_photons(&self) -> bool {
-        self.photon.photons == 0
+        self.photon_map.photons == 0
     }
 
     /// The coarse solution's photon map for `spp` samples per pixel, a timed phase in
@@ -403,11 +365,11 @@ impl DecompIntegrator {
         scene: &Scene,
         seed: u64,
         spp: u32,
-        points: &[FarPoint],
+        points: &[OrientedPoint],
         progress: &dyn ProgressSink,
         report: &mut PhaseReport,
     ) -> (PhotonMap, PhotonSettings) {
-        let mut settings = self.photon.photon_settings(scene, seed);
+        let mut settings = self.photon_map.photon_settings(scene, seed);
         let (map, stats, rounds) = report.phase(progress, "photons", || {
             if !self.automatic_photons() {
                 let (map, stats) = PhotonMap::build(scene, &settings);
@@ -462,7 +424,7 @@ impl DecompIntegrator {
     /// 0.01843 / 0.00456 at 2M (mean luminance 0.9918 → 1.0006), 2.2 s more.
     pub fn auto_photon_goal(&self, spp: u32) -> usize {
         let scale = (spp.max(1) as f64 / AUTO_PHOTON_SPP as f64).sqrt();
-        ((self.photon.lookup as f64 * scale).round() as usize).max(1)
+        ((self.photon_map.lookup as f64 * scale).round() as usize).max(1)
     }
 
     /// The far-field cache over `points` (reordered), a timed phase in `report`.
@@ -470,13 +432,13 @@ impl DecompIntegrator {
         &self,
         scene: &Scene,
         map: &PhotonMap,
-        points: &mut [FarPoint],
+        points: &mut [OrientedPoint],
         seed: u64,
         progress: &dyn ProgressSink,
         report: &mut PhaseReport,
     ) -> FarField {
         let x = self.threshold_for(scene);
-        let coarse = PhotonEstimator::at_hits(&self.photon, map);
+        let coarse = PhotonCoarse::at_hits(map, self.photon_map.radiance_lookup);
         let far_settings = FarSettings {
             threshold: x,
             rays: self.rays,
@@ -539,14 +501,14 @@ impl Integrator for DecompIntegrator {
             .and_then(|f| f.settings())
             .map_or_else(|| self.threshold_for(scene), |s| s.threshold);
         let builds_far = self.preloaded_far.is_none() && self.mode != DecompMode::Near;
-        let counts_photons = self.photon.preloaded.is_none() && self.automatic_photons();
+        let counts_photons = self.preloaded_map.is_none() && self.automatic_photons();
         let mut points = if builds_far || counts_photons {
             self.shading_point_phase(scene, settings.seed, progress, &mut report)
         } else {
             Vec::new()
         };
         let owned_map;
-        let map: &PhotonMap = match &self.photon.preloaded {
+        let map: &PhotonMap = match &self.preloaded_map {
             Some(map) => map,
             None => {
                 owned_map = self
@@ -622,11 +584,11 @@ impl Integrator for DecompIntegrator {
         });
         indirect.pixel_near = pixel_near.as_ref();
         let estimator = CachedIndirectPaths { indirect: &indirect, component: settings.component };
-        let mut outcome = render::render_tiles(scene, &estimator, settings, progress, cancel);
+        let (mut outcome, tally) = render::render_tiles(scene, &estimator, settings, progress, cancel);
         report.count("near_radiosities_read", near.radiosities_read() as f64);
         report.count("radiance_photons_computed", map.radiance_photons_computed() as f64);
         outcome.counters.rays += report.rays;
-        let c = outcome.counters;
+        let c = tally;
         report.count("near_sums", c.near_sums as f64);
         // Wall-time equivalent, as if the render's threads shared the work evenly.
         let threads = rayon::current_num_threads().max(1) as f64;
@@ -648,7 +610,7 @@ impl Integrator for DecompIntegrator {
 
 /// The first diffuse vertex of `per_pixel` camera paths through every pixel of the film
 /// (or its crop), in pixel order: deterministic and independent of the thread count.
-pub fn shading_points(scene: &Scene, per_pixel: u32, seed: u64) -> Vec<FarPoint> {
+pub fn shading_points(scene: &Scene, per_pixel: u32, seed: u64) -> Vec<OrientedPoint> {
     let crop = scene.film_window();
     (crop.y..crop.y + crop.height)
         .into_par_iter()
@@ -657,7 +619,7 @@ pub fn shading_points(scene: &Scene, per_pixel: u32, seed: u64) -> Vec<FarPoint>
             for x in crop.x..crop.x + crop.width {
                 for s in 0..per_pixel {
                     if let Some(v) = pixel_shading_point(scene, x, y, s, per_pixel, seed) {
-                        row.push(v.far_point());
+                        row.push(v.point());
                     }
                 }
             }
@@ -681,46 +643,6 @@ pub(crate) fn pixel_shading_point(
     let offset = scene.film.filter.sample_offset(sampler.next_2d());
     let ray = scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset);
     first_diffuse_vertex(scene, ray, &mut sampler)
-}
-
-/// Follows a camera ray through non-diffuse vertices (sampling their BSDFs) to its first
-/// diffuse vertex, seen from a side it scatters on.
-pub(crate) fn first_diffuse_vertex(
-    scene: &Scene,
-    mut ray: Ray,
-    sampler: &mut Sampler,
-) -> Option<DiffuseVertex> {
-    let mut masks = MaskPassThroughs::default();
-    for _ in 0..MAX_DEPTH {
-        let hit = scene.intersect(&ray)?;
-        let si = scene.geometry.surface(&hit);
-        let material = scene.material(si.prim);
-        if let Some(beyond) = masks.pass(material, &si, &ray, sampler) {
-            ray = beyond;
-            continue;
-        }
-        let wo = -ray.d;
-        let bsdf = material.at(si.uv);
-        let frame = Frame::from_normal(si.ns);
-        let wo_local = frame.to_local(wo);
-        if wo.dot(si.ng) * wo_local.z <= 0.0 {
-            return None;
-        }
-        if let Bsdf::Diffuse(_) = bsdf.bsdf {
-            if wo_local.z < 0.0 && !bsdf.two_sided {
-                return None;
-            }
-            let side = wo_local.z.signum();
-            return Some(DiffuseVertex { p: si.p, n: si.ns * side, ng: si.ng * side, prim: si.prim });
-        }
-        let bs = bsdf.sample(wo_local, sampler.next_1d(), sampler.next_2d())?;
-        let wi = frame.to_world(bs.wi);
-        if wi.dot(si.ng) * bs.wi.z <= 0.0 {
-            return None;
-        }
-        ray = Ray::new(offset_origin(si.p, si.ng, wi), wi);
-    }
-    None
 }
 
 /// The decomposition's indirect irradiance at diffuse vertices.
@@ -750,7 +672,38 @@ impl DecompEstimator<'_> {
     }
 }
 
+/// What `decomp`'s render pass counts per tile.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DecompTally {
+    /// Near-field sums evaluated, the pieces that passed every test, and the points their
+    /// range queries examined.
+    pub near_sums: u64,
+    pub near_viable: u64,
+    pub near_examined: u64,
+    /// Samples that used their pixel's near sums instead (`near_reuse`).
+    pub near_reused: u64,
+    /// Of those, samples that used their pixel's far-field SH too.
+    pub far_reused: u64,
+    /// Nanoseconds spent in the per-sample estimate (far-field lookups and the near sums no
+    /// pixel served), summed over threads: the decomposition's share of the render pass,
+    /// which its phases do not show.
+    pub decomposition_nanos: u64,
+}
+
+impl Tally for DecompTally {
+    fn merge(&mut self, other: &Self) {
+        self.near_sums += other.near_sums;
+        self.near_viable += other.near_viable;
+        self.near_examined += other.near_examined;
+        self.near_reused += other.near_reused;
+        self.far_reused += other.far_reused;
+        self.decomposition_nanos += other.decomposition_nanos;
+    }
+}
+
 impl IndirectIrradiance for DecompEstimator<'_> {
+    type Tally = DecompTally;
+
     /// E_far + E_near, with the layers (E_far, E_indirect − E_far).
     fn indirect(
         &self,
@@ -758,7 +711,8 @@ impl IndirectIrradiance for DecompEstimator<'_> {
         pixel: u64,
         v: &DiffuseVertex,
         _sampler: &mut Sampler,
-        counters: &mut TraceCounters,
+        _counters: &mut RayCounters,
+        counters: &mut DecompTally,
     ) -> (Color, [Color; AUX_LAYERS]) {
         let start = Instant::now();
         let (near, sh) = match self.pixel_near.and_then(|table| table.get(pixel, v)) {

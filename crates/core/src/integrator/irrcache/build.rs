@@ -37,7 +37,7 @@
 
 use std::time::Instant;
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use rayon::prelude::*;
 
 use super::cache::{for_each_weighted, IrrCache};
@@ -46,11 +46,9 @@ use super::index::Octree;
 use super::record::Record;
 use super::weight::Weighting;
 use super::{CacheSettings, WeightKind};
-use crate::camera::Camera;
-use crate::decomp::{CoarseRadiance, FarPoint};
-use crate::integrator::TraceCounters;
+use crate::integrator::common::{CoarseRadiance, OrientedPoint, PixelFootprint};
 use crate::math::luminance;
-use crate::render::{Cancel, ProgressSink};
+use crate::render::{Cancel, ProgressSink, RayCounters};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 
@@ -65,28 +63,7 @@ pub const COARSEST_STRIDE: u32 = 16;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Candidate {
     pub key: u64,
-    pub point: FarPoint,
-}
-
-/// The world size of one pixel at a point: its distance to the eye times the angle
-/// between the rays through two neighbouring pixels at the image centre.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PixelFootprint {
-    pub eye: Vec3,
-    pub angle: f32,
-}
-
-impl PixelFootprint {
-    pub fn from_camera(camera: &Camera) -> Self {
-        let c = Vec2::new(camera.width as f32 * 0.5, camera.height as f32 * 0.5);
-        let (a, b) = (camera.generate_ray(c).d, camera.generate_ray(c + Vec2::X).d);
-        PixelFootprint { eye: camera.origin(), angle: (b - a).length() }
-    }
-
-    #[inline]
-    pub fn at(&self, p: Vec3) -> f32 {
-        (p - self.eye).length() * self.angle
-    }
+    pub point: OrientedPoint,
 }
 
 /// What the first pass did.
@@ -194,7 +171,7 @@ pub fn build(
                     keep.push(c);
                 }
             }
-            let gathered: Vec<(Gathered, TraceCounters)> = keep.par_iter().map(|c| b.gather(c)).collect();
+            let gathered: Vec<(Gathered, RayCounters)> = keep.par_iter().map(|c| b.gather(c)).collect();
             for (c, (g, counters)) in keep.iter().zip(gathered) {
                 stats.gathers += 1;
                 stats.gather_rays += counters.rays;
@@ -243,9 +220,9 @@ impl Builder<'_> {
         self.weighting.weight(c.point.p, c.point.n, k.point.p, k.point.n, r_min) >= cover
     }
 
-    fn gather(&self, c: &Candidate) -> (Gathered, TraceCounters) {
+    fn gather(&self, c: &Candidate) -> (Gathered, RayCounters) {
         let mut sampler = Sampler::for_domain(RECORD_DOMAIN, c.key, self.settings.seed);
-        let mut counters = TraceCounters::default();
+        let mut counters = RayCounters::default();
         let q = &c.point;
         let g = hemisphere::gather(
             self.scene,
