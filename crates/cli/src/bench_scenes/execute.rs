@@ -1,5 +1,5 @@
-//! One ladder step run in-process through `parallax render` ([`render::run`]) with
-//! `--stats`, its image and stats read back and compared with the reference.
+//! One ladder step run in-process as a render job ([`render::run_job`]): its statistics
+//! taken as they are (and written beside the image), its image compared with the reference.
 
 use std::path::{Path, PathBuf};
 
@@ -99,7 +99,7 @@ pub(super) fn execute(
 ) -> anyhow::Result<Run> {
     let image_path = dir.join(format!("{run_name}.exr"));
     let stats_path = dir.join(format!("{run_name}.json"));
-    render::run(RenderArgs {
+    let stats = render::run_job(&RenderArgs {
         scene: scene.clone(),
         output: Some(image_path.clone()),
         integrator: Some(step.method.to_string()),
@@ -108,37 +108,30 @@ pub(super) fn execute(
         threads: args.threads,
         time_limit: None,
         set: step.set.iter().map(|(k, v)| format!("{k}={v}")).collect(),
-        stats: Some(stats_path.clone()),
+        stats: None,
         save_photons: None,
         load_photons: None,
         save_cache: None,
         load_cache: None,
         component: args.component,
     })?;
-    let text =
-        std::fs::read_to_string(&stats_path).with_context(|| format!("reading {}", stats_path.display()))?;
-    let stats: Value =
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", stats_path.display()))?;
+    parallax_job::write_stats(&stats_path, &stats)?;
     let image = Image::read(&image_path)?;
     let cmp = metrics::compare(&image, reference).context("comparing with the reference")?;
-    let phases = stats["seconds"].as_object().cloned().unwrap_or_default();
-    let phase = |k: &str| phases.get(k).and_then(Value::as_f64).unwrap_or(0.0);
-    let seconds_preprocess = phases
-        .iter()
-        .filter(|(k, _)| !["load", "accel_build", "render"].contains(&k.as_str()))
-        .filter_map(|(_, v)| v.as_f64())
-        .fold(0.0, |a, b| a + b);
+    let to_map = |m: &std::collections::BTreeMap<String, f64>| -> Map<String, Value> {
+        m.iter().map(|(k, v)| (k.clone(), Value::from(*v))).collect()
+    };
     Ok(Run {
         name: run_name.to_string(),
         step: step.clone(),
         image: image_path,
         stats: stats_path,
-        spp_done: stats["spp"].as_u64().unwrap_or(step.spp as u64),
-        seconds_total: stats["total_seconds"].as_f64().unwrap_or(f64::NAN),
-        seconds_preprocess,
-        seconds_render: phase("render"),
-        counts: stats["counts"].as_object().cloned().unwrap_or_default(),
-        phases,
+        spp_done: stats.spp as u64,
+        seconds_total: stats.total_seconds,
+        seconds_preprocess: stats.preprocess_seconds(),
+        seconds_render: stats.render_seconds(),
+        counts: to_map(&stats.counts),
+        phases: to_map(&stats.seconds),
         cmp,
         repeats: Vec::new(),
     })

@@ -110,7 +110,7 @@ fn photon_maps_save_and_load_through_the_cli() {
     let o = out.to_str().unwrap();
     fails_with(
         &["render", s, "-D", "res=8", "--load-photons", map.to_str().unwrap(), "-o", o],
-        "--integrator photon",
+        "the integrator photon, decomp or irrcache",
     );
     let mut bytes = std::fs::read(&map).unwrap();
     let mid = bytes.len() / 2;
@@ -256,7 +256,8 @@ fn decomp_writes_its_layers_and_counts_and_reuses_its_cache() {
     for phase in ["photons", "shading_points", "far_field", "near_field", "cache_save", "render"] {
         assert!(jb["seconds"][phase].as_f64().is_some(), "phase {phase} in {jb}");
     }
-    assert!(jb["cache"]["counts"]["far_samples"].as_f64().unwrap() > 0.0, "{jb}");
+    assert!(jb["counts"]["far_samples"].as_f64().unwrap() > 0.0, "{jb}");
+    assert_eq!(jb["cache"]["saved"], c, "{jb}");
     for count in ["near_triangles", "mean_viable_triangles", "near_sums", "photons_stored"] {
         assert!(jb["counts"][count].as_f64().is_some(), "count {count} in {jb}");
     }
@@ -266,7 +267,10 @@ fn decomp_writes_its_layers_and_counts_and_reuses_its_cache() {
 
     let o = scratch("dc-x.pfm");
     let o = o.to_str().unwrap();
-    fails_with(&["render", s, "-D", "res=8", "--load-cache", c, "-o", o], "--integrator decomp");
+    fails_with(
+        &["render", s, "-D", "res=8", "--load-cache", c, "-o", o],
+        "the integrator decomp or irrcache",
+    );
     let mut bytes = std::fs::read(&cache).unwrap();
     let mid = bytes.len() / 2;
     bytes[mid] ^= 4;

@@ -1,9 +1,11 @@
 //! The interface every rendering method implements.
 
+use crate::cache_file::CacheFileError;
 use crate::render::{Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::scene::Scene;
 
-/// A whole-image rendering method.
+/// A whole-image rendering method. Its render fails only on the files it was given
+/// (`files::CacheFiles`): one that cannot be read or written, or not made for this scene.
 pub trait Integrator: Sync {
     fn name(&self) -> &'static str;
     fn render(
@@ -12,5 +14,5 @@ pub trait Integrator: Sync {
         settings: &RenderSettings,
         progress: &dyn ProgressSink,
         cancel: &Cancel,
-    ) -> RenderOutcome;
+    ) -> Result<RenderOutcome, CacheFileError>;
 }

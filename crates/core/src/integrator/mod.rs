@@ -16,12 +16,14 @@
 
 pub mod common;
 pub mod decomp;
+pub mod files;
 pub mod irrcache;
 pub mod method;
 pub mod params;
 pub mod path;
 pub mod photon;
 
+pub use files::CacheFiles;
 pub use method::Integrator;
 pub use params::{ParamError, ParamValue, Params};
 
@@ -31,12 +33,33 @@ pub const INTEGRATORS: &[&str] = &["path", "direct", "photon", "decomp", "irrcac
 /// Builds an integrator by name; `params` must all be consumed (an unknown name is an
 /// error, as is a value of the wrong type).
 pub fn create(name: &str, params: &mut Params) -> Result<Box<dyn Integrator>, ParamError> {
+    create_with_files(name, params, &CacheFiles::default())
+}
+
+/// [`create`] for a render that loads or saves a photon map or a cache (`files`); files the
+/// method cannot use are an error.
+pub fn create_with_files(
+    name: &str,
+    params: &mut Params,
+    files: &CacheFiles,
+) -> Result<Box<dyn Integrator>, ParamError> {
+    if INTEGRATORS.contains(&name) {
+        files.check(name).map_err(ParamError::Files)?;
+    }
+    let files = files.clone();
     let integrator: Box<dyn Integrator> = match name {
         "path" => Box::new(path::PathIntegrator::from_params(params)?),
         "direct" => Box::new(path::PathIntegrator::direct_from_params(params)?),
-        "photon" => Box::new(photon::PhotonIntegrator::from_params(params)?),
-        "decomp" => Box::new(decomp::DecompIntegrator::from_params(params)?),
-        "irrcache" => Box::new(irrcache::IrrCacheIntegrator::from_params(params)?),
+        "photon" => {
+            Box::new(photon::PhotonIntegrator { files, ..photon::PhotonIntegrator::from_params(params)? })
+        }
+        "decomp" => {
+            Box::new(decomp::DecompIntegrator { files, ..decomp::DecompIntegrator::from_params(params)? })
+        }
+        "irrcache" => Box::new(irrcache::IrrCacheIntegrator {
+            files,
+            ..irrcache::IrrCacheIntegrator::from_params(params)?
+        }),
         other => return Err(ParamError::UnknownIntegrator(other.to_string(), INTEGRATORS.join(", "))),
     };
     params.finish()?;

@@ -49,6 +49,9 @@ pub enum ParamError {
     OutOfRange { origin: String, name: String, got: String, why: String },
     #[error("unknown integrator '{0}' (available: {1})")]
     UnknownIntegrator(String, String),
+    /// Photon-map or cache files the method cannot use.
+    #[error("{0}")]
+    Files(String),
 }
 
 struct Entry {

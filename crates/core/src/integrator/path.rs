@@ -21,6 +21,7 @@
 use super::common::{PathEstimator, PathSettings};
 use super::method::Integrator;
 use super::params::{ParamError, Params};
+use crate::cache_file::CacheFileError;
 use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::scene::Scene;
 
@@ -104,8 +105,8 @@ impl Integrator for PathIntegrator {
         settings: &RenderSettings,
         progress: &dyn ProgressSink,
         cancel: &Cancel,
-    ) -> RenderOutcome {
+    ) -> Result<RenderOutcome, CacheFileError> {
         let estimator = PathEstimator { params: self.settings(), component: settings.component };
-        render::render_tiles(scene, &estimator, settings, progress, cancel).0
+        Ok(render::render_tiles(scene, &estimator, settings, progress, cancel).0)
     }
 }

@@ -13,7 +13,7 @@ pub mod phases;
 pub use component::Component;
 pub use counters::{RayCounters, Tally};
 pub use estimator::{PixelEstimator, NO_PIXEL};
-pub use phases::PhaseReport;
+pub use phases::{CacheReport, PhaseReport, PhotonMapReport, Source};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -95,6 +95,10 @@ pub struct RenderOutcome {
     pub extra_layers: Vec<(String, crate::image::Image)>,
     /// Method-specific counts for statistics (photons stored, cache samples, …).
     pub counts: Vec<(String, f64)>,
+    /// Where the photon map came from and whether it was saved (methods that read one).
+    pub photon_map: Option<PhotonMapReport>,
+    /// The same for the method's cache (`decomp`, `irrcache`).
+    pub cache: Option<CacheReport>,
 }
 
 struct Tile {
@@ -131,6 +135,9 @@ pub fn wave_sizes(spp: u32) -> Vec<u32> {
     out
 }
 
+/// One tile's wave: its pixels' sums, its rays and the estimator's tally.
+type TileResult<T> = (Vec<PixelSums>, RayCounters, T);
+
 /// Renders `settings.spp` samples per pixel of `estimator` over the scene's camera; also
 /// returns the estimator's tally, merged over the tiles of the committed waves.
 pub fn render_tiles<E: PixelEstimator>(
@@ -160,7 +167,7 @@ pub fn render_tiles<E: PixelEstimator>(
             break;
         }
         let first_sample = spp_done;
-        let results: Vec<Option<(Vec<PixelSums>, RayCounters, E::Tally)>> = tile_list
+        let results: Vec<Option<TileResult<E::Tally>>> = tile_list
             .par_iter()
             .map(|tile| {
                 if cancel.is_cancelled() || out_of_time() {
@@ -224,6 +231,8 @@ pub fn render_tiles<E: PixelEstimator>(
         aux_names: Vec::new(),
         extra_layers: Vec::new(),
         counts: Vec::new(),
+        photon_map: None,
+        cache: None,
     };
     (outcome, tally)
 }

@@ -1,6 +1,7 @@
 //! The timed phases of a method's preprocess, as the progress display and `--stats`
-//! show them.
+//! show them, and what became of the photon map and cache files it read or wrote.
 
+use std::path::PathBuf;
 use std::time::Instant;
 
 use super::ProgressSink;
@@ -34,4 +35,35 @@ impl PhaseReport {
     pub fn push(&mut self, name: &str, seconds: f64) {
         self.phases.push((name.to_string(), seconds));
     }
+}
+
+/// Where a preprocess result came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Source {
+    Built,
+    Loaded,
+}
+
+/// What became of a render's photon map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhotonMapReport {
+    pub source: Source,
+    /// The file it was loaded from.
+    pub file: Option<PathBuf>,
+    /// The file it was saved to.
+    pub saved: Option<PathBuf>,
+    pub photons: u64,
+    pub radiance_photons: u64,
+    pub caustic_photons: u64,
+}
+
+/// What became of a render's cache (far-field samples or irradiance records).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CacheReport {
+    pub source: Source,
+    pub file: Option<PathBuf>,
+    pub saved: Option<PathBuf>,
+    /// What the cache holds, by the name of its entries.
+    pub entries: u64,
+    pub entry_name: &'static str,
 }

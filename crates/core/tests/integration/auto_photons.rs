@@ -118,12 +118,14 @@ fn decomp_counts_photons_by_default_and_reports_the_count() {
     let scene = little_room(16, 16, AccelKind::Bvh);
     let decomp = DecompIntegrator::default();
     assert!(decomp.automatic_photons());
-    let outcome = decomp.render(
-        &scene,
-        &RenderSettings { spp: 1, seed: SEED, ..Default::default() },
-        &NoProgress,
-        &Cancel::new(),
-    );
+    let outcome = decomp
+        .render(
+            &scene,
+            &RenderSettings { spp: 1, seed: SEED, ..Default::default() },
+            &NoProgress,
+            &Cancel::new(),
+        )
+        .expect("render");
     let count = |name: &str| outcome.counts.iter().find(|(k, _)| k == name).map(|(_, v)| *v);
     let emitted = count("photons_emitted").expect("photons_emitted");
     assert!(count("photon_rounds").is_some_and(|r| r >= 1.0));
@@ -132,12 +134,14 @@ fn decomp_counts_photons_by_default_and_reports_the_count() {
     // A fixed count is still a fixed count.
     let fixed =
         DecompIntegrator { photon_map: PhotonMapParams { photons: 5000, ..decomp.photon_map }, ..decomp };
-    let outcome = fixed.render(
-        &scene,
-        &RenderSettings { spp: 1, seed: SEED, ..Default::default() },
-        &NoProgress,
-        &Cancel::new(),
-    );
+    let outcome = fixed
+        .render(
+            &scene,
+            &RenderSettings { spp: 1, seed: SEED, ..Default::default() },
+            &NoProgress,
+            &Cancel::new(),
+        )
+        .expect("render");
     assert!(outcome.counts.iter().any(|(k, v)| k == "photons_emitted" && *v == 5000.0));
     assert!(!outcome.counts.iter().any(|(k, _)| k == "photon_rounds"));
 }

@@ -184,6 +184,7 @@ fn caustic_map_brings_the_glass_sphere_closer_to_the_path_tracer() {
             &NoProgress,
             &Cancel::new(),
         )
+        .expect("render")
         .film
         .develop()
         .beauty;
@@ -201,6 +202,7 @@ fn caustic_map_brings_the_glass_sphere_closer_to_the_path_tracer() {
                 &NoProgress,
                 &Cancel::new(),
             )
+            .expect("render")
             .film
             .develop()
             .beauty

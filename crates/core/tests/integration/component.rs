@@ -13,7 +13,7 @@ use crate::common::{furnace_box, little_room_with_block, near_mirror_silver};
 
 fn render(integrator: &dyn Integrator, scene: &Scene, spp: u32, component: Component) -> Image {
     let settings = RenderSettings { spp, seed: 5, component, ..Default::default() };
-    integrator.render(scene, &settings, &NoProgress, &Cancel::new()).film.develop().beauty
+    integrator.render(scene, &settings, &NoProgress, &Cancel::new()).expect("render").film.develop().beauty
 }
 
 /// `name` with small photon maps, so that the test stays quick.

@@ -28,6 +28,7 @@ use crate::common::{furnace_box, little_room, look_at};
 fn render(integrator: &dyn Integrator, scene: &Scene, spp: u32, seed: u64) -> Image {
     integrator
         .render(scene, &RenderSettings { spp, seed, ..Default::default() }, &NoProgress, &Cancel::new())
+        .expect("render")
         .film
         .develop()
         .beauty
@@ -306,12 +307,14 @@ fn pixel_sums_serve_samples(size: u32, reference_spp: u32, spp: u32, far_reused:
     assert_eq!(base.near_reuse, 1.5);
     let go = |near_reuse: f32| {
         let d = DecompIntegrator { near_reuse, ..base.clone() };
-        let out = d.render(
-            &scene,
-            &RenderSettings { spp, seed: 2, ..Default::default() },
-            &NoProgress,
-            &Cancel::new(),
-        );
+        let out = d
+            .render(
+                &scene,
+                &RenderSettings { spp, seed: 2, ..Default::default() },
+                &NoProgress,
+                &Cancel::new(),
+            )
+            .expect("render");
         let count = |name: &str| out.counts.iter().find(|(n, _)| n == name).map_or(0.0, |c| c.1);
         let (sums, reused) = (count("near_sums"), count("near_reused"));
         (out.film.develop().beauty, sums, reused, count("far_reused"))

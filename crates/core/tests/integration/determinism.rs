@@ -13,7 +13,9 @@ fn one_and_two_threads_are_bitwise_equal() {
     let settings = RenderSettings { spp: 8, seed: 11, tile_size: 8, ..Default::default() };
     let render = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| PathIntegrator::default().render(&scene, &settings, &NoProgress, &Cancel::new()))
+        pool.install(|| {
+            PathIntegrator::default().render(&scene, &settings, &NoProgress, &Cancel::new()).expect("render")
+        })
     };
     let a = render(1).film.develop();
     let b = render(2).film.develop();
@@ -31,7 +33,7 @@ fn cancelled_render_stops_on_a_wave_boundary() {
     let cancel = Cancel::new();
     cancel.cancel();
     let settings = RenderSettings { spp: 64, ..Default::default() };
-    let out = PathIntegrator::default().render(&scene, &settings, &NoProgress, &cancel);
+    let out = PathIntegrator::default().render(&scene, &settings, &NoProgress, &cancel).expect("render");
     assert!(out.stopped_early);
     assert_eq!(out.spp_done, 0);
 }

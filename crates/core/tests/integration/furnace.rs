@@ -11,7 +11,8 @@ use crate::common::furnace_box;
 fn mean_radiance(rho: f32, le: f32, spp: u32) -> (f64, f32, f32) {
     let scene = furnace_box(rho, le, 16, 16, AccelKind::Obvhs);
     let settings = RenderSettings { spp, seed: 3, ..Default::default() };
-    let out = PathIntegrator::default().render(&scene, &settings, &NoProgress, &Cancel::new());
+    let out =
+        PathIntegrator::default().render(&scene, &settings, &NoProgress, &Cancel::new()).expect("render");
     let img = out.film.develop().beauty;
     let mean = img.mean();
     let min = img.pixels.iter().map(|p| p.min_element()).fold(f32::INFINITY, f32::min);

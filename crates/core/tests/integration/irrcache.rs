@@ -34,7 +34,12 @@ fn settings(spp: u32, seed: u64) -> RenderSettings {
 }
 
 fn render(integrator: &dyn Integrator, scene: &Scene, spp: u32, seed: u64) -> Image {
-    integrator.render(scene, &settings(spp, seed), &NoProgress, &Cancel::new()).film.develop().beauty
+    integrator
+        .render(scene, &settings(spp, seed), &NoProgress, &Cancel::new())
+        .expect("render")
+        .film
+        .develop()
+        .beauty
 }
 
 fn mean(image: &Image) -> Vec3 {
@@ -157,7 +162,7 @@ fn little_room_is_close_to_the_path_tracer_and_independent_of_threads() {
     let ic = quick(60_000, 256);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| ic.render(&scene, &settings(16, 2), &NoProgress, &Cancel::new()))
+        pool.install(|| ic.render(&scene, &settings(16, 2), &NoProgress, &Cancel::new()).expect("render"))
     };
     let (one, two) = (run(1), run(2));
     let (a, b) = (one.film.develop().beauty, two.film.develop().beauty);
@@ -200,7 +205,12 @@ fn the_gradient_limit_holds_where_min_spacing_sets_the_radius() {
         ..Default::default()
     };
     let render_indirect = |integrator: &dyn Integrator, spp: u32, seed: u64| {
-        integrator.render(&scene, &indirect(spp, seed), &NoProgress, &Cancel::new()).film.develop().beauty
+        integrator
+            .render(&scene, &indirect(spp, seed), &NoProgress, &Cancel::new())
+            .expect("render")
+            .film
+            .develop()
+            .beauty
     };
     let reference = render_indirect(&PathIntegrator::default(), 1024, 1);
     let ic = IrrCacheIntegrator { min_spacing: 4.0, ..quick(60_000, 256) };
@@ -218,7 +228,7 @@ fn the_gradient_limit_holds_where_min_spacing_sets_the_radius() {
         );
         limited += (change >= 0.999 * a * level && level > 0.0) as usize;
     }
-    let outcome = ic.render(&scene, &indirect(16, 2), &NoProgress, &Cancel::new());
+    let outcome = ic.render(&scene, &indirect(16, 2), &NoProgress, &Cancel::new()).expect("render");
     let counted = count(&outcome.counts, "gradient_limited");
     eprintln!("{} records, {limited} at the gradient limit, {counted} counted as limited", cache.len());
     assert!(counted > 0.0 && limited > 0, "the case is not exercised");
@@ -380,8 +390,12 @@ fn a_saved_cache_loads_bit_for_bit_and_renders_the_same_image() {
     assert_eq!(record_bits(&cache), record_bits(&loaded));
     assert_eq!(cache.settings(), loaded.settings());
     // The image rendered right after the first pass equals the one over the loaded cache.
-    let built = ic.render(&scene, &settings(2, 4), &NoProgress, &Cancel::new());
-    let reused = ic.clone().with_cache(loaded).render(&scene, &settings(2, 4), &NoProgress, &Cancel::new());
+    let built = ic.render(&scene, &settings(2, 4), &NoProgress, &Cancel::new()).expect("render");
+    let reused = ic
+        .clone()
+        .with_cache(loaded)
+        .render(&scene, &settings(2, 4), &NoProgress, &Cancel::new())
+        .expect("render");
     assert_eq!(bits(&built.film.develop().beauty), bits(&reused.film.develop().beauty));
     let names: Vec<&str> = reused.phases.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["photons", "render"], "a preloaded cache skips the first pass");

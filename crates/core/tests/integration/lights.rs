@@ -52,6 +52,7 @@ fn floor_under(light: Light, rho: f32, spp: u32) -> Vec3 {
     let settings = RenderSettings { spp, seed: 2, ..Default::default() };
     PathIntegrator::default()
         .render(&scene, &settings, &NoProgress, &Cancel::new())
+        .expect("render")
         .film
         .develop()
         .beauty
@@ -202,6 +203,7 @@ fn textured_area_light_is_seen_and_sampled_with_its_texture() {
         let settings = RenderSettings { spp: 64, seed: 4, ..Default::default() };
         PathIntegrator { max_depth: 2, ..Default::default() }
             .render(&scene, &settings, &NoProgress, &Cancel::new())
+            .expect("render")
             .film
             .develop()
             .beauty

@@ -229,6 +229,7 @@ fn final_gather_image_is_close_to_the_path_tracer() {
             &NoProgress,
             &Cancel::new(),
         )
+        .expect("render")
         .film
         .develop()
         .beauty;
@@ -244,6 +245,7 @@ fn final_gather_image_is_close_to_the_path_tracer() {
             &NoProgress,
             &Cancel::new(),
         )
+        .expect("render")
         .film
         .develop()
         .beauty;
@@ -263,6 +265,7 @@ fn gathers_reach_a_near_mirror_as_exactly_as_a_mirror() {
     let render = |integrator: &dyn Integrator, spp: u32, seed: u64| {
         integrator
             .render(&scene, &RenderSettings { spp, seed, ..Default::default() }, &NoProgress, &Cancel::new())
+            .expect("render")
             .film
             .develop()
             .beauty
@@ -303,6 +306,7 @@ fn close_gather_hits_shaded_exactly_keep_the_furnace_exact() {
                 &NoProgress,
                 &Cancel::new(),
             )
+            .expect("render")
             .film
             .develop()
             .beauty;

@@ -38,7 +38,7 @@ fn map_bits(scene: &Scene, m: &PhotonMap) -> (Vec<u32>, Vec<u32>) {
 
 fn render_bits(scene: &Scene, integrator: &PhotonIntegrator) -> Vec<u32> {
     let settings = RenderSettings { spp: 2, seed: 4, ..Default::default() };
-    let outcome = integrator.render(scene, &settings, &NoProgress, &Cancel::new());
+    let outcome = integrator.render(scene, &settings, &NoProgress, &Cancel::new()).expect("render");
     outcome.film.develop().beauty.pixels.iter().flat_map(|p| p.to_array().map(f32::to_bits)).collect()
 }
 

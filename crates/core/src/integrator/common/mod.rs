@@ -11,6 +11,7 @@ pub mod direct;
 pub mod footprint;
 pub mod mask;
 pub mod path_estimator;
+pub mod photon_file;
 pub mod photon_params;
 
 pub use cached_indirect::{visible_points_layer, CachedIndirectPaths, IndirectIrradiance};

@@ -83,17 +83,22 @@ use std::time::Instant;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use super::io as far_io;
 use super::near_field::Irradiance;
 use super::pixel_near::PixelNearSums;
 use super::{combine, FarField, FarRays, FarSettings, NearCombine, NearField, NearSum, Sh9};
+use crate::cache_file::CacheFileError;
 use crate::film::AUX_LAYERS;
+use crate::integrator::common::photon_file::load_photon_file;
 use crate::integrator::common::{
     first_diffuse_vertex, visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance,
     OrientedPoint, PhotonCoarse, PhotonMapParams,
 };
+use crate::integrator::files::{CacheFiles, CacheReport, PhotonMapReport, Source};
 use crate::integrator::method::Integrator;
 use crate::integrator::params::{ParamError, Params};
 use crate::photon_map::auto_count::{build_to_density, CountLimits, DensityGoal, Probe};
+use crate::photon_map::io as photon_io;
 use crate::photon_map::{PhotonMap, PhotonSettings};
 use crate::render::{
     self, Cancel, PhaseReport, ProgressSink, RayCounters, RenderOutcome, RenderSettings, Tally,
@@ -176,6 +181,8 @@ pub struct DecompIntegrator {
     pub mode: DecompMode,
     /// A far-field cache to render with instead of building one (`with_far_field`).
     pub preloaded_far: Option<Arc<FarField>>,
+    /// Photon map and far-field cache files to load instead of building, or to save to.
+    pub files: CacheFiles,
 }
 
 impl Default for DecompIntegrator {
@@ -204,6 +211,7 @@ impl Default for DecompIntegrator {
             max_photons: DEFAULT_MAX_PHOTONS,
             mode: DecompMode::Full,
             preloaded_far: None,
+            files: CacheFiles::default(),
         }
     }
 }
@@ -295,6 +303,7 @@ impl DecompIntegrator {
             max_photons: max_photons as u64,
             mode,
             preloaded_far: None,
+            files: CacheFiles::default(),
         })
     }
 
@@ -492,35 +501,66 @@ impl Integrator for DecompIntegrator {
         settings: &RenderSettings,
         progress: &dyn ProgressSink,
         cancel: &Cancel,
-    ) -> RenderOutcome {
+    ) -> Result<RenderOutcome, CacheFileError> {
         let mut report = PhaseReport::default();
+        let loaded_map = match &self.files.load_photons {
+            Some(path) => {
+                let wanted = self.photon_map.photon_settings(scene, settings.seed);
+                Some(load_photon_file(path, scene, &wanted, self.automatic_photons(), &mut report)?.map)
+            }
+            None => None,
+        };
+        let loaded_far = match &self.files.load_cache {
+            Some(path) => {
+                let start = Instant::now();
+                let far = far_io::load(path, scene)?;
+                report.push("cache_load", start.elapsed().as_secs_f64());
+                tracing::info!(
+                    "loaded far-field cache {} ({} samples), shading-point and far-field phases skipped",
+                    path.display(),
+                    far.len()
+                );
+                Some(far)
+            }
+            None => None,
+        };
+        let preloaded_map = loaded_map.as_ref().or(self.preloaded_map.as_deref());
+        let preloaded_far = loaded_far.as_ref().or(self.preloaded_far.as_deref());
         // A loaded cache was built for its own threshold; the near field must use the same.
-        let x = self
-            .preloaded_far
-            .as_ref()
+        let x = preloaded_far
             .and_then(|f| f.settings())
             .map_or_else(|| self.threshold_for(scene), |s| s.threshold);
-        let builds_far = self.preloaded_far.is_none() && self.mode != DecompMode::Near;
-        let counts_photons = self.preloaded_map.is_none() && self.automatic_photons();
+        let builds_far = preloaded_far.is_none() && self.mode != DecompMode::Near;
+        let counts_photons = preloaded_map.is_none() && self.automatic_photons();
         let mut points = if builds_far || counts_photons {
             self.shading_point_phase(scene, settings.seed, progress, &mut report)
         } else {
             Vec::new()
         };
         let owned_map;
-        let map: &PhotonMap = match &self.preloaded_map {
-            Some(map) => map,
+        let (map, map_settings): (&PhotonMap, PhotonSettings) = match preloaded_map {
+            Some(map) => (map, self.photon_map.photon_settings(scene, settings.seed)),
             None => {
-                owned_map = self
-                    .build_photon_map(scene, settings.seed, settings.spp, &points, progress, &mut report)
-                    .0;
-                &owned_map
+                let (map, made_with) =
+                    self.build_photon_map(scene, settings.seed, settings.spp, &points, progress, &mut report);
+                owned_map = map;
+                (&owned_map, made_with)
             }
         };
         report.count("photons_stored", map.len() as f64);
+        let photons_saved = match &self.files.save_photons {
+            Some(path) => {
+                let start = Instant::now();
+                photon_io::save(path, scene, map, &map_settings, None)?;
+                report.push("photon_save", start.elapsed().as_secs_f64());
+                tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
+                Some(path.clone())
+            }
+            None => None,
+        };
 
         let owned_far;
-        let far: &FarField = match (&self.preloaded_far, self.mode) {
+        let far: &FarField = match (preloaded_far, self.mode) {
             (Some(far), _) => {
                 report.count("far_samples", far.len() as f64);
                 far
@@ -534,6 +574,16 @@ impl Integrator for DecompIntegrator {
                     self.build_far_field_at(scene, map, &mut points, settings.seed, progress, &mut report);
                 &owned_far
             }
+        };
+        let cache_saved = match &self.files.save_cache {
+            Some(path) => {
+                let start = Instant::now();
+                far_io::save(path, scene, far)?;
+                report.push("cache_save", start.elapsed().as_secs_f64());
+                tracing::info!("saved far-field cache {} ({} samples)", path.display(), far.len());
+                Some(path.clone())
+            }
+            None => None,
         };
         if self.threshold > 0.0 && self.threshold != x {
             tracing::warn!(
@@ -604,7 +654,22 @@ impl Integrator for DecompIntegrator {
             .extra_layers
             .push(("samples".into(), visible_points_layer(scene, far.samples().iter().map(|s| s.p))));
         outcome.counts = report.counts;
-        outcome
+        outcome.photon_map = Some(PhotonMapReport {
+            source: if preloaded_map.is_some() { Source::Loaded } else { Source::Built },
+            file: self.files.load_photons.clone(),
+            saved: photons_saved,
+            photons: map.len() as u64,
+            radiance_photons: map.radiance_photon_count() as u64,
+            caustic_photons: 0,
+        });
+        outcome.cache = Some(CacheReport {
+            source: if preloaded_far.is_some() { Source::Loaded } else { Source::Built },
+            file: self.files.load_cache.clone(),
+            saved: cache_saved,
+            entries: far.len() as u64,
+            entry_name: "samples",
+        });
+        Ok(outcome)
     }
 }
 

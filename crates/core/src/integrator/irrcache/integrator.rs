@@ -64,15 +64,20 @@ use rayon::prelude::*;
 
 use super::build::{self, coarse_to_fine, Candidate};
 use super::hemisphere::{self, HemisphereLayout};
+use super::io as irrcache_io;
 use super::{CacheSettings, GatherKind, IrrCache, WeightKind, MAX_RAYS};
+use crate::cache_file::CacheFileError;
 use crate::film::AUX_LAYERS;
 use crate::geometry::{Hit, Ray};
+use crate::integrator::common::photon_file::load_photon_file;
 use crate::integrator::common::{
     first_diffuse_vertex, visible_points_layer, CachedIndirectPaths, CoarseRadiance, DiffuseVertex,
     IndirectIrradiance, PathEstimator, PathSettings, PhotonCoarse, PhotonMapParams, PixelFootprint,
 };
+use crate::integrator::files::{CacheFiles, CacheReport, PhotonMapReport, Source as FileSource};
 use crate::integrator::method::Integrator;
 use crate::integrator::params::{ParamError, Params};
+use crate::photon_map::io as photon_io;
 use crate::photon_map::PhotonMap;
 use crate::render::{
     self, Cancel, PhaseReport, PixelEstimator, ProgressSink, RayCounters, RenderOutcome, RenderSettings,
@@ -100,6 +105,8 @@ pub struct IrrCacheIntegrator {
     pub gather: GatherKind,
     /// A cache to render with instead of running the first pass.
     pub preloaded: Option<Arc<IrrCache>>,
+    /// Photon map and cache files to load instead of building, or to save to.
+    pub files: CacheFiles,
 }
 
 impl Default for IrrCacheIntegrator {
@@ -115,6 +122,7 @@ impl Default for IrrCacheIntegrator {
             weight: WeightKind::Ward,
             gather: GatherKind::Photon,
             preloaded: None,
+            files: CacheFiles::default(),
         }
     }
 }
@@ -160,6 +168,7 @@ impl IrrCacheIntegrator {
             weight,
             gather,
             preloaded: None,
+            files: CacheFiles::default(),
         })
     }
 
@@ -213,7 +222,7 @@ impl IrrCacheIntegrator {
         report.phases.push(("points".to_string(), start.elapsed().as_secs_f64()));
         report.rays += candidates.len() as u64;
         let footprint = PixelFootprint::from_camera(&scene.camera);
-        let source = Source::new(self, map);
+        let source = GatherSource::new(self, map);
         let (cache, stats) = build::build(
             scene,
             &candidates,
@@ -261,8 +270,16 @@ impl IrrCacheIntegrator {
         progress: &dyn ProgressSink,
         cancel: &Cancel,
         report: &mut PhaseReport,
-    ) -> (Option<Arc<PhotonMap>>, Arc<IrrCache>) {
-        let map = match (self.gather, &self.preloaded_map) {
+    ) -> Result<Preprocessed, CacheFileError> {
+        let loaded_map = match &self.files.load_photons {
+            Some(path) => {
+                let wanted = self.photon_map.photon_settings(scene, settings.seed);
+                Some(Arc::new(load_photon_file(path, scene, &wanted, false, report)?.map))
+            }
+            None => None,
+        };
+        let preloaded_map = loaded_map.or_else(|| self.preloaded_map.clone());
+        let map = match (self.gather, &preloaded_map) {
             (GatherKind::Path, _) => None,
             (GatherKind::Photon, Some(map)) => Some(map.clone()),
             (GatherKind::Photon, None) => {
@@ -282,7 +299,30 @@ impl IrrCacheIntegrator {
         if let Some(map) = &map {
             report.counts.push(("photons_stored".into(), map.len() as f64));
         }
-        let cache = match &self.preloaded {
+        let mut photons_saved = None;
+        if let (Some(path), Some(map)) = (&self.files.save_photons, &map) {
+            let start = Instant::now();
+            photon_io::save(path, scene, map, &self.photon_map.photon_settings(scene, settings.seed), None)?;
+            report.push("photon_save", start.elapsed().as_secs_f64());
+            tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
+            photons_saved = Some(path.clone());
+        }
+        let loaded_cache = match &self.files.load_cache {
+            Some(path) => {
+                let start = Instant::now();
+                let cache = irrcache_io::load(path, scene)?;
+                report.push("cache_load", start.elapsed().as_secs_f64());
+                tracing::info!(
+                    "loaded irradiance cache {} ({} records), first pass skipped",
+                    path.display(),
+                    cache.len()
+                );
+                Some(Arc::new(cache))
+            }
+            None => None,
+        };
+        let preloaded_cache = loaded_cache.or_else(|| self.preloaded.clone());
+        let cache = match &preloaded_cache {
             Some(cache) => {
                 tracing::info!("irradiance cache: {} records preloaded, first pass skipped", cache.len());
                 let s = cache.settings();
@@ -302,12 +342,35 @@ impl IrrCacheIntegrator {
                 Arc::new(self.build_cache(scene, map.as_deref(), settings.seed, progress, cancel, report))
             }
         };
+        let mut cache_saved = None;
+        if let Some(path) = self.files.save_cache.as_ref().filter(|_| !cancel.is_cancelled()) {
+            let start = Instant::now();
+            irrcache_io::save(path, scene, &cache)?;
+            report.push("cache_save", start.elapsed().as_secs_f64());
+            tracing::info!("saved irradiance cache {} ({} records)", path.display(), cache.len());
+            cache_saved = Some(path.clone());
+        }
         report.counts.push(("records".into(), cache.len() as f64));
         let footprint = PixelFootprint::from_camera(&scene.camera);
         let mean_px = cache.records().iter().map(|r| (r.radius / footprint.at(r.p)) as f64).sum::<f64>()
             / cache.len().max(1) as f64;
         report.counts.push(("mean_radius_pixels".into(), mean_px));
-        (map, cache)
+        let photon_map = map.as_ref().map(|map| PhotonMapReport {
+            source: if preloaded_map.is_some() { FileSource::Loaded } else { FileSource::Built },
+            file: self.files.load_photons.clone(),
+            saved: photons_saved,
+            photons: map.len() as u64,
+            radiance_photons: map.radiance_photon_count() as u64,
+            caustic_photons: 0,
+        });
+        let cache_report = CacheReport {
+            source: if preloaded_cache.is_some() { FileSource::Loaded } else { FileSource::Built },
+            file: self.files.load_cache.clone(),
+            saved: cache_saved,
+            entries: cache.len() as u64,
+            entry_name: "records",
+        };
+        Ok(Preprocessed { map, cache, photon_map, cache_report })
     }
 }
 
@@ -322,10 +385,11 @@ impl Integrator for IrrCacheIntegrator {
         settings: &RenderSettings,
         progress: &dyn ProgressSink,
         cancel: &Cancel,
-    ) -> RenderOutcome {
+    ) -> Result<RenderOutcome, CacheFileError> {
         let mut report = PhaseReport::default();
-        let (map, cache) = self.preprocess(scene, settings, progress, cancel, &mut report);
-        let source = Source::new(self, map.as_deref());
+        let Preprocessed { map, cache, photon_map, cache_report } =
+            self.preprocess(scene, settings, progress, cancel, &mut report)?;
+        let source = GatherSource::new(self, map.as_deref());
         let estimator = IrrCacheEstimator {
             gradients: self.gradients,
             cache: &cache,
@@ -347,8 +411,19 @@ impl Integrator for IrrCacheIntegrator {
             .extra_layers
             .push(("records".into(), visible_points_layer(scene, cache.records().iter().map(|r| r.p))));
         outcome.counts = counts;
-        outcome
+        outcome.photon_map = photon_map;
+        outcome.cache = Some(cache_report);
+        Ok(outcome)
     }
+}
+
+/// What the preprocess leaves for the render: the map the gathers read, the frozen cache,
+/// and what became of their files.
+struct Preprocessed {
+    map: Option<Arc<PhotonMap>>,
+    cache: Arc<IrrCache>,
+    photon_map: Option<PhotonMapReport>,
+    cache_report: CacheReport,
 }
 
 /// The first diffuse vertex of one camera path through every pixel of the film (or its
@@ -397,28 +472,28 @@ impl CoarseRadiance for PathGather {
 }
 
 /// What gather rays read: the photon map or a path.
-enum Source<'a> {
+enum GatherSource<'a> {
     Photon(PhotonCoarse<'a>),
     Path(PathGather),
     /// `gather = photon` without a map (cannot happen through `preprocess`).
     Nothing,
 }
 
-impl<'a> Source<'a> {
+impl<'a> GatherSource<'a> {
     fn new(integrator: &'a IrrCacheIntegrator, map: Option<&'a PhotonMap>) -> Self {
         match (integrator.gather, map) {
-            (GatherKind::Path, _) => {
-                Source::Path(PathGather { path: PathSettings { hide_emitters: true, ..Default::default() } })
-            }
+            (GatherKind::Path, _) => GatherSource::Path(PathGather {
+                path: PathSettings { hide_emitters: true, ..Default::default() },
+            }),
             (GatherKind::Photon, Some(map)) => {
-                Source::Photon(PhotonCoarse::at_hits(map, integrator.photon_map.radiance_lookup))
+                GatherSource::Photon(PhotonCoarse::at_hits(map, integrator.photon_map.radiance_lookup))
             }
-            (GatherKind::Photon, None) => Source::Nothing,
+            (GatherKind::Photon, None) => GatherSource::Nothing,
         }
     }
 }
 
-impl CoarseRadiance for Source<'_> {
+impl CoarseRadiance for GatherSource<'_> {
     fn incident(
         &self,
         scene: &Scene,
@@ -428,9 +503,9 @@ impl CoarseRadiance for Source<'_> {
         counters: &mut RayCounters,
     ) -> Color {
         match self {
-            Source::Photon(p) => p.incident(scene, ray, hit, sampler, counters),
-            Source::Path(p) => p.incident(scene, ray, hit, sampler, counters),
-            Source::Nothing => Color::ZERO,
+            GatherSource::Photon(p) => p.incident(scene, ray, hit, sampler, counters),
+            GatherSource::Path(p) => p.incident(scene, ray, hit, sampler, counters),
+            GatherSource::Nothing => Color::ZERO,
         }
     }
 }

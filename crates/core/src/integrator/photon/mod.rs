@@ -64,17 +64,22 @@ use std::time::Instant;
 use super::common::coarse::{CoarseRadiance, PhotonCoarse};
 use super::common::direct::{bsdf_sampled_emission, escaped_radiance, estimate_direct_if, ShadingPoint};
 use super::common::mask::MaskPassThroughs;
+use super::common::photon_file::load_photon_file;
 use super::common::PhotonMapParams;
+use super::files::{CacheFiles, PhotonMapReport, Source};
 use super::method::Integrator;
 use super::params::{ParamError, Params};
+use crate::cache_file::CacheFileError;
 use crate::film::PixelSample;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::math::Frame;
 use crate::photon_map::caustic::{CausticMap, CausticSettings};
+use crate::photon_map::io as photon_io;
 use crate::photon_map::{PhotonMap, PhotonSettings};
 use crate::render::{
-    self, Cancel, Component, PixelEstimator, ProgressSink, RayCounters, RenderOutcome, RenderSettings, Tally,
+    self, Cancel, Component, PhaseReport, PixelEstimator, ProgressSink, RayCounters, RenderOutcome,
+    RenderSettings, Tally,
 };
 use crate::sampling::warp::square_to_cosine_hemisphere;
 use crate::sampling::Sampler;
@@ -103,6 +108,8 @@ pub struct PhotonIntegrator {
     pub preloaded: Option<Arc<PhotonMap>>,
     /// The caustic map to render with beside a preloaded global map (`with_caustic_map`).
     pub preloaded_caustic: Option<Arc<CausticMap>>,
+    /// A photon map file to load instead of shooting photons, or to save the maps to.
+    pub files: CacheFiles,
 }
 
 impl Default for PhotonIntegrator {
@@ -117,6 +124,7 @@ impl Default for PhotonIntegrator {
             caustic_lookup: 50,
             preloaded: None,
             preloaded_caustic: None,
+            files: CacheFiles::default(),
         }
     }
 }
@@ -200,26 +208,88 @@ impl Integrator for PhotonIntegrator {
         settings: &RenderSettings,
         progress: &dyn ProgressSink,
         cancel: &Cancel,
-    ) -> RenderOutcome {
-        if let Some(map) = &self.preloaded {
-            tracing::info!(
-                "photon map: preloaded ({} photons, {} radiance photons), photon phase skipped",
-                map.len(),
-                map.radiance_photon_count()
-            );
-            let caustic = self.preloaded_caustic.as_deref();
-            let estimator = PhotonEstimator::new(self, map, caustic, settings.component);
-            let (mut outcome, tally) = render::render_tiles(scene, &estimator, settings, progress, cancel);
-            outcome.counts = vec![
-                ("photons_stored".to_string(), map.len() as f64),
-                ("radiance_photons".to_string(), map.radiance_photon_count() as f64),
-                ("gather_rays".to_string(), tally.gather_rays as f64),
-            ];
-            return outcome;
+    ) -> Result<RenderOutcome, CacheFileError> {
+        let mut report = PhaseReport::default();
+        let wanted = self.photon_settings(scene, settings.seed);
+        let loaded = match &self.files.load_photons {
+            Some(path) => Some(load_photon_file(path, scene, &wanted, false, &mut report)?),
+            None => None,
+        };
+        let built;
+        let (map, map_settings, caustic, source): (&PhotonMap, PhotonSettings, Option<&CausticMap>, Source) =
+            match (&loaded, &self.preloaded) {
+                (Some(file), _) => {
+                    (&file.map, file.settings.clone(), file.caustic.as_ref().map(|(c, _)| c), Source::Loaded)
+                }
+                (None, Some(map)) => {
+                    tracing::info!(
+                        "photon map: preloaded ({} photons, {} radiance photons), photon phase skipped",
+                        map.len(),
+                        map.radiance_photon_count()
+                    );
+                    (map, wanted, self.preloaded_caustic.as_deref(), Source::Loaded)
+                }
+                (None, None) => {
+                    built = self.build_maps(scene, settings.seed, progress, &mut report);
+                    (&built.0, wanted, built.1.as_ref(), Source::Built)
+                }
+            };
+        let saved = match &self.files.save_photons {
+            Some(path) => {
+                let start = Instant::now();
+                let caustic_settings = caustic.map(|c| (c, self.caustic_settings(scene, settings.seed)));
+                photon_io::save(
+                    path,
+                    scene,
+                    map,
+                    &map_settings,
+                    caustic_settings.as_ref().map(|(c, s)| (*c, s)),
+                )?;
+                report.push("photon_save", start.elapsed().as_secs_f64());
+                tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
+                Some(path.clone())
+            }
+            None => None,
+        };
+        let estimator = PhotonEstimator::new(self, map, caustic, settings.component);
+        let (mut outcome, tally) = render::render_tiles(scene, &estimator, settings, progress, cancel);
+        outcome.counters.rays += report.rays;
+        if source == Source::Loaded {
+            report.count("photons_stored", map.len() as f64);
+            report.count("radiance_photons", map.radiance_photon_count() as f64);
         }
+        report.count("gather_rays", tally.gather_rays as f64);
+        if source == Source::Built {
+            report.count("radiance_photons_computed", map.radiance_photons_computed() as f64);
+        }
+        report.phases.append(&mut outcome.phases);
+        outcome.phases = report.phases;
+        outcome.counts = report.counts;
+        outcome.photon_map = Some(PhotonMapReport {
+            source,
+            file: self.files.load_photons.clone(),
+            saved,
+            photons: map.len() as u64,
+            radiance_photons: map.radiance_photon_count() as u64,
+            caustic_photons: caustic.map_or(0, |c| c.len() as u64),
+        });
+        Ok(outcome)
+    }
+}
+
+impl PhotonIntegrator {
+    /// The photon phase: the global map and, where the scene has delta lobes, the caustic
+    /// map, their counts and rays added to `report`.
+    fn build_maps(
+        &self,
+        scene: &Scene,
+        seed: u64,
+        progress: &dyn ProgressSink,
+        report: &mut PhaseReport,
+    ) -> (PhotonMap, Option<CausticMap>) {
         let start = Instant::now();
         progress.begin("photons", self.map.photons);
-        let (map, stats) = PhotonMap::build(scene, &self.photon_settings(scene, settings.seed));
+        let (map, stats) = PhotonMap::build(scene, &self.photon_settings(scene, seed));
         progress.advance(self.map.photons);
         progress.end();
         tracing::info!(
@@ -232,9 +302,8 @@ impl Integrator for PhotonIntegrator {
             stats.radiance_photons,
             stats.radiance_seconds
         );
-        // Without delta lobes no caustic path exists: skip shooting for an empty map.
         let caustic = self.wants_caustic_map(scene).then(|| {
-            let (caustic, cstats) = CausticMap::build(scene, &self.caustic_settings(scene, settings.seed));
+            let (caustic, cstats) = CausticMap::build(scene, &self.caustic_settings(scene, seed));
             tracing::info!(
                 "caustic map: {} emitted, {} stored, {:.2} s tracing, {:.2} s building",
                 cstats.emitted,
@@ -242,26 +311,19 @@ impl Integrator for PhotonIntegrator {
                 cstats.trace_seconds,
                 cstats.build_seconds
             );
-            (caustic, cstats.rays)
+            report.rays += cstats.rays;
+            caustic
         });
-        let photon_seconds = start.elapsed().as_secs_f64();
-        let mut counts = vec![
-            ("photons_emitted".to_string(), stats.emitted as f64),
-            ("photons_stored".to_string(), stats.stored as f64),
-            ("radiance_photons".to_string(), stats.radiance_photons as f64),
-            ("photon_map_build_seconds".to_string(), stats.build_seconds),
-        ];
-        if let Some((c, _)) = &caustic {
-            counts.push(("caustic_photons_stored".to_string(), c.len() as f64));
+        report.push("photons", start.elapsed().as_secs_f64());
+        report.rays += stats.rays;
+        report.count("photons_emitted", stats.emitted as f64);
+        report.count("photons_stored", stats.stored as f64);
+        report.count("radiance_photons", stats.radiance_photons as f64);
+        report.count("photon_map_build_seconds", stats.build_seconds);
+        if let Some(c) = &caustic {
+            report.count("caustic_photons_stored", c.len() as f64);
         }
-        let estimator = PhotonEstimator::new(self, &map, caustic.as_ref().map(|c| &c.0), settings.component);
-        let (mut outcome, tally) = render::render_tiles(scene, &estimator, settings, progress, cancel);
-        outcome.counters.rays += stats.rays + caustic.as_ref().map_or(0, |c| c.1);
-        outcome.phases.insert(0, ("photons".to_string(), photon_seconds));
-        counts.push(("gather_rays".to_string(), tally.gather_rays as f64));
-        counts.push(("radiance_photons_computed".to_string(), map.radiance_photons_computed() as f64));
-        outcome.counts = counts;
-        outcome
+        (map, caustic)
     }
 }
 

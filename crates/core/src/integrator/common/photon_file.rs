@@ -1,0 +1,47 @@
+//! A photon map loaded from its file (`photon_map::io`) as a method's preprocess input.
+
+use std::path::Path;
+use std::time::Instant;
+
+use crate::cache_file::CacheFileError;
+use crate::photon_map::io::{self as photon_io, PhotonFile};
+use crate::photon_map::PhotonSettings;
+use crate::render::PhaseReport;
+use crate::scene::Scene;
+
+/// Loads the maps in `path` for `scene` as the phase `photon_load`. The file's map is used
+/// whatever the render asked for; settings that differ from `wanted` (the photon count
+/// aside when `automatic_count`, since an automatic count decides it) get a warning.
+pub fn load_photon_file(
+    path: &Path,
+    scene: &Scene,
+    wanted: &PhotonSettings,
+    automatic_count: bool,
+    report: &mut PhaseReport,
+) -> Result<PhotonFile, CacheFileError> {
+    let start = Instant::now();
+    let file = photon_io::load(path, scene)?;
+    report.push("photon_load", start.elapsed().as_secs_f64());
+    let made = &file.settings;
+    let differ = (wanted.photons != made.photons && !automatic_count)
+        || wanted.seed != made.seed
+        || wanted.lookup != made.lookup
+        || wanted.radius.to_bits() != made.radius.to_bits()
+        || wanted.radiance_photons.to_bits() != made.radiance_photons.to_bits()
+        || wanted.boundary_correction != made.boundary_correction;
+    if differ {
+        tracing::warn!(
+            "{}: the map was built with {:?}; this render asked for {:?}; the file's map is used",
+            path.display(),
+            made,
+            wanted
+        );
+    }
+    tracing::info!(
+        "loaded photon map {} ({} photons{}), photon phase skipped",
+        path.display(),
+        file.map.len(),
+        file.caustic.as_ref().map_or(String::new(), |(c, _)| format!(", {} caustic photons", c.len()))
+    );
+    Ok(file)
+}
