@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Ambient-record counts of Radiance (rpict) for the Mitsuba 3 Cornell box, against which
-# Parallax's irrcache record counts are compared (docs/results/irrcache-vs-radiance.md).
+# Parallax's irrcache record counts are compared (docs/decisions/irrcache-record-counts.md).
 # Usage: tools/radiance/run_counts.sh [OUTDIR]   (default /tmp/rad)
 set -euo pipefail
 OUT=${1:-/tmp/rad}
