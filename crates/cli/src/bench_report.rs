@@ -1,4 +1,4 @@
-//! `OUT/report.html` of `parallax bench SCENE...` (issue 7, step 2): one self-contained page
+//! `OUT/report.html` of `parallax bench SCENE...`: one self-contained page
 //! (inline CSS, JS and SVG; every image a base64 JPEG data URI; no network) built from
 //! `OUT/results.json` and the images it names.
 //!

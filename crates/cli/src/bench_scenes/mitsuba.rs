@@ -1,5 +1,5 @@
 //! `--compare-with mitsuba`: Mitsuba 3's path tracer as a peer row, run at decomp's times on
-//! the same scene file (issue 7) and measured with our own metrics against the same
+//! the same scene file and measured with our own metrics against the same
 //! reference.
 //!
 //! # Finding Mitsuba

@@ -1,5 +1,5 @@
 //! `parallax bench SCENE...`: equal-error timing of `decomp` against `irrcache`, `photon`
-//! and `path` on real scenes (issue 7, first step: results files and a text summary).
+//! and `path` on real scenes (results files, a text summary and the report).
 //!
 //! # Reference
 //!
@@ -90,7 +90,7 @@
 //! both times are exact or interpolated and the target is not on the noise floor (bounds
 //! are listed per target but not averaged); `null` when no target qualifies.
 //!
-//! It also checks issue 6's two targets against `irrcache` ([`targets`]): the time ratio
+//! It also checks the decomposition's two targets against `irrcache` ([`targets`]): the time ratio
 //! against 10 (`irrcache_time_target_met`), its *ceiling* `irrcache_over_decomp_ceiling`
 //! (the ratio if the decomposition took no time: its far-field, near-field and pixel
 //! near-sum phases and its per-sample estimate in the render phase; below 10, speeding up

@@ -1,4 +1,4 @@
-//! Saving and loading a photon map (issue 4, `--save-photons` / `--load-photons`): the
+//! Saving and loading a photon map (`--save-photons` / `--load-photons`): the
 //! maps are view-independent, so they can be built once and reused for other cameras.
 //! The container (magic `PLXPHMAP`, version, scene hash, checksum, and the checks made on
 //! reading) is [`crate::cache_file`]'s.

@@ -6,12 +6,9 @@
 //! from a member point (stratified over S, or round-robin when S has fewer points) in a
 //! direction over that point's hemisphere (a Hammersley pattern rotated per set, warped to
 //! the mixed-cosine density p(ω) = (1 + 2 cos θ)/4π, `sampling::warp`), the pattern's
-//! points dealt to the members in a shuffled order ([`ray_pattern`]). Dealt in pattern
-//! order, as before session 10, each of 2^m members saw one azimuth wedge and neighbouring
-//! members one band of elevations; shuffled, indirect light at 16 spp, relMSE / robust
-//! relMSE: Cornell box, means of seeds 0–3, 4.99e-4 / 1.03e-4 → 4.72e-4 / 0.91e-4 (at x =
-//! 8% of the diagonal, seeds 1–3, 10.5e-4 / 5.88e-4 → 9.22e-4 / 4.80e-4); veach-ajar, seeds
-//! 0–5, 0.0441 / 0.00626 → 0.0439 / 0.00621.
+//! points dealt to the members in a shuffled order ([`ray_pattern`]): dealt in pattern
+//! order, each of 2^m members would see one azimuth wedge and neighbouring members one band
+//! of elevations.
 //! S is split, at the median of its widest coordinate among (x, y, z, x·n_x, x·n_y,
 //! x·n_z) (position and normal in one metric, as Pixie's 2-means distance
 //! |ΔP| + x(1 − n·n')), and both halves recurse when
@@ -34,23 +31,15 @@
 //! The mixed density, half uniform and half cosine-weighted, keeps every coefficient's
 //! weight within 2/3–2 of the uniform one's while the irradiance the samples serve is
 //! estimated with less noise (under uniform radiance a relative standard deviation per ray
-//! of 0.31 instead of 0.58). Measured against uniform directions, indirect light only
-//! (`--component indirect`), robust relMSE: Cornell box 16 spp 1.94e-4 → 1.80e-4 (seed 1:
-//! 1.97e-4 → 1.84e-4), 64 spp 1.59e-4 → 1.34e-4; veach-ajar full image at 16 spp, seeds 1
-//! and 2, relMSE 0.0377 / 0.0417 → 0.0382 / 0.0427, robust 0.00586 / 0.00652 → 0.00577 /
-//! 0.00655 (its light comes through the door gap, too concentrated for the cosine to
-//! matter).
+//! of 0.31 instead of 0.58).
 //!
 //! **Rays per sample** ([`sample_rays`]): once every set is split or a sample, a sample
 //! whose set holds n points, when sets hold n̄ on average, gets `rays` × √(n / n̄) rays,
 //! rounded to a power-of-two multiple, between `rays` and `ray_growth` × `rays`. A
 //! sample's noise is a blotch over the points it serves, so its share of the image error
-//! is n·σ²/N; for a fixed total of rays that is least with N ∝ √n. On the Cornell box the
-//! ceiling's few large sets, not the many small ones along edges, made the far field's
-//! error. A sample owed more than the `rays` its split test traced is built again from
-//! one pattern of that many: two rotated Hammersley patterns are not stratified as one,
-//! and in a test crowd of points 16 rays plus a second pattern of 9 had 29% more squared
-//! error than the 16 alone.
+//! is n·σ²/N; for a fixed total of rays that is least with N ∝ √n. A sample owed more than
+//! the `rays` its split test traced is built again from one pattern of that many: two
+//! rotated Hammersley patterns are not stratified as one.
 //!
 //! A hit closer than x on a surface the near field holds
 //! (a scattering side of a non-delta material other than a near-mirror; a mirror, glass,
@@ -80,22 +69,12 @@
 //!   the first surface beyond x; in a closed room that is often the back of a wall).
 //!
 //! A kept near hit adds no gradient term: the 1/t falloff of a surface that close, carried
-//! linearly over the sample's reach, overshoots where the near sum does not subtract it
-//! (veach-ajar, `keep`, 16 spp, seeds 1–3: robust relMSE 0.00733 with the terms, 0.00657
-//! without). Measured on indirect light (`--component indirect`, 16 spp, relMSE / robust
-//! relMSE / mean luminance against the reference, with the rays still dealt in pattern
-//! order, before the shuffle above), `discard` / `keep` / `shared`: Cornell
-//! box, means of seeds 1–3, at x = 1% of the diagonal 5.00e-4 / 1.03e-4 / 0.999, 4.92e-4 /
-//! 1.00e-4 / 0.997, 4.93e-4 / 1.00e-4 / 0.998; at 4% 6.52e-4 / 2.25e-4 / 1.006, 6.18e-4 /
-//! 1.93e-4 / 1.000, 6.19e-4 / 1.95e-4 / 1.002; at 8% 10.8e-4 / 6.17e-4 / 1.017, 10.5e-4 /
-//! 5.80e-4 / 1.010, 10.5e-4 / 5.88e-4 / 1.014; veach-ajar at 1%, means of seeds 0–5,
-//! 0.0456 / 0.00626 / 1.010, 0.0444 / 0.00658 / 0.995, 0.0441 / 0.00626 / 0.997 (`skip` was
-//! 0.985 dark at 8% on the Cornell box). Sample and ray counts do not change (with
-//! `split_gradient` off: its test reads the projection). `near_combine = scale` assumes
-//! the far field holds about the mean radiance in the near directions, which is `discard`'s
-//! fill; with `keep` or `shared` it keeps part of the near surfaces' own radiance, and
-//! `decomp` then defaults to `discard` (Cornell box, 16 spp, seeds 1–3: relMSE / robust
-//! 4.94e-4 / 1.03e-4 with `discard`, 5.15e-4 / 1.18e-4 with `shared`).
+//! linearly over the sample's reach, overshoots where the near sum does not subtract it.
+//! `near_combine = scale` assumes the far field holds about the mean radiance in the near
+//! directions, which is `discard`'s fill; with `keep` or `shared` it keeps part of the near
+//! surfaces' own radiance, so `decomp` then defaults to `discard`. The measurements behind
+//! these choices are in `docs/decisions/` (`far-rays.md`, `far-ray-directions.md`,
+//! `ray-growth.md`, `far-gradients.md`).
 //!
 //! A ray that escapes brings 0: the environment is direct light. Each set's random numbers
 //! are keyed by its range in the (deterministically reordered) point array and the seed,

@@ -28,44 +28,32 @@
 //! counted per sample and reported as `render_decomposition_seconds` (summed over threads
 //! and divided by their number): the decomposition's share of the render phase, which the
 //! bench takes out with the phases above when it bounds what a faster decomposition could
-//! gain. At 16 spp it was 78–81% of the render phase on veach-ajar and 31–53% on the Cornell
-//! box (full images and indirect light; `docs/results/bench-2026-12-23-session12/`).
+//! gain (`docs/decisions/decomp-time-profile.md`).
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
 //! | `threshold` | 0 | near/far distance x, world units; 0 = 1% (`DEFAULT_THRESHOLD_FRACTION`) of the scene's bounding-box diagonal (printed) |
 //! | `rays` | 128 | rays per far-field sample (samples serving many shading points get more: `ray_growth`) |
-//! | `far_rays` | `shared` (`discard` with `near_combine` = `scale`) | far-field rays' hits closer than x on surfaces the near field holds: `shared` (dropped, as by `discard`, if within x of every point of the set, else kept as by `keep`), `keep` (their coarse radiance, which the near sums replace where they are near), `discard` (the seed's: dropped, the direction filled with the mean of the other rays) or `skip` (trace on from t = x); kept near hits add no gradient term. `shared` since session 10: `discard`'s fill reaches the points the surface is not near for, and brightens images as x grows (measured with the rays in pattern order, before `far_field::ray_pattern`'s shuffle: Cornell box indirect, 16 spp, seeds 1–3, x = 8% of the diagonal, mean luminance 1.017 against 1.014, relMSE 10.8e-4 against 10.5e-4); at 1%, veach-ajar seeds 0–5, relMSE / robust / mean luminance 0.0456 / 0.00626 / 1.010 against 0.0441 / 0.00626 / 0.997 (`decomp::far_field`); with `near_combine` = `scale`, which assumes the far field holds about the mean radiance in the near pieces' directions, `discard` is the default (Cornell box indirect 16 spp, seeds 1–3, relMSE / robust 4.94e-4 / 1.03e-4 with `discard`, 5.15e-4 / 1.18e-4 with `shared`) |
-//! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)) / max(1, ΣF) (the division undoes the sums' over-count where unoccluded pieces cover more than the hemisphere, `decomp::near_overlap_scale`); `scale`: ΣFB / max(1, ΣF) + max(0, 1 − ΣF)E_far |
+//! | `far_rays` | `shared` (`discard` with `near_combine` = `scale`) | far-field rays' hits closer than x on surfaces the near field holds: `shared`, `keep`, `discard` (the seed's) or `skip` (`far_field::FarRays`) |
+//! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)) / max(1, ΣF); `scale`: ΣFB / max(1, ΣF) + max(0, 1 − ΣF)E_far (`combine`) |
 //! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
-//! | `falloff` | 2.5 | far-field influence radius / set radius (Pixie uses 3). 2.5 since the samples carry gradients (`far_gradients`; without them 2.5 is worse than 2). Before them, chosen 1.5 when the far field was noisier; with `ray_growth`, 16 spp relMSE / robust for 1.5 / 2 / 2.5: Cornell box 0.001471 / 0.000185, 0.001435 / 0.000177, 0.001426 / 0.000181 (64 spp 0.000493, 0.000457, 0.000447); veach-ajar 0.05110 / 0.00712, 0.05021 / 0.00697, 0.04995 / 0.00711 |
-//! | `split_reach` | 4 | far-field sets larger than x split when a ray hits within this many set radii of the centroid (1: the seed's bounding-sphere rule, which leaves a ceiling one sample per ~100 px on the Cornell box; measured 1/2/4/8: relMSE 0.00078/0.00066/0.00052/0.00051, robust 0.00035/0.00026/0.00014/0.00011, samples 2001/2960/4853/7554; veach-ajar unchanged within noise) |
-//! | `ray_growth` | 8 | the most rays a far-field sample gets, as a multiple of `rays`: a sample whose set holds n shading points, n̄ on average, gets `rays` × √(n / n̄) rays rounded to a power-of-two multiple, at least `rays` (1: every sample gets `rays`; `far_field::sample_rays`). Measured 1 → 8 at 16 spp: Cornell box relMSE 0.001589 → 0.001471, robust 0.000299 → 0.000185, far-field rays 623k → 801k; at 64 spp 0.000609 → 0.000493, robust 0.000213 → 0.000106; veach-ajar 0.05164 → 0.05110, robust 0.00742 → 0.00712, far-field phase about +0.3 s |
-//! | `far_gradients` | true | far-field samples carry translational gradients of their SH coefficients, estimated from their rays by the patch model (`decomp::gradient`), and interpolate with them, each carried at most one set radius (`far_field::EXTRAPOLATION_REACH`; measured there). Indirect light at 16 spp, Cornell box, relMSE / robust, means of seeds 1–3: without, falloff 2 / 2.5: 5.30e-4 / 1.29e-4, 5.20e-4 / 1.36e-4; with, falloff 2 / 2.5 / 3: 5.15e-4 / 1.08e-4, 5.00e-4 / 1.03e-4, 4.98e-4 / 1.05e-4; 64 spp (seed 0) 5.08e-4 / 1.16e-4 → 4.86e-4 / 0.96e-4. With gradients a sparser cache holds up better: `split_reach` 2 robust 3.52e-4 → 1.28e-4, 1: 8.95e-4 → 4.20e-4 (seed 0), though over seeds 0–3 `split_reach` 2 is still worse than 4 (1.81e-4 against 1.11e-4). veach-ajar unchanged within noise (seeds 1, 2: 0.0446 / 0.00689 → 0.0425 / 0.00703, 0.0431 / 0.00588 → 0.0429 / 0.00591) |
-//! | `split_gradient` | 0 (off) | with `far_gradients`, a far-field set larger than x that its split test keeps also splits when the irradiance of its rays changes by more than this fraction of itself across its radius, by their gradient. Indirect light at 16 spp, Cornell box, means of seeds 1–3, relMSE / robust / far-field rays: off 5.00e-4 / 1.03e-4 / 834k; 0.2: 4.94e-4 / 0.99e-4 / 846k; with `split_reach` 2, 0.1: 4.86e-4 / 0.98e-4 / 902k, 0.2: 5.05e-4 / 1.15e-4 / 549k; with `split_reach` 1, 0.15: 5.05e-4 / 1.26e-4 / 584k. Fewer samples with more rays lose (`split_reach` 2, 0.2, 256 rays: 1.10e-4 with 1.09M rays), so the far field's error is its sample spacing more than its samples' noise; not on by default for gains within the seeds' spread |
+//! | `falloff` | 2.5 | far-field influence radius / set radius (Pixie uses 3) |
+//! | `split_reach` | 4 | far-field sets larger than x split when a ray hits within this many set radii of the centroid (1: the seed's bounding-sphere rule) |
+//! | `ray_growth` | 8 | the most rays a far-field sample gets, as a multiple of `rays`: `rays` × √(n / n̄) for a set of n shading points, n̄ on average (`far_field::sample_rays`) |
+//! | `far_gradients` | true | far-field samples carry translational gradients of their SH coefficients (`gradient`), each carried at most one set radius (`far_field::EXTRAPOLATION_REACH`) |
+//! | `split_gradient` | 0 (off) | with `far_gradients`, a set larger than x also splits where its irradiance changes by more than this fraction across its radius |
 //! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
-//! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece: fewer than `lookup`, because B's error is the estimate's blur across light boundaries, not its noise (veach-ajar 16 spp relMSE with k = 8/16/50/200: 0.051/0.050/0.055/0.108 at 1M photons; 0.066/0.125/0.241 for k = 16/50/200 at 200k; no change on the Cornell box) |
-//! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point triangle reuses the near sums computed there before the image (`integrator::pixel_near`; 0: every sample sums). Measured at 16 / 64 spp: veach-ajar relMSE 0.0506 / 0.0180 without, 0.0510 / 0.0185 with (robust 0.0073 / 0.0050 both), render 14.4 → 3.8 + 2.6 s at 16 spp on a loaded machine, 77–79% of samples served; Cornell box unchanged to 4 digits (0.00150 / 0.00052), 64–86% served. A sample that reuses them also reuses the far field's SH interpolated there if it lies within `FAR_REUSE_REACH` = x/2 of that point (16 spp, same binary, medians of 3: Cornell box render 2.79 → 1.64 s, relMSE 0.001591 → 0.001589; veach-ajar 5.58 → 4.41 s, 0.051634 → 0.051644; at x/4 the same errors, at 2x Cornell 0.001605); with far-field gradients on (the reused SH is not carried to the sample's own point), Cornell box indirect 16 spp, seeds 1 / 2: relMSE / robust 4.83e-4 / 0.94e-4, 4.87e-4 / 1.08e-4 without reuse, 4.92e-4 / 0.93e-4, 4.96e-4 / 1.09e-4 with, in 2.8 / 2.4 s against 1.7 / 1.5 s; veach-ajar seed 1: 0.0418 / 0.00703 without, 0.0425 / 0.00703 with, 10.2 s against about 7.5 s |
-//! | `mode` | `full` | `full`; `near`: direct light plus the near field only (the paper's cheap local improvement); `far`: direct light plus the far field only (with a small threshold, a dense radiance cache) |
-//! | `photons` | 0 | photons of the coarse solution; 0 = automatic: shot in rounds until half the shading points see `lookup` photons within the map's `radius` at 16 spp, so that the estimates there are k-nearest estimates with their k photons, not starved fixed-radius ones; at n spp they must see `lookup` × √(n/16) (`auto_photon_goal`). 164k photons on the Cornell box and 934k on veach-ajar at 16 spp, 352k and 2.1M at 64 spp. Was 1000000, which veach-ajar needs (16 spp relMSE 0.060 / 0.052 / 0.050 with 250k / 500k / 1M, no gain at 2M or 4M) and the Cornell box does not (0.00148 / 0.00144 with 200k / 1M, 0.13 s against 0.74 s of photons); `docs/decisions/photon-count.md` |
+//! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece |
+//! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point surface reuses the near sums computed there (`pixel_near`; 0: every sample sums); within `FAR_REUSE_REACH` · x it reuses the far SH too |
+//! | `mode` | `full` | `full`; `near`: direct light plus the near field only; `far`: direct light plus the far field only |
+//! | `photons` | 0 | photons of the coarse solution; 0 = automatic: shot in rounds until half the shading points see `lookup` × √(spp/16) photons within the map's `radius` (`auto_photon_goal`) |
 //! | `max_photons` | 8000000 | the most photons the automatic count shoots (a warning says when it stops there) |
-//! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them): about as many as `photon`'s 1/8 of its 200k-photon map. Measured at 16 spp against 1/8: Cornell box 3.3 s instead of 4.9 s at equal relMSE (0.00150) and mean luminance 0.9998 instead of 0.9975; veach-ajar relMSE 0.0516 instead of 0.0511, mean luminance 0.9975 instead of 0.9884, same time |
-//! | `lookup`, `radius`, `radiance_lookup` | as `photon` | the coarse solution's lookups |
-//! | `boundary_correction` | true | the photon map's estimates (radiance photons and the near field's radiosities) over the surface part of their disc (`photon::coverage`; `photon` and `irrcache` leave it off). Indirect light at 16 spp, relMSE / robust / mean luminance: Cornell box 5.81e-4 / 1.80e-4 / 0.980 → 5.36e-4 / 1.34e-4 / 0.995; veach-ajar 0.0523 / 0.00748 / 0.990 → 0.0524 / 0.00723 / 1.005 |
+//! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them) |
+//! | `lookup`, `radius`, `radiance_lookup`, `kernel` | as `photon` | the coarse solution's lookups (`common::photon_params`) |
+//! | `boundary_correction` | true | the photon map's estimates over the surface part of their disc (`photon_map::coverage`) |
 //!
-//! Defaults were chosen by measurement (relMSE against the Mitsuba references, 64 spp
-//! on the Cornell box, 32–64 spp on veach-ajar; `docs/decisions/README.md`): the
-//! error falls slowly as the threshold shrinks (0.5/0.75/1/1.5% of the diagonal: Cornell
-//! relMSE 0.00078/0.00079/0.00081/0.00085, veach-ajar 0.051/0.053/0.055/0.063) while the
-//! near-field pieces and far-field samples grow, so 1% is the default; `falloff` 1.5 halved the
-//! robust relMSE of Pixie's 3 (the blend over neighbouring samples was the largest error on the
-//! Cornell box), and once `ray_growth` made the large samples less noisy 2 became better; 128 rays are where the far field's noise stops mattering (64: +60%);
-//! an automatic photon count, because a fixed one is wrong for one scene or the other:
-//! on veach-ajar the photon map's bias dominates (relMSE 0.20 with 200k, 0.048 with 1M at
-//! the defaults of the time) while the Cornell box needs about 200k; `subtract` is the seed's
-//! rule, measured within a few percent of `scale` on the Cornell box; `shared` replaced the
-//! seed's `discard` (`far_rays`; `skip` was better than `discard` on veach-ajar and worse in
-//! the furnace).
+//! Every default was chosen by measurement against the Mitsuba references; the numbers and
+//! their history are in `docs/decisions/` (`docs/decisions/README.md` indexes them).
 //!
 //! Output layers: `far` and `near` (E_far and the net near term E_indirect − E_far at
 //! the first diffuse vertex, W/m², signed), and `samples` (1 where a far-field sample
@@ -74,8 +62,8 @@
 //! Scene snippet: `<integrator type="decomp"><float name="threshold" value="0.3"/>
 //! <integer name="rays" value="128"/></integrator>` or `--integrator decomp --set rays=64`.
 //!
-//! The far-field cache can be saved and loaded (`decomp::io`, `--save-cache` /
-//! `--load-cache`); a loaded cache's threshold overrides `threshold`.
+//! The photon map and the far-field cache can be saved and loaded (`integrator::files`;
+//! the far-field cache's format is `io`); a loaded cache's threshold overrides `threshold`.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -111,12 +99,8 @@ use crate::Color;
 pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.01;
 /// Photons of the coarse solution by default: 0, the automatic count (`photon::auto_count`).
 pub const DEFAULT_PHOTONS: u64 = 0;
-/// The fraction of the probes that must meet the automatic count's goal: the median.
-/// Three quarters gave better images on both scenes (indirect light, 16 spp, seeds 0–2,
-/// relMSE / robust: Cornell box 1.78e-4 / 7.7e-5 → 1.61e-4 / 6.4e-5, veach-ajar 0.04246 /
-/// 0.005879 → 0.04171 / 0.005583), but veach-ajar's 1.4M photons made its 16-spp bench run
-/// 4.6 → 7.0 s, and its equal-error ratio against irrcache fell 0.87 → 0.61 while the Cornell
-/// box's rose 0.81 → 0.91 (`docs/decisions/photon-count.md`).
+/// The fraction of the probes that must meet the automatic count's goal: the median
+/// (`docs/decisions/photon-count.md` says why not more).
 pub const AUTO_PHOTON_FRACTION: f32 = 0.5;
 /// At most this many shading points are the automatic count's probes (every m-th).
 pub const AUTO_PHOTON_PROBES: usize = 4096;
@@ -136,8 +120,7 @@ pub const DEFAULT_NEAR_REUSE: f32 = 1.5;
 pub const DEFAULT_RAY_GROWTH: f32 = 8.0;
 /// A sample that reuses its pixel's near sums reuses its far SH too if it lies within this
 /// fraction of x of the pixel's point: the far field varies over x (its samples' radii),
-/// which a pixel spans only in a coarse image (the 24×24 little room with a mirror block:
-/// relMSE 0.0265 → 0.0319 if every reusing sample took the pixel's SH).
+/// which a pixel spans only in a coarse image (`docs/decisions/near-reuse.md`).
 pub const FAR_REUSE_REACH: f32 = 0.5;
 /// Domain tag of the shading-point pass's random streams.
 const POINTS_DOMAIN: u64 = 0x5350_5453; // "SPTS"
@@ -328,7 +311,6 @@ impl DecompIntegrator {
     }
 }
 
-/// The photon map as the far field's coarse solution.
 impl DecompIntegrator {
     /// The far-field cache for `scene` over `map`: the shading-point pass and the set
     /// splitting, each a timed phase in `report`.

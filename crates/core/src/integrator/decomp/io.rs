@@ -5,7 +5,7 @@
 //! scene hash, checksum) is [`crate::cache_file`]'s.
 //!
 //! Payload: the settings that built the cache (threshold f32, rays u32, far_rays u8
-//! (0 discard, 1 skip; 2 keep and 3 shared since session 10, in the same version, so that
+//! (0 discard, 1 skip; 2 keep and 3 shared added later, in the same version, so that
 //! older files still load; an older build calls a newer value bad settings), normal_split u8, falloff f32, split_reach f32 (since version
 //! 2), ray_growth f32 (since version 3), gradients u8 and split_gradient f32 (since version
 //! 4), seed u64), the sample count n (u64) and n samples in build order (p, n: 6 f32,

@@ -1,4 +1,4 @@
-//! Ward irradiance caching with gradients, the second baseline (issue 5): indirect
+//! Ward irradiance caching with gradients, the second baseline: indirect
 //! irradiance is computed by hemisphere gathers at a sparse set of surface points
 //! (records) and interpolated everywhere else.
 //!
