@@ -1,11 +1,13 @@
-//! A photon map loaded from its file (`photon_map::io`) as a method's preprocess input.
+//! A photon map loaded from its file (`photon_map::io`) as a method's preprocess input,
+//! and saved to one as its output.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::cache_file::CacheFileError;
+use crate::photon_map::caustic::{CausticMap, CausticSettings};
 use crate::photon_map::io::{self as photon_io, PhotonFile};
-use crate::photon_map::PhotonSettings;
+use crate::photon_map::{PhotonMap, PhotonSettings};
 use crate::render::PhaseReport;
 use crate::scene::Scene;
 
@@ -44,4 +46,21 @@ pub fn load_photon_file(
         file.caustic.as_ref().map_or(String::new(), |(c, _)| format!(", {} caustic photons", c.len()))
     );
     Ok(file)
+}
+
+/// Saves the maps to `path` for `scene` as the phase `photon_save`; returns the path for the
+/// render's report.
+pub fn save_photon_file(
+    path: &Path,
+    scene: &Scene,
+    map: &PhotonMap,
+    settings: &PhotonSettings,
+    caustic: Option<(&CausticMap, &CausticSettings)>,
+    report: &mut PhaseReport,
+) -> Result<PathBuf, CacheFileError> {
+    let start = Instant::now();
+    photon_io::save(path, scene, map, settings, caustic)?;
+    report.push("photon_save", start.elapsed().as_secs_f64());
+    tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
+    Ok(path.to_path_buf())
 }

@@ -77,7 +77,7 @@ use super::pixel_near::PixelNearSums;
 use super::{combine, FarField, FarRays, FarSettings, NearCombine, NearField, NearSum, Sh9};
 use crate::cache_file::CacheFileError;
 use crate::film::AUX_LAYERS;
-use crate::integrator::common::photon_file::load_photon_file;
+use crate::integrator::common::photon_file::{load_photon_file, save_photon_file};
 use crate::integrator::common::{
     first_diffuse_vertex, visible_points_layer, CachedIndirectPaths, DiffuseVertex, IndirectIrradiance,
     OrientedPoint, PhotonCoarse, PhotonMapParams,
@@ -86,7 +86,6 @@ use crate::integrator::files::{CacheFiles, CacheReport, PhotonMapReport, Source}
 use crate::integrator::method::Integrator;
 use crate::integrator::params::{ParamError, Params};
 use crate::photon_map::auto_count::{build_to_density, CountLimits, DensityGoal, Probe};
-use crate::photon_map::io as photon_io;
 use crate::photon_map::{PhotonMap, PhotonSettings};
 use crate::render::{
     self, Cancel, PhaseReport, ProgressSink, RayCounters, RenderOutcome, RenderSettings, Tally,
@@ -531,13 +530,7 @@ impl Integrator for DecompIntegrator {
         };
         report.count("photons_stored", map.len() as f64);
         let photons_saved = match &self.files.save_photons {
-            Some(path) => {
-                let start = Instant::now();
-                photon_io::save(path, scene, map, &map_settings, None)?;
-                report.push("photon_save", start.elapsed().as_secs_f64());
-                tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
-                Some(path.clone())
-            }
+            Some(path) => Some(save_photon_file(path, scene, map, &map_settings, None, &mut report)?),
             None => None,
         };
 

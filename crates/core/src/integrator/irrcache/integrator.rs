@@ -69,7 +69,7 @@ use super::{CacheSettings, GatherKind, IrrCache, WeightKind, MAX_RAYS};
 use crate::cache_file::CacheFileError;
 use crate::film::AUX_LAYERS;
 use crate::geometry::{Hit, Ray};
-use crate::integrator::common::photon_file::load_photon_file;
+use crate::integrator::common::photon_file::{load_photon_file, save_photon_file};
 use crate::integrator::common::{
     first_diffuse_vertex, visible_points_layer, CachedIndirectPaths, CoarseRadiance, DiffuseVertex,
     IndirectIrradiance, PathEstimator, PathSettings, PhotonCoarse, PhotonMapParams, PixelFootprint,
@@ -77,7 +77,6 @@ use crate::integrator::common::{
 use crate::integrator::files::{CacheFiles, CacheReport, PhotonMapReport, Source as FileSource};
 use crate::integrator::method::Integrator;
 use crate::integrator::params::{ParamError, Params};
-use crate::photon_map::io as photon_io;
 use crate::photon_map::PhotonMap;
 use crate::render::{
     self, Cancel, PhaseReport, PixelEstimator, ProgressSink, RayCounters, RenderOutcome, RenderSettings,
@@ -299,14 +298,13 @@ impl IrrCacheIntegrator {
         if let Some(map) = &map {
             report.counts.push(("photons_stored".into(), map.len() as f64));
         }
-        let mut photons_saved = None;
-        if let (Some(path), Some(map)) = (&self.files.save_photons, &map) {
-            let start = Instant::now();
-            photon_io::save(path, scene, map, &self.photon_map.photon_settings(scene, settings.seed), None)?;
-            report.push("photon_save", start.elapsed().as_secs_f64());
-            tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
-            photons_saved = Some(path.clone());
-        }
+        let photons_saved = match (&self.files.save_photons, &map) {
+            (Some(path), Some(map)) => {
+                let made_with = self.photon_map.photon_settings(scene, settings.seed);
+                Some(save_photon_file(path, scene, map, &made_with, None, report)?)
+            }
+            _ => None,
+        };
         let loaded_cache = match &self.files.load_cache {
             Some(path) => {
                 let start = Instant::now();

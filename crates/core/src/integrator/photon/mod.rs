@@ -64,7 +64,7 @@ use std::time::Instant;
 use super::common::coarse::{CoarseRadiance, PhotonCoarse};
 use super::common::direct::{bsdf_sampled_emission, escaped_radiance, estimate_direct_if, ShadingPoint};
 use super::common::mask::MaskPassThroughs;
-use super::common::photon_file::load_photon_file;
+use super::common::photon_file::{load_photon_file, save_photon_file};
 use super::common::PhotonMapParams;
 use super::files::{CacheFiles, PhotonMapReport, Source};
 use super::method::Integrator;
@@ -75,7 +75,6 @@ use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::math::Frame;
 use crate::photon_map::caustic::{CausticMap, CausticSettings};
-use crate::photon_map::io as photon_io;
 use crate::photon_map::{PhotonMap, PhotonSettings};
 use crate::render::{
     self, Cancel, Component, PhaseReport, PixelEstimator, ProgressSink, RayCounters, RenderOutcome,
@@ -236,18 +235,9 @@ impl Integrator for PhotonIntegrator {
             };
         let saved = match &self.files.save_photons {
             Some(path) => {
-                let start = Instant::now();
                 let caustic_settings = caustic.map(|c| (c, self.caustic_settings(scene, settings.seed)));
-                photon_io::save(
-                    path,
-                    scene,
-                    map,
-                    &map_settings,
-                    caustic_settings.as_ref().map(|(c, s)| (*c, s)),
-                )?;
-                report.push("photon_save", start.elapsed().as_secs_f64());
-                tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
-                Some(path.clone())
+                let caustic = caustic_settings.as_ref().map(|(c, s)| (*c, s));
+                Some(save_photon_file(path, scene, map, &map_settings, caustic, &mut report)?)
             }
             None => None,
         };
