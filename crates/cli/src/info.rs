@@ -11,8 +11,9 @@ pub struct InfoArgs {
 }
 
 pub fn run(args: InfoArgs) -> anyhow::Result<()> {
-    let desc = parallax_scene::load(&args.scene.scene, &args.scene.load_options()?)?;
-    let built = parallax_scene::instantiate(&desc, args.scene.accel_kind())?;
+    let source = args.scene.source()?;
+    let desc = parallax_scene::load(&source.path, &source.load)?;
+    let built = parallax_scene::instantiate(&desc, source.accel)?;
     let scene = &built.scene;
     let (lo, hi) = scene.bounds();
     outln!("scene      {}", args.scene.scene.display());

@@ -6,13 +6,7 @@ macro_rules! outln {
     () => { $crate::stdout::write_line(format_args!("")) };
     ($($arg:tt)*) => { $crate::stdout::write_line(format_args!($($arg)*)) };
 }
-macro_rules! out {
-    ($($arg:tt)*) => { $crate::stdout::write(format_args!($($arg)*)) };
-}
 
-mod bench;
-mod bench_report;
-mod bench_scenes;
 mod compare;
 mod info;
 mod progress;
@@ -22,7 +16,9 @@ mod stdout;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
+use parallax_core::accel::AccelKind;
+use parallax_job::SceneSource;
 
 #[derive(Parser)]
 #[command(name = "parallax", version, about = "A physically based global-illumination renderer")]
@@ -41,7 +37,7 @@ enum Command {
     Info(info::InfoArgs),
     /// Benchmarks: `bench SCENE...` times decomp against irrcache, photon and path at equal
     /// error; `bench rays` measures ray throughput per backend.
-    Bench(bench::BenchArgs),
+    Bench(parallax_bench::BenchArgs),
 }
 
 /// Options shared by every command that loads a scene.
@@ -58,48 +54,23 @@ pub struct SceneArgs {
     /// Skip shapes whose mesh file is missing (one warning lists them).
     #[arg(long)]
     pub skip_missing: bool,
-    /// Ray-query backend.
-    #[arg(long, value_enum)]
-    pub accel: Option<AccelArg>,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum AccelArg {
-    Embree,
-    /// The pure-Rust 8-wide BVH (the default without Embree).
-    Bvh,
-    /// obvhs' compressed wide BVH (pure Rust; for comparison).
-    Obvhs,
-    /// The brute-force oracle (tests every triangle; tiny scenes only).
-    Brute,
+    /// Ray-query backend: `embree`, `bvh` (the pure-Rust 8-wide BVH, the default without
+    /// Embree), `obvhs` (obvhs' compressed wide BVH, for comparison) or `brute` (tests every
+    /// triangle; tiny scenes only).
+    #[arg(long, value_name = "embree|bvh|obvhs|brute")]
+    pub accel: Option<AccelKind>,
 }
 
 impl SceneArgs {
-    pub fn load_options(&self) -> anyhow::Result<parallax_scene::LoadOptions> {
-        let mut defines = Vec::new();
-        for d in &self.define {
-            let (k, v) = d.split_once('=').ok_or_else(|| anyhow::anyhow!("-D {d}: expected NAME=VALUE"))?;
-            defines.push((k.trim().to_string(), v.to_string()));
-        }
-        Ok(parallax_scene::LoadOptions {
-            defines,
-            allow_unsupported: self.allow_unsupported,
-            skip_missing: self.skip_missing,
-        })
-    }
-
-    pub fn accel_kind(&self) -> parallax_core::accel::AccelKind {
-        self.accel.map_or_else(parallax_core::accel::AccelKind::best_available, accel_kind)
-    }
-}
-
-pub fn accel_kind(arg: AccelArg) -> parallax_core::accel::AccelKind {
-    use parallax_core::accel::AccelKind;
-    match arg {
-        AccelArg::Embree => AccelKind::Embree,
-        AccelArg::Bvh => AccelKind::Bvh,
-        AccelArg::Obvhs => AccelKind::Obvhs,
-        AccelArg::Brute => AccelKind::Brute,
+    /// The scene these options load.
+    pub fn source(&self) -> anyhow::Result<SceneSource> {
+        SceneSource::new(
+            self.scene.clone(),
+            &self.define,
+            self.allow_unsupported,
+            self.skip_missing,
+            self.accel.unwrap_or_else(AccelKind::best_available),
+        )
     }
 }
 
@@ -110,7 +81,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Info(args) => info::run(args),
-        Command::Bench(args) => bench::run(args),
+        Command::Bench(args) => parallax_bench::run(args, &|text| outln!("{text}")),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

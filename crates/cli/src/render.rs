@@ -7,7 +7,7 @@ use anyhow::bail;
 use clap::Args;
 use parallax_core::integrator::{CacheFiles, ParamValue};
 use parallax_core::render::{Cancel, Component};
-use parallax_job::{JobSpec, RunStats};
+use parallax_job::{JobSpec, RunStats, SceneSource};
 
 use crate::progress::Progress;
 use crate::SceneArgs;
@@ -71,8 +71,8 @@ fn default_output(scene: &Path) -> PathBuf {
 }
 
 impl RenderArgs {
-    /// The job these arguments ask for.
-    pub fn job(&self) -> anyhow::Result<JobSpec> {
+    /// The scene and the job these arguments ask for.
+    pub fn job(&self) -> anyhow::Result<(SceneSource, JobSpec)> {
         if self.spp == Some(0) {
             bail!("--spp must be at least 1");
         }
@@ -96,10 +96,7 @@ impl RenderArgs {
             load_cache: self.load_cache.clone(),
             save_cache: self.save_cache.clone(),
         };
-        Ok(JobSpec {
-            scene: self.scene.scene.clone(),
-            load: self.scene.load_options()?,
-            accel: self.scene.accel_kind(),
+        let job = JobSpec {
             output: self.output.clone().unwrap_or_else(|| default_output(&self.scene.scene)),
             integrator: self.integrator.clone(),
             spp: self.spp,
@@ -109,7 +106,8 @@ impl RenderArgs {
             set,
             component: self.component,
             files,
-        })
+        };
+        Ok((self.scene.source()?, job))
     }
 }
 
@@ -123,8 +121,8 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
 }
 
 /// Runs the job the arguments ask for and returns its statistics.
-pub fn run_job(args: &RenderArgs) -> anyhow::Result<RunStats> {
-    let job = args.job()?;
+fn run_job(args: &RenderArgs) -> anyhow::Result<RunStats> {
+    let (scene, job) = args.job()?;
     let cancel = Cancel::new();
     {
         let c = cancel.clone();
@@ -133,5 +131,5 @@ pub fn run_job(args: &RenderArgs) -> anyhow::Result<RunStats> {
             c.cancel();
         });
     }
-    parallax_job::run(&job, &Progress::for_stderr(), &cancel)
+    parallax_job::run(&scene, &job, &Progress::for_stderr(), &cancel)
 }

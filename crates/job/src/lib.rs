@@ -1,8 +1,8 @@
-//! One render as a library call, the one way Parallax runs a job: `parallax render` and
-//! the bench both call [`run`]. It loads the scene, builds the integrator with
-//! `integrator::create_with_files` (photon-map and cache files are the integrator's own
-//! inputs and outputs), renders in a pool of `threads` workers, writes the image whole or
-//! not at all, and returns [`RunStats`].
+//! One render as a library call, the one way Parallax runs a job: `parallax render` calls
+//! [`run`], the bench loads each scene once ([`load`]) and calls [`run_loaded`] per step.
+//! A job builds the integrator with `integrator::create_with_files` (photon-map and cache
+//! files are the integrator's own inputs and outputs), renders in a pool of `threads`
+//! workers, writes the image whole or not at all, and returns [`RunStats`].
 
 mod stats;
 
@@ -20,12 +20,60 @@ pub use stats::{CacheStats, FileSource, PhotonMapStats, RayStats, RunStats};
 /// Samples per pixel when neither the job nor the scene file says.
 pub const DEFAULT_SPP: u32 = 16;
 
-/// Everything one render needs.
+/// A scene file and how to load it.
 #[derive(Clone, Debug)]
-pub struct JobSpec {
-    pub scene: PathBuf,
+pub struct SceneSource {
+    pub path: PathBuf,
     pub load: parallax_scene::LoadOptions,
     pub accel: AccelKind,
+}
+
+impl SceneSource {
+    /// `defines` are `NAME=VALUE` settings of the file's `<default>` / `$name` parameters.
+    pub fn new(
+        path: PathBuf,
+        defines: &[String],
+        allow_unsupported: bool,
+        skip_missing: bool,
+        accel: AccelKind,
+    ) -> anyhow::Result<Self> {
+        let mut parsed = Vec::new();
+        for d in defines {
+            let (k, v) = d.split_once('=').ok_or_else(|| anyhow::anyhow!("-D {d}: expected NAME=VALUE"))?;
+            parsed.push((k.trim().to_string(), v.to_string()));
+        }
+        let load = parallax_scene::LoadOptions { defines: parsed, allow_unsupported, skip_missing };
+        Ok(SceneSource { path, load, accel })
+    }
+}
+
+/// A scene parsed and built once, for any number of jobs.
+pub struct LoadedScene {
+    pub source: SceneSource,
+    pub desc: parallax_scene::SceneDescription,
+    pub built: parallax_scene::Instantiated,
+    /// Seconds the parse took (the acceleration structure's are in `built`).
+    pub load_seconds: f64,
+}
+
+/// Parses and builds `source`'s scene, its warnings and notes logged.
+pub fn load(source: &SceneSource) -> anyhow::Result<LoadedScene> {
+    let t0 = Instant::now();
+    let desc = parallax_scene::load(&source.path, &source.load)?;
+    for w in &desc.warnings {
+        tracing::warn!("{w}");
+    }
+    let load_seconds = t0.elapsed().as_secs_f64();
+    let built = parallax_scene::instantiate(&desc, source.accel)?;
+    for n in &built.notes {
+        tracing::info!("{n}");
+    }
+    Ok(LoadedScene { source: source.clone(), desc, built, load_seconds })
+}
+
+/// Everything one render needs besides its scene.
+#[derive(Clone, Debug)]
+pub struct JobSpec {
     /// Output image: .exr (with its layers), .pfm or .png.
     pub output: PathBuf,
     /// The method (default: the scene file's, else `path`).
@@ -42,9 +90,39 @@ pub struct JobSpec {
     pub files: CacheFiles,
 }
 
-/// Renders `spec`, writes its image and returns its statistics. `cancel` stops the render
-/// at the next sample-wave boundary; the image written then holds the waves finished.
-pub fn run(spec: &JobSpec, progress: &dyn ProgressSink, cancel: &Cancel) -> anyhow::Result<RunStats> {
+/// Loads `scene`, renders `spec` over it, writes its image and returns its statistics.
+/// `cancel` stops the render at the next sample-wave boundary; the image written then holds
+/// the waves finished.
+pub fn run(
+    scene: &SceneSource,
+    spec: &JobSpec,
+    progress: &dyn ProgressSink,
+    cancel: &Cancel,
+) -> anyhow::Result<RunStats> {
+    in_pool(spec, |threads| {
+        let started = Instant::now();
+        let loaded = load(scene)?;
+        render_job(&loaded, spec, progress, cancel, threads, started, 0.0)
+    })
+}
+
+/// [`run`] over a scene loaded before. Its statistics count the scene's one load in
+/// `seconds` (`load`, `accel_build`) and in `total_seconds`.
+pub fn run_loaded(
+    scene: &LoadedScene,
+    spec: &JobSpec,
+    progress: &dyn ProgressSink,
+    cancel: &Cancel,
+) -> anyhow::Result<RunStats> {
+    let prior = scene.load_seconds + scene.built.accel_build_seconds;
+    in_pool(spec, |threads| render_job(scene, spec, progress, cancel, threads, Instant::now(), prior))
+}
+
+/// Checks `spec` and runs `f` in a pool of `spec.threads` workers.
+fn in_pool(
+    spec: &JobSpec,
+    f: impl FnOnce(usize) -> anyhow::Result<RunStats> + Send,
+) -> anyhow::Result<RunStats> {
     if spec.spp == Some(0) {
         anyhow::bail!("spp must be at least 1");
     }
@@ -58,25 +136,20 @@ pub fn run(spec: &JobSpec, progress: &dyn ProgressSink, cancel: &Cancel) -> anyh
         builder = builder.num_threads(n);
     }
     let pool = builder.build().context("starting worker threads")?;
-    pool.install(|| run_in_pool(spec, progress, cancel, pool.current_num_threads()))
+    let threads = pool.current_num_threads();
+    pool.install(|| f(threads))
 }
 
-fn run_in_pool(
+fn render_job(
+    loaded: &LoadedScene,
     spec: &JobSpec,
     progress: &dyn ProgressSink,
     cancel: &Cancel,
     threads: usize,
+    started: Instant,
+    prior_seconds: f64,
 ) -> anyhow::Result<RunStats> {
-    let t0 = Instant::now();
-    let desc = parallax_scene::load(&spec.scene, &spec.load)?;
-    for w in &desc.warnings {
-        tracing::warn!("{w}");
-    }
-    let load_seconds = t0.elapsed().as_secs_f64();
-    let built = parallax_scene::instantiate(&desc, spec.accel)?;
-    for n in &built.notes {
-        tracing::info!("{n}");
-    }
+    let (desc, built, load_seconds) = (&loaded.desc, &loaded.built, loaded.load_seconds);
     let scene = &built.scene;
 
     let file_integrator = desc.integrator.as_ref();
@@ -112,7 +185,7 @@ fn run_in_pool(
     };
     tracing::info!(
         "{}: {} triangles, {} lights, {}x{}, {} spp, integrator {}{}, accel {} ({:.2} s), {} threads",
-        spec.scene.display(),
+        loaded.source.path.display(),
         scene.geometry.triangle_count(),
         scene.lights.lights.len(),
         scene.camera.width,
@@ -161,7 +234,7 @@ fn run_in_pool(
             .chain(outcome.phases.iter().cloned())
             .collect();
     Ok(RunStats {
-        scene: spec.scene.clone(),
+        scene: loaded.source.path.clone(),
         output: spec.output.clone(),
         integrator: integrator.name().to_string(),
         accel: scene.accel.name().to_string(),
@@ -174,7 +247,7 @@ fn run_in_pool(
         component: spec.component.name().to_string(),
         triangles: scene.geometry.triangle_count() as u64,
         seconds,
-        total_seconds: t0.elapsed().as_secs_f64(),
+        total_seconds: prior_seconds + started.elapsed().as_secs_f64(),
         rays: RayStats {
             camera_and_bounce: outcome.counters.rays,
             shadow: outcome.counters.shadow_rays,

@@ -7,12 +7,11 @@
 //! | `obvhs` | pure-Rust compressed wide BVH (obvhs' CWBVH, PLOC build) | comparison, second pure-Rust oracle |
 //! | `embree` | Intel Embree 3.13 through `embree.rs` (hand-written FFI, BVH quality MEDIUM, `RTC_SCENE_FLAG_ROBUST`) | default when `build.rs` finds libembree3 (`PARALLAX_NO_EMBREE=1` turns it off) |
 //!
-//! `bench` measures ray throughput of the real backends (`parallax bench rays`).
+//! `parallax bench rays` (`crates/bench`) measures ray throughput of the real backends.
 //!
 //! Besides closest hit and occlusion, an accelerator answers "which triangles have their
 //! centre within r of p", the query the near field of irradiance decomposition sums over.
 
-pub mod bench;
 pub mod brute;
 pub mod bvh;
 pub mod wide_bvh;
@@ -46,6 +45,19 @@ pub enum AccelKind {
 }
 
 impl AccelKind {
+    /// Every backend by its name, as `--accel` takes them.
+    pub const NAMES: [(&'static str, AccelKind); 4] = [
+        ("embree", AccelKind::Embree),
+        ("bvh", AccelKind::Bvh),
+        ("obvhs", AccelKind::Obvhs),
+        ("brute", AccelKind::Brute),
+    ];
+
+    /// The backend's name (`embree`, `bvh`, `obvhs`, `brute`).
+    pub fn name(self) -> &'static str {
+        Self::NAMES.iter().find(|(_, k)| *k == self).map_or("bvh", |(n, _)| n)
+    }
+
     /// The fastest backend available in this build.
     pub fn best_available() -> Self {
         if embree_available() {
@@ -53,6 +65,17 @@ impl AccelKind {
         } else {
             AccelKind::Bvh
         }
+    }
+}
+
+impl std::str::FromStr for AccelKind {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::NAMES.iter().find(|(n, _)| *n == s).map(|(_, k)| *k).ok_or_else(|| {
+            let names: Vec<&str> = Self::NAMES.iter().map(|(n, _)| *n).collect();
+            format!("unknown backend '{s}' (one of: {})", names.join(", "))
+        })
     }
 }
 
@@ -78,6 +101,22 @@ pub fn build(kind: AccelKind, geometry: &Geometry) -> Result<Box<dyn Accelerator
         AccelKind::Embree => Ok(Box::new(embree::EmbreeAccel::new(geometry)?)),
         #[cfg(not(parallax_embree))]
         AccelKind::Embree => Err(AccelError::EmbreeUnavailable),
+    }
+}
+
+/// Embree with its `RTC_SCENE_FLAG_ROBUST` setting flipped from the default (watertight),
+/// for the ray bench's comparison of the two.
+pub fn build_embree_other_robustness(geometry: &Geometry) -> Result<Box<dyn Accelerator>, AccelError> {
+    #[cfg(parallax_embree)]
+    {
+        let mut options = embree::EmbreeOptions::default();
+        options.robust = !options.robust;
+        Ok(Box::new(embree::EmbreeAccel::with_options(geometry, options)?))
+    }
+    #[cfg(not(parallax_embree))]
+    {
+        let _ = geometry;
+        Err(AccelError::EmbreeUnavailable)
     }
 }
 

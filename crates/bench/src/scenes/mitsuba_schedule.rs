@@ -11,7 +11,7 @@ use serde_json::json;
 use super::execute::Run;
 use super::mitsuba::{absent_entry, execute, find_script, probe, Job, Setup, LLVM_19, MITSUBA, PASS_SPP};
 use super::{Bench, SceneResult};
-use crate::SceneArgs;
+use parallax_job::SceneSource;
 
 /// decomp times closer than this factor share one Mitsuba run.
 pub(super) const MERGE_FACTOR: f64 = 1.1;
@@ -38,7 +38,7 @@ pub(super) fn targets(decomp_seconds: &[f64]) -> Vec<f64> {
 struct PeerScene<'a> {
     setup: &'a Setup,
     script: &'a Path,
-    scene: &'a SceneArgs,
+    scene: &'a SceneSource,
     dir: &'a Path,
     /// Runs so far (the next is `mitsuba-<k + 1>`).
     k: usize,
@@ -52,7 +52,7 @@ impl Bench<'_> {
     pub(super) fn mitsuba_runs(
         &mut self,
         result: &mut SceneResult,
-        scene: &SceneArgs,
+        scene: &SceneSource,
         dir: &Path,
     ) -> anyhow::Result<()> {
         if self.args.component != Component::All {
@@ -67,7 +67,7 @@ impl Bench<'_> {
             Ok(s) => s,
             Err(reason) => return self.mitsuba_absent(result, &reason),
         };
-        let script = match find_script(self.args.mitsuba_script.as_deref(), &scene.scene) {
+        let script = match find_script(self.args.mitsuba_script.as_deref(), &scene.path) {
             Ok(s) => s,
             Err(reason) => return self.mitsuba_absent(result, &reason),
         };

@@ -5,7 +5,7 @@
 //! things). Three ray sets are made once and given to every backend:
 //! * `camera`: pinhole primary rays from inside the room, traced in 16x16 pixel tiles;
 //! * `diffuse`: one cosine-distributed bounce from each primary hit, origin moved off the
-//!   surface with [`offset_origin`](crate::geometry::ray::offset_origin);
+//!   surface with [`offset_origin`](parallax_core::geometry::ray::offset_origin);
 //! * `shadow`: an occlusion segment from each primary hit to a random point of a ceiling
 //!   area light (only hits that face the light).
 //!
@@ -35,8 +35,8 @@ mod workload;
 pub use workload::interior_scene;
 use workload::make_ray_sets;
 
-use super::{AccelError, AccelKind, Accelerator};
-use crate::geometry::{Geometry, Ray};
+use parallax_core::accel::{self, AccelError, AccelKind, Accelerator};
+use parallax_core::geometry::{Geometry, Ray};
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -75,7 +75,7 @@ impl Default for RayBenchConfig {
 /// Every real backend available in this build: bvh, obvhs, and Embree when linked.
 pub fn default_backends() -> Vec<AccelKind> {
     let mut b = vec![AccelKind::Bvh, AccelKind::Obvhs];
-    if super::embree_available() {
+    if accel::embree_available() {
         b.push(AccelKind::Embree);
     }
     b
@@ -180,7 +180,7 @@ pub fn ray_benchmark(config: &RayBenchConfig) -> RayBenchReport {
     for &kind in &config.backends {
         match kind {
             AccelKind::Brute => notes.push("brute force is not benchmarked".into()),
-            AccelKind::Embree if !super::embree_available() => {
+            AccelKind::Embree if !accel::embree_available() => {
                 notes.push("embree: not available in this build".into())
             }
             AccelKind::Embree => {
@@ -276,15 +276,8 @@ enum Variant {
 impl Variant {
     fn build(self, geometry: &Geometry) -> Result<Box<dyn Accelerator>, AccelError> {
         match self {
-            Variant::Default(kind) => super::build(kind, geometry),
-            #[cfg(parallax_embree)]
-            Variant::EmbreeOtherRobustness => {
-                let mut options = super::embree::EmbreeOptions::default();
-                options.robust = !options.robust;
-                Ok(Box::new(super::embree::EmbreeAccel::with_options(geometry, options)?))
-            }
-            #[cfg(not(parallax_embree))]
-            Variant::EmbreeOtherRobustness => Err(AccelError::EmbreeUnavailable),
+            Variant::Default(kind) => accel::build(kind, geometry),
+            Variant::EmbreeOtherRobustness => accel::build_embree_other_robustness(geometry),
         }
     }
 }
@@ -572,7 +565,7 @@ mod tests {
         let report = ray_benchmark(&config);
         assert!(report.triangles >= 30_000);
         assert!(report.notes.is_empty(), "{:?}", report.notes);
-        let backends = default_backends().len() + usize::from(super::super::embree_available());
+        let backends = default_backends().len() + usize::from(parallax_core::accel::embree_available());
         assert_eq!(report.results.len(), backends * 2 * 3);
         // A closed room: every camera ray and nearly every bounce hits something.
         let camera = report.result("obvhs", RaySet::Camera, 1).unwrap();

@@ -5,13 +5,14 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::super::{self as accel, AccelError, AccelKind};
+use parallax_core::accel::{self, AccelError, AccelKind};
+use parallax_core::geometry::ray::{offset_origin, shadow_segment};
+use parallax_core::geometry::{Geometry, Ray};
+use parallax_core::math::Frame;
+use parallax_core::sampling::warp::{square_to_cosine_hemisphere, square_to_uniform_sphere};
+use parallax_core::sampling::Sampler;
+
 use super::RaySet;
-use crate::geometry::ray::{offset_origin, shadow_segment};
-use crate::geometry::{Geometry, Ray};
-use crate::math::Frame;
-use crate::sampling::warp::{square_to_cosine_hemisphere, square_to_uniform_sphere};
-use crate::sampling::Sampler;
 
 // ---------------------------------------------------------------------------------------
 // Scene and rays.

@@ -1,5 +1,6 @@
-//! One ladder step run in-process as a render job ([`render::run_job`]): its statistics
-//! taken as they are (and written beside the image), its image compared with the reference.
+//! One ladder step run in-process as a render job over the scene the bench loaded once
+//! ([`parallax_job::run_loaded`]): its statistics taken as they are (and written beside the
+//! image), its image compared with the reference.
 
 use std::path::{Path, PathBuf};
 
@@ -9,8 +10,9 @@ use serde_json::{Map, Value};
 
 use super::ladder::Step;
 use super::SceneBenchArgs;
-use crate::render::{self, RenderArgs};
-use crate::SceneArgs;
+use parallax_core::integrator::{CacheFiles, ParamValue};
+use parallax_core::render::{Cancel, NoProgress};
+use parallax_job::{JobSpec, LoadedScene};
 
 /// One finished run, as read back from its stats and image.
 #[derive(Clone, Debug)]
@@ -88,33 +90,29 @@ impl Run {
     }
 }
 
-/// One ladder step through `render::run`, read back and compared with the reference.
+/// One ladder step rendered, timed and compared with the reference.
 pub(super) fn execute(
     step: &Step,
     run_name: &str,
-    scene: &SceneArgs,
+    scene: &LoadedScene,
     args: &SceneBenchArgs,
     dir: &Path,
     reference: &Image,
 ) -> anyhow::Result<Run> {
     let image_path = dir.join(format!("{run_name}.exr"));
     let stats_path = dir.join(format!("{run_name}.json"));
-    let stats = render::run_job(&RenderArgs {
-        scene: scene.clone(),
-        output: Some(image_path.clone()),
+    let job = JobSpec {
+        output: image_path.clone(),
         integrator: Some(step.method.to_string()),
         spp: Some(step.spp),
         seed: args.seed,
         threads: args.threads,
         time_limit: None,
-        set: step.set.iter().map(|(k, v)| format!("{k}={v}")).collect(),
-        stats: None,
-        save_photons: None,
-        load_photons: None,
-        save_cache: None,
-        load_cache: None,
+        set: step.set.iter().map(|(k, v)| (k.clone(), ParamValue::parse_cli(v))).collect(),
         component: args.component,
-    })?;
+        files: CacheFiles::default(),
+    };
+    let stats = parallax_job::run_loaded(scene, &job, &NoProgress, &Cancel::new())?;
     parallax_job::write_stats(&stats_path, &stats)?;
     let image = Image::read(&image_path)?;
     let cmp = metrics::compare(&image, reference).context("comparing with the reference")?;

@@ -55,7 +55,7 @@ use serde_json::{json, Map, Value};
 
 use super::execute::Run;
 use super::ladder::Step;
-use crate::SceneArgs;
+use parallax_job::SceneSource;
 
 /// The method name of Mitsuba's runs.
 pub(super) const MITSUBA: &str = "mitsuba";
@@ -276,7 +276,7 @@ pub(super) fn absent_entry(reason: &str) -> Value {
 pub(super) struct Job<'a> {
     pub(super) setup: &'a Setup,
     pub(super) script: &'a Path,
-    pub(super) scene: &'a SceneArgs,
+    pub(super) scene: &'a SceneSource,
     pub(super) name: &'a str,
     pub(super) dir: &'a Path,
     pub(super) target: Option<f64>,
@@ -313,7 +313,7 @@ pub(super) fn execute(job: &Job, reference: &Image, slot: &ChildSlot) -> anyhow:
     let log = std::fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
     let mut cmd = Command::new(&job.setup.python);
     cmd.arg(job.script)
-        .arg(&job.scene.scene)
+        .arg(&job.scene.path)
         .arg(&image_path)
         .args(job.script_budget())
         .args(["--pass-spp", &PASS_SPP.to_string()])
@@ -327,7 +327,7 @@ pub(super) fn execute(job: &Job, reference: &Image, slot: &ChildSlot) -> anyhow:
     if let Some(t) = job.threads {
         cmd.args(["--threads", &t.to_string()]);
     }
-    for d in &job.scene.define {
+    for d in &super::reference::defines(job.scene) {
         cmd.args(["--param", d]);
     }
     if let Some(p) = &job.setup.llvm_path {
@@ -455,12 +455,10 @@ mod tests {
             note: String::new(),
             startup_seconds: 0.3,
         };
-        let scene = SceneArgs {
-            scene: "s.xml".into(),
-            define: Vec::new(),
-            allow_unsupported: false,
-            skip_missing: false,
-            accel: None,
+        let scene = SceneSource {
+            path: "s.xml".into(),
+            load: Default::default(),
+            accel: parallax_core::accel::AccelKind::Bvh,
         };
         let job = Job {
             setup: &setup,

@@ -30,7 +30,22 @@ fn fmt_met(v: &Value) -> &'static str {
     }
 }
 
-pub(super) fn print_summary(results: &[SceneResult]) {
+/// The text summary of `results`, one block per scene, as `parallax bench` prints it.
+pub(super) fn summary(results: &[SceneResult]) -> String {
+    let mut text = String::new();
+    // Writing to a String cannot fail.
+    macro_rules! outln {
+        ($($arg:tt)*) => {{
+            use std::fmt::Write as _;
+            let _ = writeln!(text, $($arg)*);
+        }};
+    }
+    macro_rules! out {
+        ($($arg:tt)*) => {{
+            use std::fmt::Write as _;
+            let _ = write!(text, $($arg)*);
+        }};
+    }
     for s in results {
         outln!("== {} ({})", s.name, s.scene.display());
         if let Some(e) = &s.error {
@@ -201,4 +216,5 @@ pub(super) fn print_summary(results: &[SceneResult]) {
             }
         }
     }
+    text
 }

@@ -122,7 +122,7 @@
 //! skipped, failed, peers, time_to_error, error_at_equal_time, headline}]}) and `OUT/results.csv`
 //! (one row per finished run) are rewritten atomically after every run, so Ctrl-C (which
 //! ends the bench at once) keeps every finished run. A plain-text summary goes to stdout
-//! at the end. `OUT/report.html` ([`crate::bench_report`]: images, error maps, sample
+//! at the end. `OUT/report.html` ([`crate::report`]: images, error maps, sample
 //! layers, error-versus-time curves) is rewritten with them; `parallax bench
 //! --report-only OUT` rewrites it from an existing folder.
 
@@ -147,12 +147,17 @@ use parallax_core::image::{self, ImageError};
 use parallax_core::render::Component;
 use serde_json::{json, Value};
 
-use crate::{AccelArg, SceneArgs};
 use execute::{execute, Run};
 use ladder::{default_threshold, ladder, Step, METHODS};
+use parallax_core::accel::AccelKind;
+use parallax_job::SceneSource;
 use reference::{find_reference, NoiseFloor, Reference};
 use results::write_results;
-use summary::print_summary;
+use summary::summary;
+
+fn parse_component(s: &str) -> Result<Component, String> {
+    s.parse()
+}
 
 /// A run is on the noise floor below this multiple of the floor.
 const FLOOR_FACTOR: f64 = 2.0;
@@ -190,9 +195,9 @@ pub struct SceneBenchArgs {
     /// Skip shapes whose mesh file is missing (as `render`).
     #[arg(long)]
     pub skip_missing: bool,
-    /// Ray-query backend.
-    #[arg(long, value_enum)]
-    pub accel: Option<AccelArg>,
+    /// Ray-query backend (as `render --accel`).
+    #[arg(long, value_name = "embree|bvh|obvhs|brute")]
+    pub accel: Option<AccelKind>,
     /// Worker threads per render (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -217,7 +222,7 @@ pub struct SceneBenchArgs {
     /// Light paths every run keeps (`render --component`). `indirect` measures the methods
     /// on what they differ in: the reference is then `ref.exr` minus `direct.exr` beside
     /// the scene (a given `--reference` must already be an indirect image).
-    #[arg(long, default_value = "all", value_name = "all|direct|indirect", value_parser = crate::render::parse_component)]
+    #[arg(long, default_value = "all", value_name = "all|direct|indirect", value_parser = parse_component)]
     pub component: Component,
     /// Run every finished step this many times in all, round after round over the whole
     /// ladder, and time each by the median repetition (the images are the same each time).
@@ -269,10 +274,10 @@ impl SceneResult {
     }
 }
 
-/// `parallax bench SCENE...`.
-pub fn run(args: SceneBenchArgs) -> anyhow::Result<()> {
+/// `parallax bench SCENE...`; `print` takes the text summary for stdout.
+pub fn run(args: SceneBenchArgs, print: &dyn Fn(&str)) -> anyhow::Result<()> {
     if let Some(out) = &args.report_only {
-        let path = crate::bench_report::write(out)?;
+        let path = crate::report::write(out)?;
         eprintln!("bench: report in {}", path.display());
         return Ok(());
     }
@@ -355,7 +360,7 @@ pub fn run(args: SceneBenchArgs) -> anyhow::Result<()> {
         bench.scene(i, scene, name)?;
     }
     bench.write(None)?;
-    print_summary(&bench.results);
+    print(&summary(&bench.results));
     eprintln!(
         "bench: {} runs in {:.1} s; results in {} and {}",
         bench.finished.load(Ordering::SeqCst),
@@ -395,7 +400,7 @@ impl Bench<'_> {
     fn write(&self, current: Option<&SceneResult>) -> anyhow::Result<()> {
         write_results(&self.args.out, &self.command, self.results.iter().chain(current))?;
         // The report is a view of results.json: a failure is a warning, not a lost bench.
-        if let Err(e) = crate::bench_report::write(&self.args.out) {
+        if let Err(e) = crate::report::write(&self.args.out) {
             eprintln!("bench: report.html not written: {e:#}");
         }
         Ok(())
@@ -413,20 +418,26 @@ impl Bench<'_> {
             peers: Vec::new(),
             error: None,
         };
-        let scene_args = SceneArgs {
-            scene: scene.to_path_buf(),
-            define: args.define.clone(),
-            allow_unsupported: args.allow_unsupported,
-            skip_missing: args.skip_missing,
-            accel: args.accel,
-        };
+        let accel = args.accel.unwrap_or_else(AccelKind::best_available);
         let dir = args.out.join(name);
         eprintln!("bench: scene {}/{} {name} ({})", index + 1, args.scenes.len(), scene.display());
+        // The scene is loaded once; every run and the reference render it.
+        let mut loaded = None;
         let steps: Vec<Step> = std::fs::create_dir_all(&dir)
             .with_context(|| format!("creating {}", dir.display()))
-            .and_then(|()| default_threshold(&scene_args))
-            .and_then(|threshold| {
-                result.reference = Some(find_reference(args, index, &scene_args, &dir)?);
+            .and_then(|()| {
+                let source = SceneSource::new(
+                    scene.to_path_buf(),
+                    &args.define,
+                    args.allow_unsupported,
+                    args.skip_missing,
+                    accel,
+                )?;
+                Ok(loaded.insert(parallax_job::load(&source)?))
+            })
+            .and_then(|scene| {
+                let threshold = default_threshold(scene);
+                result.reference = Some(find_reference(args, index, scene, &dir)?);
                 Ok(self.methods.iter().flat_map(|m| ladder(m, args.quick, threshold)).collect())
             })
             .unwrap_or_else(|e| {
@@ -484,7 +495,8 @@ impl Bench<'_> {
                 step.settings()
             );
             let reference = &result.reference.as_ref().expect("steps need a reference").image;
-            match execute(step, run_name, &scene_args, args, &dir, reference) {
+            let scene = loaded.as_ref().expect("steps need their scene");
+            match execute(step, run_name, scene, args, &dir, reference) {
                 Ok(r) => {
                     eprintln!(
                         "bench [{}/{}] {name} {run_name}: {:.2} s (preprocess {:.2} s, render {:.2} s; total {:.2} s), relMSE {:.4e}, robust {:.4e}, mean luminance x{:.4}",
@@ -540,7 +552,8 @@ impl Bench<'_> {
                     step.settings()
                 );
                 let reference = &result.reference.as_ref().expect("steps need a reference").image;
-                match execute(step, run_name, &scene_args, args, &dir, reference) {
+                let scene = loaded.as_ref().expect("steps need their scene");
+                match execute(step, run_name, scene, args, &dir, reference) {
                     Ok(again) => {
                         let first = &result.runs[k];
                         if again.cmp.rel_mse.to_bits() != first.cmp.rel_mse.to_bits() {
@@ -568,7 +581,8 @@ impl Bench<'_> {
             }
         }
         if result.error.is_none() && args.compare_with.contains(&Peer::Mitsuba) {
-            self.mitsuba_runs(&mut result, &scene_args, &dir)?;
+            let source = loaded.as_ref().map(|l| l.source.clone()).expect("a scene without error was loaded");
+            self.mitsuba_runs(&mut result, &source, &dir)?;
         }
         self.results.push(result);
         self.write(None)

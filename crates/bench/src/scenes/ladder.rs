@@ -1,7 +1,8 @@
 //! The ladders of settings each method runs, cheapest first (the table in the [`super`]
 //! module docs), and decomp's default `threshold` they scale.
 
-use crate::SceneArgs;
+use parallax_core::integrator::decomp::DecompIntegrator;
+use parallax_job::LoadedScene;
 
 /// The methods in the order they run (`path` first: it may set the noise floor).
 pub const METHODS: [&str; 4] = ["path", "decomp", "irrcache", "photon"];
@@ -112,15 +113,9 @@ pub(super) fn ladder(method: &'static str, quick: bool, threshold: f32) -> Vec<S
     }
 }
 
-/// decomp's default `threshold` for the scene: 1% of its bounding-box diagonal, as
-/// `DecompIntegrator::threshold_for` computes it (the scene is loaded once, without a BVH).
-pub(super) fn default_threshold(scene: &SceneArgs) -> anyhow::Result<f32> {
-    use parallax_core::integrator::decomp::DEFAULT_THRESHOLD_FRACTION;
-    let desc = parallax_scene::load(&scene.scene, &scene.load_options()?)?;
-    let built = parallax_scene::instantiate(&desc, parallax_core::accel::AccelKind::Brute)?;
-    let (lo, hi) = built.scene.bounds();
-    let diagonal = (hi - lo).length();
-    Ok(if diagonal.is_finite() && diagonal > 0.0 { diagonal * DEFAULT_THRESHOLD_FRACTION } else { 1.0 })
+/// decomp's default `threshold` for the scene, as `decomp` itself decides it.
+pub(super) fn default_threshold(scene: &LoadedScene) -> f32 {
+    DecompIntegrator::default().threshold_for(&scene.built.scene)
 }
 
 #[cfg(test)]

@@ -26,8 +26,9 @@ use serde_json::{json, Value};
 
 use super::analysis::Metric;
 use super::{write_text, SceneBenchArgs, FLOOR_FACTOR};
-use crate::render::{self, RenderArgs};
-use crate::SceneArgs;
+use parallax_core::integrator::CacheFiles;
+use parallax_core::render::{Cancel, NoProgress};
+use parallax_job::{JobSpec, LoadedScene, SceneSource};
 
 /// The reference's own contribution to every relMSE against it.
 #[derive(Clone, Debug)]
@@ -102,10 +103,10 @@ fn same_render(a: &Path, b: &Path) -> bool {
 pub(super) fn find_reference(
     args: &SceneBenchArgs,
     index: usize,
-    scene: &SceneArgs,
+    scene: &LoadedScene,
     dir: &Path,
 ) -> anyhow::Result<Reference> {
-    let beside = scene.scene.parent().map(|d| d.join("ref.exr")).filter(|p| p.is_file());
+    let beside = scene.source.path.parent().map(|d| d.join("ref.exr")).filter(|p| p.is_file());
     let read =
         |path: &Path| Image::read(path).with_context(|| format!("reading the reference {}", path.display()));
     match (args.reference.get(index), beside) {
@@ -237,16 +238,21 @@ fn independent_floor(
 }
 
 /// Renders (or reuses) `DIR/reference.exr`: `path` at `--reference-spp`, seed + 1.
-fn render_reference(args: &SceneBenchArgs, scene: &SceneArgs, dir: &Path) -> anyhow::Result<(PathBuf, u64)> {
+fn render_reference(
+    args: &SceneBenchArgs,
+    scene: &LoadedScene,
+    dir: &Path,
+) -> anyhow::Result<(PathBuf, u64)> {
     let spp = args.reference_spp.unwrap_or(if args.quick { 64 } else { 1024 });
     let seed = args.seed.wrapping_add(1);
     let path = dir.join("reference.exr");
     let key_path = dir.join("reference.bench.json");
+    let source = &scene.source;
     let key = json!({
-        "scene": scene.scene.canonicalize().unwrap_or_else(|_| scene.scene.clone()),
-        "define": scene.define,
-        "allow_unsupported": scene.allow_unsupported,
-        "skip_missing": scene.skip_missing,
+        "scene": source.path.canonicalize().unwrap_or_else(|_| source.path.clone()),
+        "define": defines(source),
+        "allow_unsupported": source.load.allow_unsupported,
+        "skip_missing": source.load.skip_missing,
         "integrator": "path",
         "component": args.component.name(),
         "spp": spp,
@@ -258,23 +264,25 @@ fn render_reference(args: &SceneBenchArgs, scene: &SceneArgs, dir: &Path) -> any
         return Ok((path, spp as u64));
     }
     eprintln!("bench: rendering a reference: path, {spp} spp, seed {seed} -> {}", path.display());
-    render::run(RenderArgs {
-        scene: scene.clone(),
-        output: Some(path.clone()),
+    let job = JobSpec {
+        output: path.clone(),
         integrator: Some("path".into()),
         spp: Some(spp),
         seed,
         threads: args.threads,
         time_limit: None,
         set: Vec::new(),
-        stats: Some(dir.join("reference.json")),
-        save_photons: None,
-        load_photons: None,
-        save_cache: None,
-        load_cache: None,
         component: args.component,
-    })
-    .context("rendering the reference")?;
+        files: CacheFiles::default(),
+    };
+    let stats = parallax_job::run_loaded(scene, &job, &NoProgress, &Cancel::new())
+        .context("rendering the reference")?;
+    parallax_job::write_stats(&dir.join("reference.json"), &stats)?;
     write_text(&key_path, &serde_json::to_string_pretty(&key)?)?;
     Ok((path, spp as u64))
+}
+
+/// The scene's `-D` settings as `NAME=VALUE`, as the command line gave them.
+pub(super) fn defines(source: &SceneSource) -> Vec<String> {
+    source.load.defines.iter().map(|(k, v)| format!("{k}={v}")).collect()
 }

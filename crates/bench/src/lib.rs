@@ -1,16 +1,20 @@
-//! `parallax bench rays`: ray throughput of each backend on a generated ≥ 1 M-triangle
-//! interior, for camera, diffuse-bounce and shadow rays, at 1 and 2 threads. Ratios are
-//! against baselines measured in the same run (Embree vs obvhs, 2 threads vs 1).
+//! Parallax's benchmarks, run as `parallax bench`:
 //!
-//! `parallax bench SCENE...` (no subcommand) is the equal-error method benchmark of
-//! [`crate::bench_scenes`].
+//! - `parallax bench SCENE...`: the equal-error method benchmark over real scenes
+//!   ([`scenes`]), its results files and its report ([`report`]);
+//! - `parallax bench rays`: ray throughput of each backend on a generated ≥ 1 M-triangle
+//!   interior, for camera, diffuse-bounce and shadow rays, at 1 and 2 threads ([`rays`]).
+//!   Ratios are against baselines measured in the same run (Embree vs obvhs, 2 threads vs 1).
+
+pub mod rays;
+pub mod report;
+pub mod scenes;
 
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
-use parallax_core::accel::bench::{default_backends, ray_benchmark, RayBenchConfig};
-
-use crate::AccelArg;
+use parallax_core::accel::AccelKind;
+use rays::{default_backends, ray_benchmark, RayBenchConfig};
 
 /// Either a subcommand (`rays`) or scene files: clap rejects a mix of the two.
 #[derive(Args)]
@@ -19,7 +23,7 @@ pub struct BenchArgs {
     #[command(subcommand)]
     pub what: Option<BenchWhat>,
     #[command(flatten)]
-    pub scenes: crate::bench_scenes::SceneBenchArgs,
+    pub scenes: scenes::SceneBenchArgs,
 }
 
 #[derive(Subcommand)]
@@ -42,9 +46,9 @@ pub struct RayArgs {
     /// Thread counts to measure.
     #[arg(long, value_delimiter = ',', default_values_t = vec![1usize, 2])]
     pub threads: Vec<usize>,
-    /// Backends (default: every available one).
-    #[arg(long, value_enum, value_delimiter = ',')]
-    pub accel: Vec<AccelArg>,
+    /// Backends (default: every available one): embree, bvh, obvhs, brute.
+    #[arg(long, value_delimiter = ',')]
+    pub accel: Vec<AccelKind>,
     /// Also measure Embree without its robust (watertight) mode.
     #[arg(long)]
     pub embree_fast: bool,
@@ -55,18 +59,16 @@ pub struct RayArgs {
     pub seed: u64,
 }
 
-pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+/// Runs the bench `args` ask for; `print` takes what goes to stdout (the summary or the
+/// ray report).
+pub fn run(args: BenchArgs, print: &dyn Fn(&str)) -> anyhow::Result<()> {
     match args.what {
-        None => crate::bench_scenes::run(args.scenes),
+        None => scenes::run(args.scenes, print),
         Some(BenchWhat::Rays(a)) => {
             if a.threads.contains(&0) {
                 anyhow::bail!("--threads: thread counts must be at least 1");
             }
-            let backends = if a.accel.is_empty() {
-                default_backends()
-            } else {
-                a.accel.iter().map(|k| crate::accel_kind(*k)).collect()
-            };
+            let backends = if a.accel.is_empty() { default_backends() } else { a.accel.clone() };
             let config = RayBenchConfig {
                 triangles: a.triangles,
                 rays_per_set: a.rays,
@@ -77,7 +79,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 seed: a.seed,
             };
             let report = ray_benchmark(&config);
-            outln!("{report}");
+            print(&report.to_string());
             if let Some(path) = &a.json {
                 let text = report.to_json_string();
                 parallax_core::image::atomic_write(path, |tmp| {
