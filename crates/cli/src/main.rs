@@ -6,6 +6,9 @@ macro_rules! outln {
     () => { $crate::stdout::write_line(format_args!("")) };
     ($($arg:tt)*) => { $crate::stdout::write_line(format_args!($($arg)*)) };
 }
+macro_rules! out {
+    ($($arg:tt)*) => { $crate::stdout::write(format_args!($($arg)*)) };
+}
 
 mod compare;
 mod info;
@@ -40,11 +43,18 @@ enum Command {
     Bench(parallax_bench::BenchArgs),
 }
 
-/// Options shared by every command that loads a scene.
+/// A scene file and how to load it, for the commands that load one.
 #[derive(Args, Clone)]
 pub struct SceneArgs {
     /// Scene file (.xml Mitsuba 0.x/3.x, or .obj with its .mtl).
     pub scene: PathBuf,
+    #[command(flatten)]
+    pub options: SceneOptions,
+}
+
+/// How to load a scene.
+#[derive(Args, Clone)]
+pub struct SceneOptions {
     /// Set a Mitsuba `<default>` / `$name` parameter.
     #[arg(short = 'D', value_name = "NAME=VALUE")]
     pub define: Vec<String>,
@@ -61,16 +71,22 @@ pub struct SceneArgs {
     pub accel: Option<AccelKind>,
 }
 
-impl SceneArgs {
-    /// The scene these options load.
-    pub fn source(&self) -> anyhow::Result<SceneSource> {
+impl SceneOptions {
+    /// The scene at `path` loaded with these options.
+    pub fn source(&self, path: &std::path::Path) -> anyhow::Result<SceneSource> {
         SceneSource::new(
-            self.scene.clone(),
+            path.to_path_buf(),
             &self.define,
             self.allow_unsupported,
             self.skip_missing,
             self.accel.unwrap_or_else(AccelKind::best_available),
         )
+    }
+}
+
+impl SceneArgs {
+    pub fn source(&self) -> anyhow::Result<SceneSource> {
+        self.options.source(&self.scene)
     }
 }
 

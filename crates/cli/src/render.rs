@@ -10,12 +10,19 @@ use parallax_core::render::{Cancel, Component};
 use parallax_job::{JobSpec, RunStats, SceneSource};
 
 use crate::progress::Progress;
-use crate::SceneArgs;
+use crate::SceneOptions;
 
 #[derive(Args)]
 pub struct RenderArgs {
+    /// Scene file (.xml Mitsuba 0.x/3.x, or .obj with its .mtl).
+    #[arg(required_unless_present = "help_integrator")]
+    pub scene: Option<PathBuf>,
     #[command(flatten)]
-    pub scene: SceneArgs,
+    pub scene_options: SceneOptions,
+    /// Print an integrator's parameters (name, default, values, meaning) and exit; `all`
+    /// prints every table as Markdown (`docs/parameters.md`).
+    #[arg(long, value_name = "NAME|all", exclusive = true)]
+    pub help_integrator: Option<String>,
     /// Output image: .exr (with albedo and normal layers), .pfm or .png.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -73,6 +80,7 @@ fn default_output(scene: &Path) -> PathBuf {
 impl RenderArgs {
     /// The scene and the job these arguments ask for.
     pub fn job(&self) -> anyhow::Result<(SceneSource, JobSpec)> {
+        let Some(scene) = &self.scene else { bail!("render: give a scene file") };
         if self.spp == Some(0) {
             bail!("--spp must be at least 1");
         }
@@ -97,7 +105,7 @@ impl RenderArgs {
             save_cache: self.save_cache.clone(),
         };
         let job = JobSpec {
-            output: self.output.clone().unwrap_or_else(|| default_output(&self.scene.scene)),
+            output: self.output.clone().unwrap_or_else(|| default_output(scene)),
             integrator: self.integrator.clone(),
             spp: self.spp,
             seed: self.seed,
@@ -107,12 +115,15 @@ impl RenderArgs {
             component: self.component,
             files,
         };
-        Ok((self.scene.source()?, job))
+        Ok((self.scene_options.source(scene)?, job))
     }
 }
 
 /// Runs the job, with progress on stderr and Ctrl-C ending it at the next wave boundary.
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    if let Some(name) = &args.help_integrator {
+        return help_integrator(name);
+    }
     let stats = run_job(&args)?;
     if let Some(path) = &args.stats {
         parallax_job::write_stats(path, &stats)?;
@@ -132,4 +143,19 @@ fn run_job(args: &RenderArgs) -> anyhow::Result<RunStats> {
         });
     }
     parallax_job::run(&scene, &job, &Progress::for_stderr(), &cancel)
+}
+
+/// `--help-integrator NAME|all`.
+fn help_integrator(name: &str) -> anyhow::Result<()> {
+    use parallax_core::integrator::{param_specs, parameters_markdown, text_table, INTEGRATORS};
+    if name == "all" {
+        out!("{}", parameters_markdown());
+        return Ok(());
+    }
+    let Some(specs) = param_specs(name) else {
+        bail!("unknown integrator '{name}' (available: {}, or all)", INTEGRATORS.join(", "));
+    };
+    outln!("{name}: set with `--set NAME=VALUE` or in the scene's <integrator type=\"{name}\">");
+    out!("{}", text_table(&specs));
+    Ok(())
 }

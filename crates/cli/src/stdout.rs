@@ -5,6 +5,10 @@
 use std::fmt::Arguments;
 use std::io::{ErrorKind, Write};
 
+pub fn write(args: Arguments<'_>) {
+    finish(std::io::stdout().lock().write_fmt(args));
+}
+
 pub fn write_line(args: Arguments<'_>) {
     let mut out = std::io::stdout().lock();
     finish(out.write_fmt(args).and_then(|()| out.write_all(b"\n")));

@@ -7,7 +7,7 @@
 //!
 //! - the headline table (time / decomp time at equal error, relMSE and robust relMSE; with
 //!   a `--compare-with mitsuba` peer also Mitsuba's relMSE over decomp's at equal time
-//!   against the issue-6 target, and the peer's note when it could not run);
+//!   against its target, and the peer's note when it could not run);
 //! - per scene: the reference, the noise floor and a table of the runs; error-versus-time
 //!   curves as inline SVG on log-log axes, one polyline per method (method time =
 //!   preprocess + render), for relMSE and robust relMSE, with the noise floor dashed;
@@ -131,13 +131,13 @@ fn headline_table(h: &mut String, scenes: &[Value]) {
     irrcache_targets(h, scenes);
 }
 
-/// Issue 6's targets against irrcache, per scene and metric (`bench_scenes::targets`).
+/// The decomposition's targets against irrcache, per scene and metric (`scenes::targets`).
 fn irrcache_targets(h: &mut String, scenes: &[Value]) {
     if !scenes.iter().any(|s| s["headline"].get("irrcache_over_decomp_ceiling").is_some()) {
         return;
     }
     h.push_str(
-        "<p class=\"meta\">Issue 6's targets against irrcache, geometric means over decomp's errors: \
+        "<p class=\"meta\">The targets against irrcache, geometric means over decomp's errors: \
          irrcache time / decomp time (target &ge; 10); the same with the decomposition taking no \
          time (its far-field, near-field and pixel near-sum phases and its per-sample estimate in \
          the render phase: a ceiling; below 10, no speed-up of the decomposition meets the \

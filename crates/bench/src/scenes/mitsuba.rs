@@ -66,7 +66,7 @@ pub(super) const LLVM_19: &str = "/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1";
 /// The peer script, relative to the shared folder.
 pub(super) const SCRIPT: &str = "tools/peers/mitsuba_render.py";
 
-/// The issue-6 target: at equal wall time Mitsuba ends with at least this multiple of
+/// The target against Mitsuba: at equal wall time Mitsuba ends with at least this multiple of
 /// decomp's relMSE.
 pub(super) const MITSUBA_ERROR_TARGET: f64 = 5.0;
 

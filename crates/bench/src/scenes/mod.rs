@@ -106,7 +106,7 @@
 //! ([`mitsuba`]: how it is found, which variant, which time is counted). Its runs are
 //! method `mitsuba` (method time = its whole wall time), measured with the same metrics
 //! against the same reference, and take part in every comparison above. The headline adds
-//! the issue-6 target "given the same wall time, Mitsuba 3's path tracer ends with at
+//! the target "given the same wall time, Mitsuba 3's path tracer ends with at
 //! least 5x decomp's relMSE": `mitsuba_error_over_decomp`, the geometric mean over decomp's
 //! front times of Mitsuba's relMSE at that time (log-log interpolated) over decomp's, over
 //! the times where Mitsuba's value is interpolated or exact and decomp's error is not on

@@ -184,7 +184,7 @@ pub(super) fn summary(results: &[SceneResult]) -> String {
             );
             if h.get("irrcache_over_decomp_ceiling").is_some() {
                 outln!(
-                    "   issue-6 targets ({label}): irrcache / decomp {} (target >= {}: {}); with the decomposition free (its phases and its share of the render) at most {} ({} targets); far-field samples / irrcache records at equal error {} ({} targets; target <= {}: {})",
+                    "   targets against irrcache ({label}): irrcache / decomp {} (target >= {}: {}); with the decomposition free (its phases and its share of the render) at most {} ({} targets); far-field samples / irrcache records at equal error {} ({} targets; target <= {}: {})",
                     fmt_ratio(&h["irrcache_over_decomp"]),
                     h["irrcache_time_target"],
                     fmt_met(&h["irrcache_time_target_met"]),

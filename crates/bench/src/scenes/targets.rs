@@ -1,4 +1,4 @@
-//! Issue 6's two targets against `irrcache`, per decomp target error, and how far the
+//! The decomposition's two targets against `irrcache`, per decomp target error, and how far the
 //! decomposition itself could move the first one.
 //!
 //! * **Time:** decomp takes at most 1/[`IRRCACHE_TIME_TARGET`] of irrcache's time to reach
@@ -24,10 +24,10 @@ use serde_json::{json, Map, Value};
 use super::analysis::geometric_mean;
 use super::execute::Run;
 
-/// Issue 6: irrcache's time over decomp's at equal error, at least.
+/// The time target: irrcache's time over decomp's at equal error, at least.
 pub(super) const IRRCACHE_TIME_TARGET: f64 = 10.0;
 
-/// Issue 6: decomp's far-field samples over irrcache's records at equal error, at most.
+/// The samples target: decomp's far-field samples over irrcache's records at equal error, at most.
 pub(super) const SAMPLES_OVER_RECORDS_TARGET: f64 = 0.1;
 
 /// The `--stats` phases that only the decomposition has.

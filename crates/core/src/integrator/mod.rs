@@ -25,10 +25,37 @@ pub mod photon;
 
 pub use files::CacheFiles;
 pub use method::Integrator;
-pub use params::{ParamError, ParamValue, Params};
+pub use params::{markdown_table, text_table, ParamError, ParamSpec, ParamValue, Params};
 
 /// The integrators this build knows, by name.
 pub const INTEGRATORS: &[&str] = &["path", "direct", "photon", "decomp", "irrcache"];
+
+/// The parameter table of the integrator called `name`.
+pub fn param_specs(name: &str) -> Option<Vec<ParamSpec>> {
+    Some(match name {
+        "path" => path::PathIntegrator::param_specs(),
+        "direct" => path::PathIntegrator::direct_param_specs(),
+        "photon" => photon::PhotonIntegrator::param_specs(),
+        "decomp" => decomp::DecompIntegrator::param_specs(),
+        "irrcache" => irrcache::IrrCacheIntegrator::param_specs(),
+        _ => return None,
+    })
+}
+
+/// `docs/parameters.md`: every integrator's parameter table, in Markdown.
+pub fn parameters_markdown() -> String {
+    let mut out = String::from(
+        "# Integrator parameters\n\nSet in the scene file (`<integrator type=\"NAME\"><integer name=\"rays\" value=\"64\"/>`)\n\
+         or with `parallax render --set NAME=VALUE`; `parallax render --help-integrator NAME` prints the same\n\
+         table. Generated from the code (`parallax render --help-integrator all`); a test\n\
+         checks that this file matches it. Why each default is what it is: `docs/decisions/`.\n",
+    );
+    for name in INTEGRATORS {
+        let specs = param_specs(name).unwrap_or_default();
+        out.push_str(&format!("\n## `{name}`\n\n{}", markdown_table(&specs)));
+    }
+    out
+}
 
 /// Builds an integrator by name; `params` must all be consumed (an unknown name is an
 /// error, as is a value of the wrong type).
@@ -64,4 +91,64 @@ pub fn create_with_files(
     };
     params.finish()?;
     Ok(integrator)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every parameter an integrator reads is in its table, in the table's order, and every
+    /// row of the table is read: the table cannot drift from `from_params`.
+    #[test]
+    fn each_table_lists_exactly_what_its_integrator_reads() {
+        for name in INTEGRATORS {
+            let mut params = Params::new();
+            create(name, &mut params).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let mut read = params.known();
+            let mut listed: Vec<&str> = param_specs(name).unwrap().iter().map(|p| p.name).collect();
+            read.sort_unstable();
+            listed.sort_unstable();
+            assert_eq!(read, listed, "{name}");
+        }
+        assert!(param_specs("nope").is_none());
+    }
+
+    /// `docs/parameters.md` is the tables as the code has them.
+    #[test]
+    fn the_parameter_document_matches_the_tables() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/parameters.md");
+        let file = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            file == parameters_markdown(),
+            "{} is stale: regenerate it with `parallax render --help-integrator all > docs/parameters.md`",
+            path.display()
+        );
+    }
+
+    /// Every default is inside its own range, and a value just outside a range is refused
+    /// with the parameter's name.
+    #[test]
+    fn defaults_are_in_range_and_values_outside_are_refused() {
+        for name in INTEGRATORS {
+            for spec in param_specs(name).unwrap() {
+                let mut params = Params::new();
+                assert_eq!(params.read(&spec).unwrap(), spec.default, "{name}.{}", spec.name);
+                let outside = match spec.kind {
+                    params::ParamKind::Integer(r) if r.min > i64::MIN as f64 => {
+                        Some(ParamValue::Integer(r.min as i64 - 1))
+                    }
+                    params::ParamKind::Float(r) => Some(ParamValue::Float(r.min - 1.0)),
+                    params::ParamKind::Choice(_) => Some(ParamValue::String("not-a-choice".into())),
+                    _ => None,
+                };
+                if let Some(v) = outside {
+                    let mut params = Params::new();
+                    params.push(spec.name, v.clone(), "--set");
+                    let err =
+                        params.read(&spec).expect_err(&format!("{name}.{} = {v}", spec.name)).to_string();
+                    assert!(err.contains(spec.name), "{err}");
+                }
+            }
+        }
+    }
 }

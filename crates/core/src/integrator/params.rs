@@ -1,6 +1,11 @@
 //! Typed, validated integrator parameters. Values come from the scene file and from
 //! `--set name=value`; each integrator takes the names it knows, and any left over is an
 //! error naming where it came from (a misspelt parameter must never be ignored).
+//!
+//! Each integrator declares its parameters in a table of [`ParamSpec`] (name, type,
+//! default, range, one-line doc). The same table reads the values ([`Params::read`], with
+//! the range errors), prints `parallax render --help-integrator NAME` and writes the
+//! README's parameter lists ([`markdown_table`]), so the three cannot drift apart.
 
 use std::cell::Cell;
 use std::fmt;
@@ -52,6 +57,147 @@ pub enum ParamError {
     /// Photon-map or cache files the method cannot use.
     #[error("{0}")]
     Files(String),
+}
+
+/// The values a number parameter may take.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    /// `min` itself is excluded.
+    pub min_open: bool,
+    pub max: f64,
+    /// `max` itself is excluded.
+    pub max_open: bool,
+}
+
+impl Range {
+    /// min ≤ v ≤ max.
+    pub const fn closed(min: f64, max: f64) -> Self {
+        Range { min, min_open: false, max, max_open: false }
+    }
+    /// min < v ≤ max.
+    pub const fn above(min: f64, max: f64) -> Self {
+        Range { min, min_open: true, max, max_open: false }
+    }
+    /// min ≤ v < max.
+    pub const fn below(min: f64, max: f64) -> Self {
+        Range { min, min_open: false, max, max_open: true }
+    }
+
+    pub fn contains(&self, v: f64) -> bool {
+        let above = if self.min_open { v > self.min } else { v >= self.min };
+        let below = if self.max_open { v < self.max } else { v <= self.max };
+        above && below
+    }
+
+    /// "between 1 and 1000", "in (0, 1]", "at least 0".
+    pub fn describe(&self) -> String {
+        let num = |x: f64| {
+            if x == x.trunc() && x.abs() < 1e15 {
+                format!("{}", x as i64)
+            } else {
+                format!("{x}")
+            }
+        };
+        // A bound at a type's limit is no bound a user meets.
+        if self.max >= i32::MAX as f64 {
+            let op = if self.min_open { "above" } else { "at least" };
+            return format!("{op} {}", num(self.min));
+        }
+        if !self.min_open && !self.max_open {
+            return format!("between {} and {}", num(self.min), num(self.max));
+        }
+        let (l, r) = (if self.min_open { "(" } else { "[" }, if self.max_open { ")" } else { "]" });
+        format!("in {l}{}, {}{r}", num(self.min), num(self.max))
+    }
+}
+
+/// What values a parameter takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamKind {
+    Integer(Range),
+    Float(Range),
+    Boolean,
+    /// One of these words.
+    Choice(&'static [&'static str]),
+}
+
+/// One row of an integrator's parameter table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamSpec {
+    pub name: &'static str,
+    pub kind: ParamKind,
+    /// The value when none is given (its type is the parameter's).
+    pub default: ParamValue,
+    /// What the parameter does, one line.
+    pub doc: &'static str,
+}
+
+impl ParamSpec {
+    pub fn integer(name: &'static str, default: i64, range: Range, doc: &'static str) -> Self {
+        ParamSpec { name, kind: ParamKind::Integer(range), default: ParamValue::Integer(default), doc }
+    }
+    pub fn float(name: &'static str, default: f64, range: Range, doc: &'static str) -> Self {
+        ParamSpec { name, kind: ParamKind::Float(range), default: ParamValue::Float(default), doc }
+    }
+    pub fn boolean(name: &'static str, default: bool, doc: &'static str) -> Self {
+        ParamSpec { name, kind: ParamKind::Boolean, default: ParamValue::Boolean(default), doc }
+    }
+    pub fn choice(
+        name: &'static str,
+        default: &'static str,
+        choices: &'static [&'static str],
+        doc: &'static str,
+    ) -> Self {
+        ParamSpec { name, kind: ParamKind::Choice(choices), default: ParamValue::String(default.into()), doc }
+    }
+
+    /// The same parameter with another default (a method whose default differs).
+    pub fn with_default(mut self, default: ParamValue) -> Self {
+        self.default = default;
+        self
+    }
+
+    /// The type and range as the tables show them.
+    pub fn values(&self) -> String {
+        match &self.kind {
+            ParamKind::Integer(r) => format!("integer, {}", r.describe()),
+            ParamKind::Float(r) => format!("number, {}", r.describe()),
+            ParamKind::Boolean => "true or false".to_string(),
+            ParamKind::Choice(c) => c.iter().map(|w| format!("`{w}`")).collect::<Vec<_>>().join(", "),
+        }
+    }
+}
+
+/// A Markdown table of `specs`: parameter, default, values, meaning.
+pub fn markdown_table(specs: &[ParamSpec]) -> String {
+    let mut out = String::from("| parameter | default | values | meaning |\n|---|---|---|---|\n");
+    for p in specs {
+        let default = match &p.default {
+            ParamValue::String(s) => format!("`{s}`"),
+            v => v.to_string(),
+        };
+        out.push_str(&format!("| `{}` | {} | {} | {} |\n", p.name, default, p.values(), p.doc));
+    }
+    out
+}
+
+/// The table as `--help-integrator` prints it: each parameter with its default and values,
+/// its meaning on the next line.
+pub fn text_table(specs: &[ParamSpec]) -> String {
+    let width = specs.iter().map(|p| p.name.len()).max().unwrap_or(0);
+    let mut out = String::new();
+    for p in specs {
+        out.push_str(&format!(
+            "  {:<width$}  default {}; {}\n",
+            p.name,
+            p.default,
+            p.values(),
+            width = width
+        ));
+        out.push_str(&format!("  {:<width$}  {}\n", "", p.doc, width = width));
+    }
+    out
 }
 
 struct Entry {
@@ -158,6 +304,80 @@ impl Params {
                 got: format!("{} (expected one of: {})", e.value, options.join(", ")),
             }),
         }
+    }
+
+    /// The value of `spec`'s parameter (its default when not given), checked against its
+    /// type and range.
+    pub fn read(&mut self, spec: &ParamSpec) -> Result<ParamValue, ParamError> {
+        let name = spec.name;
+        match (&spec.kind, &spec.default) {
+            (ParamKind::Integer(range), ParamValue::Integer(d)) => {
+                let v = self.integer(name, *d)?;
+                if !range.contains(v as f64) {
+                    return Err(self.out_of_range(name, format!("must be {}", range.describe())));
+                }
+                Ok(ParamValue::Integer(v))
+            }
+            (ParamKind::Float(range), ParamValue::Float(d)) => {
+                let v = self.float(name, *d)?;
+                if !range.contains(v) {
+                    return Err(self.out_of_range(name, format!("must be {}", range.describe())));
+                }
+                Ok(ParamValue::Float(v))
+            }
+            (ParamKind::Boolean, ParamValue::Boolean(d)) => Ok(ParamValue::Boolean(self.boolean(name, *d)?)),
+            (ParamKind::Choice(options), ParamValue::String(d)) => {
+                let d = options.iter().find(|o| **o == d.as_str()).copied().unwrap_or(options[0]);
+                Ok(ParamValue::String(self.choice(name, options, d)?.to_string()))
+            }
+            _ => unreachable!("the table of `{name}` pairs a kind with a default of another type"),
+        }
+    }
+
+    /// An integer parameter read by its spec.
+    pub fn read_integer(&mut self, spec: &ParamSpec) -> Result<i64, ParamError> {
+        match self.read(spec)? {
+            ParamValue::Integer(v) => Ok(v),
+            _ => unreachable!("`{}` is an integer parameter", spec.name),
+        }
+    }
+
+    /// A number parameter read by its spec.
+    pub fn read_float(&mut self, spec: &ParamSpec) -> Result<f64, ParamError> {
+        match self.read(spec)? {
+            ParamValue::Float(v) => Ok(v),
+            _ => unreachable!("`{}` is a number parameter", spec.name),
+        }
+    }
+
+    /// A boolean parameter read by its spec.
+    pub fn read_boolean(&mut self, spec: &ParamSpec) -> Result<bool, ParamError> {
+        match self.read(spec)? {
+            ParamValue::Boolean(v) => Ok(v),
+            _ => unreachable!("`{}` is a boolean parameter", spec.name),
+        }
+    }
+
+    /// A choice parameter read by its spec: one of its words.
+    pub fn read_choice(&mut self, spec: &ParamSpec) -> Result<&'static str, ParamError> {
+        let ParamKind::Choice(options) = spec.kind else {
+            unreachable!("`{}` is a choice parameter", spec.name)
+        };
+        match self.read(spec)? {
+            ParamValue::String(v) => Ok(options.iter().find(|o| **o == v).copied().unwrap_or(options[0])),
+            _ => unreachable!("`{}` is a choice parameter", spec.name),
+        }
+    }
+
+    /// The names read so far, in order (each once).
+    pub fn known(&self) -> Vec<&'static str> {
+        let mut seen = Vec::new();
+        for k in &self.known {
+            if !seen.contains(k) {
+                seen.push(*k);
+            }
+        }
+        seen
     }
 
     /// An error for a value that has the right type but is out of range.

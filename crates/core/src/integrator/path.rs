@@ -6,12 +6,7 @@
 //! probability 1 − α without counting a bounce (Mitsuba counts its null lobe as one);
 //! shadow rays treat masked surfaces as opaque, and light found behind one is not MIS-weighted.
 //!
-//! | parameter | default | meaning |
-//! |---|---|---|
-//! | `max_depth` | -1 | longest path in segments (1: emitters seen directly, 2: direct light); -1 unbounded |
-//! | `rr_depth` | 5 | vertex from which Russian roulette may end paths |
-//! | `hide_emitters` | false | emitters seen directly from the camera are black |
-//! | `strict_normals` | true | accepted for Mitsuba 0.x scenes; Parallax is always strict |
+//! Parameters: [`PathIntegrator::param_specs`] (`parallax render --help-integrator path`).
 //!
 //! `RenderSettings::component` (`--component`) keeps only the direct or the indirect light
 //! paths (`render::component`); `max_depth` still bounds them.
@@ -20,7 +15,7 @@
 
 use super::common::{PathEstimator, PathSettings};
 use super::method::Integrator;
-use super::params::{ParamError, Params};
+use super::params::{ParamError, ParamSpec, Params, Range};
 use crate::cache_file::CacheFileError;
 use crate::render::{self, Cancel, ProgressSink, RenderOutcome, RenderSettings};
 use crate::scene::Scene;
@@ -41,21 +36,42 @@ impl Default for PathIntegrator {
 }
 
 impl PathIntegrator {
+    /// `path`'s parameters.
+    pub fn param_specs() -> Vec<ParamSpec> {
+        vec![
+            ParamSpec::integer(
+                "max_depth",
+                -1,
+                Range::closed(-1.0, i32::MAX as f64),
+                "longest path in segments (1: emitters seen directly, 2: direct light); -1 unbounded",
+            ),
+            ParamSpec::integer(
+                "rr_depth",
+                5,
+                Range::closed(1.0, u32::MAX as f64),
+                "vertex from which Russian roulette may end paths",
+            ),
+            ParamSpec::boolean("hide_emitters", false, "emitters seen directly from the camera are black"),
+            ParamSpec::boolean(
+                "strict_normals",
+                true,
+                "accepted for Mitsuba 0.x scenes; Parallax is always strict",
+            ),
+        ]
+    }
+
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("path");
-        let d = Self::default();
-        let max_depth = params.integer("max_depth", d.max_depth as i64)?;
-        if max_depth < -1 || max_depth > i32::MAX as i64 {
-            return Err(params.out_of_range("max_depth", "must be -1 (unbounded) or a non-negative depth"));
-        }
-        let rr_depth = params.integer("rr_depth", d.rr_depth as i64)?;
-        if !(1..=u32::MAX as i64).contains(&rr_depth) {
-            return Err(params.out_of_range("rr_depth", "must be at least 1"));
-        }
-        let hide_emitters = params.boolean("hide_emitters", d.hide_emitters)?;
+        let specs = Self::param_specs();
+        let [max_depth, rr_depth, hide_emitters, strict_normals] = specs.as_slice() else {
+            unreachable!("path has four parameters")
+        };
+        let max_depth = params.read_integer(max_depth)?;
+        let rr_depth = params.read_integer(rr_depth)?;
+        let hide_emitters = params.read_boolean(hide_emitters)?;
         // Mitsuba 0.x's `strictNormals`: Parallax always requires geometric and shading
         // normals to agree on the side of a direction (`ShadingPoint::sides_agree`).
-        if !params.boolean("strict_normals", true)? {
+        if !params.read_boolean(strict_normals)? {
             tracing::warn!(
                 "path: strict_normals = false is not supported; normals are always treated strictly"
             );
@@ -67,22 +83,48 @@ impl PathIntegrator {
             name: "path",
         })
     }
-}
 
-impl PathIntegrator {
+    /// `direct`'s parameters.
+    pub fn direct_param_specs() -> Vec<ParamSpec> {
+        let samples = Range::closed(0.0, i64::MAX as f64);
+        vec![
+            ParamSpec::integer(
+                "emitter_samples",
+                1,
+                samples,
+                "accepted; each pixel sample takes one light sample",
+            ),
+            ParamSpec::integer(
+                "bsdf_samples",
+                1,
+                samples,
+                "accepted; each pixel sample takes one BSDF sample",
+            ),
+            ParamSpec::integer("shading_samples", 1, samples, "accepted (Mitsuba 0.x); as `emitter_samples`"),
+            ParamSpec::boolean("hide_emitters", false, "emitters seen directly from the camera are black"),
+            ParamSpec::boolean(
+                "strict_normals",
+                true,
+                "accepted for Mitsuba 0.x scenes; Parallax is always strict",
+            ),
+        ]
+    }
+
     /// Mitsuba's `direct` integrator: emission plus one bounce of direct light, which is
     /// this path tracer stopped at depth 2. Its `emitter_samples` and `bsdf_samples` (how
     /// many of each per camera sample) change only the noise, not the expected image;
     /// they are accepted and each pixel sample takes one of each.
     pub fn direct_from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("direct");
-        for name in ["emitter_samples", "bsdf_samples", "shading_samples"] {
-            if params.integer(name, 1)? < 0 {
-                return Err(params.out_of_range(name, "must be non-negative"));
-            }
+        let specs = Self::direct_param_specs();
+        let [emitter, bsdf, shading, hide_emitters, strict_normals] = specs.as_slice() else {
+            unreachable!("direct has five parameters")
+        };
+        for spec in [emitter, bsdf, shading] {
+            params.read_integer(spec)?;
         }
-        let hide_emitters = params.boolean("hide_emitters", false)?;
-        let _strict = params.boolean("strict_normals", true)?;
+        let hide_emitters = params.read_boolean(hide_emitters)?;
+        params.read_boolean(strict_normals)?;
         Ok(PathIntegrator { max_depth: 2, rr_depth: u32::MAX, hide_emitters, name: "direct" })
     }
 }

@@ -1,17 +1,10 @@
 //! The global photon map's parameters, read by every method whose coarse solution is the
 //! photon map (`photon`, `decomp`, `irrcache` with `gather = photon`).
 //!
-//! | parameter | default | meaning |
-//! |---|---|---|
-//! | `photons` | 200000 | photons emitted for the global map (`decomp`: 0, the automatic count) |
-//! | `lookup` | 50 | k, photons per density estimate |
-//! | `radius` | 0 | maximum search radius, world units; 0 = the scene's bounding radius / `AUTO_RADIUS_DIVISOR` |
-//! | `radiance_lookup` | true | diffuse hits read the nearest precomputed radiance photon |
-//! | `radiance_photons` | 0.125 | fraction of stored photons made radiance photons (`decomp`: 1/32) |
-//! | `kernel` | `box` | density-estimation kernel: `box` or `epanechnikov` |
-//! | `boundary_correction` | false | estimates over the surface part of their disc (`photon_map::coverage`; `decomp`: true) |
+//! Parameters: [`PhotonMapParams::param_specs`], part of each method's table
+//! (`parallax render --help-integrator photon`).
 
-use crate::integrator::params::{ParamError, Params};
+use crate::integrator::params::{ParamError, ParamSpec, Params, Range};
 use crate::photon_map::{Kernel, PhotonSettings};
 use crate::scene::Scene;
 
@@ -49,44 +42,67 @@ impl Default for PhotonMapParams {
 }
 
 impl PhotonMapParams {
-    /// Reads the map's parameters, with `defaults` for those not given; `photons` may be 0
-    /// only where the default is 0 (the automatic count).
-    pub fn from_params_with(params: &mut Params, defaults: &PhotonMapParams) -> Result<Self, ParamError> {
+    /// The map's parameters with `defaults` (a method's own) as their defaults. `photons`
+    /// may be 0 only where the default is 0 (the automatic count).
+    pub fn param_specs(defaults: &PhotonMapParams) -> Vec<ParamSpec> {
         let d = defaults;
-        let photons = params.integer("photons", d.photons as i64)?;
-        let (fewest, why) = match d.photons {
-            0 => (0, "must be between 0 (automatic) and 10^9"),
-            _ => (1, "must be between 1 and 10^9"),
+        let (fewest, photons_doc) = match d.photons {
+            0 => (0.0, "photons of the global map; 0 = automatic (the method's own count)"),
+            _ => (1.0, "photons emitted for the global map"),
         };
-        if !(fewest..=1_000_000_000).contains(&photons) {
-            return Err(params.out_of_range("photons", why));
-        }
-        let lookup = params.integer("lookup", d.lookup as i64)?;
-        if !(1..=10_000).contains(&lookup) {
-            return Err(params.out_of_range("lookup", "must be between 1 and 10000"));
-        }
-        let radius = params.float("radius", d.radius as f64)?;
-        if !(radius >= 0.0 && radius < f32::MAX as f64) {
-            return Err(params.out_of_range("radius", "must be non-negative (0 = automatic)"));
-        }
-        let radiance_lookup = params.boolean("radiance_lookup", d.radiance_lookup)?;
-        let radiance_photons = params.float("radiance_photons", d.radiance_photons as f64)?;
-        if !(radiance_photons > 0.0 && radiance_photons <= 1.0) {
-            return Err(params.out_of_range("radiance_photons", "must be in (0, 1]"));
-        }
-        let kernel = match params.choice("kernel", &["box", "epanechnikov"], "box")? {
-            "epanechnikov" => Kernel::Epanechnikov,
-            _ => Kernel::Box,
+        vec![
+            ParamSpec::integer("photons", d.photons as i64, Range::closed(fewest, 1e9), photons_doc),
+            ParamSpec::integer(
+                "lookup",
+                d.lookup as i64,
+                Range::closed(1.0, 10_000.0),
+                "k, photons per density estimate",
+            ),
+            ParamSpec::float(
+                "radius",
+                d.radius as f64,
+                Range::below(0.0, f32::MAX as f64),
+                "maximum search radius, world units; 0 = the scene's bounding radius / 40",
+            ),
+            ParamSpec::boolean(
+                "radiance_lookup",
+                d.radiance_lookup,
+                "diffuse hits read the nearest precomputed radiance photon (Christensen 1999)",
+            ),
+            ParamSpec::float(
+                "radiance_photons",
+                d.radiance_photons as f64,
+                Range::above(0.0, 1.0),
+                "fraction of stored photons made radiance photons (with `radiance_lookup`)",
+            ),
+            ParamSpec::choice("kernel", "box", &["box", "epanechnikov"], "density-estimation kernel"),
+            ParamSpec::boolean(
+                "boundary_correction",
+                d.boundary_correction,
+                "estimates over the surface part of their disc (`photon_map::coverage`)",
+            ),
+        ]
+    }
+
+    /// Reads the map's parameters, with `defaults` for those not given.
+    pub fn from_params_with(params: &mut Params, defaults: &PhotonMapParams) -> Result<Self, ParamError> {
+        let specs = Self::param_specs(defaults);
+        let [photons, lookup, radius, radiance_lookup, radiance_photons, kernel, boundary_correction] =
+            specs.as_slice()
+        else {
+            unreachable!("the photon map has seven parameters")
         };
-        let boundary_correction = params.boolean("boundary_correction", d.boundary_correction)?;
         Ok(PhotonMapParams {
-            photons: photons as u64,
-            lookup: lookup as usize,
-            radius: radius as f32,
-            radiance_lookup,
-            radiance_photons: radiance_photons as f32,
-            kernel,
-            boundary_correction,
+            photons: params.read_integer(photons)? as u64,
+            lookup: params.read_integer(lookup)? as usize,
+            radius: params.read_float(radius)? as f32,
+            radiance_lookup: params.read_boolean(radiance_lookup)?,
+            radiance_photons: params.read_float(radiance_photons)? as f32,
+            kernel: match params.read_choice(kernel)? {
+                "epanechnikov" => Kernel::Epanechnikov,
+                _ => Kernel::Box,
+            },
+            boundary_correction: params.read_boolean(boundary_correction)?,
         })
     }
 

@@ -17,17 +17,22 @@
 //! pieces together, with its parameters and defaults, is `integrator::decomp`.
 
 mod combine;
+mod estimator;
 pub mod far_field;
 pub mod form_factor;
 pub mod gradient;
 mod integrator;
 pub mod io;
 pub mod near_field;
+mod params;
 pub mod pixel_near;
+mod preprocess;
 pub mod sh;
 
 pub use combine::{combine, near_overlap_scale, NearCombine};
+pub use estimator::DecompTally;
 pub use far_field::{FarField, FarRays, FarSample, FarSettings, FarStats};
-pub use integrator::*;
 pub use near_field::{NearField, NearStats, NearSum, NearTriangle};
+pub use params::*;
+pub use preprocess::shading_points;
 pub use sh::Sh9;

@@ -26,25 +26,10 @@
 //! stream and not kept (counted as `final_gathers`): the cache stays frozen, so the
 //! image does not depend on the order in which threads reach pixels.
 //!
-//! | parameter | default | meaning |
-//! |---|---|---|
-//! | `accuracy` | 0.5 | Ward's a (smaller: more accurate, more records; 0.5 by measurement, below) |
-//! | `rays` | 512 | gather rays per record |
-//! | `min_spacing` | 3 | smallest record radius, pixels |
-//! | `max_spacing` | 20 | largest record radius, pixels |
-//! | `gradients` | true | extrapolate by the records' gradients (Ward & Heckbert; limited as `crate::integrator::irrcache::build` says) |
-//! | `weight` | `ward` | `ward` or `tabellion` |
-//! | `gather` | `photon` | `photon` (photon-map radiance at the gather hits) or `path` (path tracing from them) |
-//! | `photons`, `lookup`, `radius`, `radiance_lookup`, `radiance_photons` | as `photon` | the photon map read by `gather = photon` |
+//! Parameters: [`IrrCacheIntegrator::param_specs`] (`parallax render --help-integrator irrcache`).
 //!
-//! Meanings and sources in `crate::irrcache`. The defaults were measured against the
-//! Mitsuba references (relMSE / robust relMSE, `parallax compare`): with gradients,
-//! accuracy 0.5 is as accurate as 0.25 with half the records (Cornell box 64 spp
-//! 0.00038 / 0.00007 against 0.00038 / 0.00006, 1521 against 2693 records; veach-ajar
-//! 64 spp 0.0184 / 0.0050 against 0.0187 / 0.0050, 1244 against 2317; matpreview 16 spp
-//! 0.0615 / 0.0053 both), and gradients help at both (Cornell 64 spp, a = 0.5: 0.00043 /
-//! 0.00010 without). `rays` 256 / 512 / 1024 at a = 0.5, 16 spp: veach-ajar 0.0523 /
-//! 0.0516 / 0.0501 for 1.3 / 2.6 / 5.0 s of gathers (Cornell 0.00138 / 0.00136 / 0.00135). A preloaded cache is interpolated with its own weight and accuracy (they
+//! Meanings and sources in the `irrcache` module docs; the measurements behind the
+//! defaults are in `docs/decisions/irrcache-settings.md`. A preloaded cache is interpolated with its own weight and accuracy (they
 //! made its radii); `gradients`, `rays` and `gather` of the integrator apply to the
 //! render (the final-pass gathers).
 //!
@@ -76,7 +61,7 @@ use crate::integrator::common::{
 };
 use crate::integrator::files::{CacheFiles, CacheReport, PhotonMapReport, Source as FileSource};
 use crate::integrator::method::Integrator;
-use crate::integrator::params::{ParamError, Params};
+use crate::integrator::params::{ParamError, ParamSpec, Params, Range};
 use crate::photon_map::PhotonMap;
 use crate::render::{
     self, Cancel, PhaseReport, PixelEstimator, ProgressSink, RayCounters, RenderOutcome, RenderSettings,
@@ -127,32 +112,79 @@ impl Default for IrrCacheIntegrator {
 }
 
 impl IrrCacheIntegrator {
+    /// `irrcache`'s parameters: its own, then the photon map's (read by `gather = photon`).
+    pub fn param_specs() -> Vec<ParamSpec> {
+        let d = Self::default();
+        let pixels = Range::below(0.0, 1e6);
+        let mut specs = vec![
+            ParamSpec::float(
+                "accuracy",
+                d.accuracy as f64,
+                Range::above(0.0, 10.0),
+                "Ward's a: smaller is more accurate, with more records",
+            ),
+            ParamSpec::integer(
+                "rays",
+                d.rays as i64,
+                Range::closed(1.0, MAX_RAYS as f64),
+                "gather rays per record",
+            ),
+            ParamSpec::float(
+                "min_spacing",
+                d.min_spacing as f64,
+                Range { min_open: true, ..pixels },
+                "smallest record radius, pixels",
+            ),
+            ParamSpec::float(
+                "max_spacing",
+                d.max_spacing as f64,
+                pixels,
+                "largest record radius, pixels (at least min_spacing)",
+            ),
+            ParamSpec::boolean(
+                "gradients",
+                d.gradients,
+                "extrapolate by the records' gradients (Ward & Heckbert 1992; limited as `build` says)",
+            ),
+            ParamSpec::choice(
+                "weight",
+                "ward",
+                &["ward", "tabellion"],
+                "the weight that decides where records serve",
+            ),
+            ParamSpec::choice(
+                "gather",
+                "photon",
+                &["photon", "path"],
+                "what gather rays read: the photon map's radiance at their hits, or a path traced on",
+            ),
+        ];
+        specs.extend(PhotonMapParams::param_specs(&d.photon_map));
+        specs
+    }
+
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("irrcache");
         let d = Self::default();
         let photon_map = PhotonMapParams::from_params_with(params, &d.photon_map)?;
-        let accuracy = params.float("accuracy", d.accuracy as f64)?;
-        if !(accuracy > 0.0 && accuracy <= 10.0) {
-            return Err(params.out_of_range("accuracy", "must be in (0, 10]"));
-        }
-        let rays = params.integer("rays", d.rays as i64)?;
-        if !(1..=MAX_RAYS as i64).contains(&rays) {
-            return Err(params.out_of_range("rays", format!("must be between 1 and {MAX_RAYS}")));
-        }
-        let min_spacing = params.float("min_spacing", d.min_spacing as f64)?;
-        if !(min_spacing > 0.0 && min_spacing < 1e6) {
-            return Err(params.out_of_range("min_spacing", "must be a positive number of pixels"));
-        }
-        let max_spacing = params.float("max_spacing", d.max_spacing as f64)?;
-        if !(max_spacing >= min_spacing && max_spacing < 1e6) {
+        let specs = Self::param_specs();
+        let [accuracy, rays, min_spacing, max_spacing, gradients, weight, gather, ..] = specs.as_slice()
+        else {
+            unreachable!("irrcache has seven parameters of its own")
+        };
+        let accuracy = params.read_float(accuracy)?;
+        let rays = params.read_integer(rays)?;
+        let min_spacing = params.read_float(min_spacing)?;
+        let max_spacing = params.read_float(max_spacing)?;
+        if max_spacing < min_spacing {
             return Err(params.out_of_range("max_spacing", "must be at least min_spacing (pixels)"));
         }
-        let gradients = params.boolean("gradients", d.gradients)?;
-        let weight = match params.choice("weight", &["ward", "tabellion"], "ward")? {
+        let gradients = params.read_boolean(gradients)?;
+        let weight = match params.read_choice(weight)? {
             "tabellion" => WeightKind::Tabellion,
             _ => WeightKind::Ward,
         };
-        let gather = match params.choice("gather", &["photon", "path"], "photon")? {
+        let gather = match params.read_choice(gather)? {
             "path" => GatherKind::Path,
             _ => GatherKind::Photon,
         };

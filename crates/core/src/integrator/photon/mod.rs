@@ -37,21 +37,7 @@
 //! step 2 is direct light, steps 3 and 4 indirect. The gather is traced even for the
 //! `direct` image, so that every later random number is the full render's.
 //!
-//! | parameter | default | meaning |
-//! |---|---|---|
-//! | `photons` | 200000 | photons emitted for the global map |
-//! | `lookup` | 50 | k, photons per density estimate |
-//! | `radius` | 0 | maximum search radius, world units; 0 = 1/40 of the scene's bounding radius (measured on veach-ajar at equal time: 1/20 → 1/40 cuts relMSE 0.44 → 0.10, robust 0.157 → 0.013 and the map's +4.5% brightening to −1.3%; no change on the Cornell box, whose k-nearest radii are smaller) |
-//! | `fg_bounces` | 0 | gather hits closer than `fg_min_dist` shaded exactly (direct light, MIS) and continued, up to this many times, before the map is read (YafaRay's option; its default is 2). Measured on veach-ajar at equal time (23.5 s): 2 cuts the robust relMSE from 0.145 to 0.021 and the map's +4.4% brightening to +1%, but its fireflies raise the plain relMSE (0.31 → 0.41; at 16 spp 0.60 → 3.1, above the path tracer's), so it is off by default |
-//! | `fg_min_dist` | 0 | the distance below which a gather hit counts as close; 0 = the map's radius |
-//! | `fg_samples` | 4 | final-gather rays per shading point (measured: at equal time 4 beats 2, 8 and 32 on the Cornell box and veach-ajar, and beats the path tracer on both) |
-//! | `show_map` | false | show the map's radiance estimate instead of gathering (the same lookup the gather uses) |
-//! | `kernel` | `box` | density-estimation kernel of the global map: `box` or `epanechnikov` (measured at equal time on the Cornell box and veach-ajar: within noise of `box`, as are `lookup` 25 and 100) |
-//! | `boundary_correction` | false | radiance photons' irradiance over the surface part of their disc (`photon::coverage`): on the Cornell box's indirect light robust relMSE 2.30e-4 → 1.90e-4 and mean luminance 0.981 → 0.999, but on veach-ajar relMSE 0.277 → 0.313, so off |
-//! | `radiance_lookup` | true | gather hits on diffuse surfaces read the nearest radiance photon |
-//! | `radiance_photons` | 0.125 | fraction of stored photons made radiance photons (every round(1/f)-th); only used with `radiance_lookup` |
-//! | `caustic_photons` | 500000 | photons emitted for the caustic map (YafaRay's `cPhotons`; only those that meet a delta surface cost more than one ray); 0 = no caustic map |
-//! | `caustic_lookup` | 50 | k, photons per caustic estimate (cone filter), at least 2 |
+//! Parameters: [`PhotonIntegrator::param_specs`] (`parallax render --help-integrator photon`).
 //!
 //! Scene snippet: `<integrator type="photon"><integer name="photons" value="500000"/>
 //! <integer name="fg_samples" value="32"/></integrator>` or
@@ -68,7 +54,7 @@ use super::common::photon_file::{load_photon_file, save_photon_file};
 use super::common::PhotonMapParams;
 use super::files::{CacheFiles, PhotonMapReport, Source};
 use super::method::Integrator;
-use super::params::{ParamError, Params};
+use super::params::{ParamError, ParamSpec, Params, Range};
 use crate::cache_file::CacheFileError;
 use crate::film::PixelSample;
 use crate::geometry::ray::offset_origin;
@@ -129,39 +115,69 @@ impl Default for PhotonIntegrator {
 }
 
 impl PhotonIntegrator {
+    /// `photon`'s parameters: the global map's, then the final gather's and the caustic
+    /// map's.
+    pub fn param_specs() -> Vec<ParamSpec> {
+        let d = Self::default();
+        let mut specs = PhotonMapParams::param_specs(&d.map);
+        specs.extend([
+            ParamSpec::integer(
+                "fg_samples",
+                d.fg_samples as i64,
+                Range::closed(1.0, 65_536.0),
+                "final-gather rays per shading point",
+            ),
+            ParamSpec::integer(
+                "fg_bounces",
+                d.fg_bounces as i64,
+                Range::closed(0.0, 16.0),
+                "gather hits closer than `fg_min_dist` shaded exactly and continued, up to this many times (YafaRay's option)",
+            ),
+            ParamSpec::float(
+                "fg_min_dist",
+                d.fg_min_dist as f64,
+                Range::below(0.0, f32::MAX as f64),
+                "the distance below which a gather hit counts as close; 0 = the map's radius",
+            ),
+            ParamSpec::boolean(
+                "show_map",
+                d.show_map,
+                "show the map's radiance estimate at the first non-delta vertex instead of gathering",
+            ),
+            ParamSpec::integer(
+                "caustic_photons",
+                d.caustic_photons as i64,
+                Range::closed(0.0, 1e9),
+                "photons emitted for the caustic map (YafaRay's `cPhotons`); 0 = no caustic map",
+            ),
+            ParamSpec::integer(
+                "caustic_lookup",
+                d.caustic_lookup as i64,
+                Range::closed(2.0, 10_000.0),
+                "k, photons per caustic estimate (cone filter)",
+            ),
+        ]);
+        specs
+    }
+
     pub fn from_params(params: &mut Params) -> Result<Self, ParamError> {
         params.set_integrator("photon");
         let d = Self::default();
         let map = PhotonMapParams::from_params_with(params, &d.map)?;
-        let fg_samples = params.integer("fg_samples", d.fg_samples as i64)?;
-        if !(1..=65_536).contains(&fg_samples) {
-            return Err(params.out_of_range("fg_samples", "must be between 1 and 65536"));
-        }
-        let fg_bounces = params.integer("fg_bounces", d.fg_bounces as i64)?;
-        if !(0..=16).contains(&fg_bounces) {
-            return Err(params.out_of_range("fg_bounces", "must be between 0 and 16"));
-        }
-        let fg_min_dist = params.float("fg_min_dist", d.fg_min_dist as f64)?;
-        if !(fg_min_dist >= 0.0 && fg_min_dist < f32::MAX as f64) {
-            return Err(params.out_of_range("fg_min_dist", "must be non-negative (0 = the map's radius)"));
-        }
-        let show_map = params.boolean("show_map", d.show_map)?;
-        let caustic_photons = params.integer("caustic_photons", d.caustic_photons as i64)?;
-        if !(0..=1_000_000_000).contains(&caustic_photons) {
-            return Err(params.out_of_range("caustic_photons", "must be between 0 and 10^9"));
-        }
-        let caustic_lookup = params.integer("caustic_lookup", d.caustic_lookup as i64)?;
-        if !(2..=10_000).contains(&caustic_lookup) {
-            return Err(params.out_of_range("caustic_lookup", "must be between 2 and 10000"));
-        }
+        let specs = Self::param_specs();
+        let [fg_samples, fg_bounces, fg_min_dist, show_map, caustic_photons, caustic_lookup] =
+            &specs[specs.len() - 6..]
+        else {
+            unreachable!("photon has six parameters of its own")
+        };
         Ok(PhotonIntegrator {
             map,
-            fg_samples: fg_samples as u32,
-            fg_bounces: fg_bounces as u32,
-            fg_min_dist: fg_min_dist as f32,
-            show_map,
-            caustic_photons: caustic_photons as u64,
-            caustic_lookup: caustic_lookup as usize,
+            fg_samples: params.read_integer(fg_samples)? as u32,
+            fg_bounces: params.read_integer(fg_bounces)? as u32,
+            fg_min_dist: params.read_float(fg_min_dist)? as f32,
+            show_map: params.read_boolean(show_map)?,
+            caustic_photons: params.read_integer(caustic_photons)? as u64,
+            caustic_lookup: params.read_integer(caustic_lookup)? as usize,
             ..d
         })
     }
