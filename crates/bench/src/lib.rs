@@ -8,6 +8,7 @@
 
 pub mod rays;
 pub mod report;
+pub mod results;
 pub mod scenes;
 
 use std::path::PathBuf;
@@ -60,7 +61,7 @@ pub struct RayArgs {
 }
 
 /// Runs the bench `args` ask for; `print` takes what goes to stdout (the summary or the
-/// ray report).
+/// ray report), whole lines.
 pub fn run(args: BenchArgs, print: &dyn Fn(&str)) -> anyhow::Result<()> {
     match args.what {
         None => scenes::run(args.scenes, print),
@@ -79,7 +80,7 @@ pub fn run(args: BenchArgs, print: &dyn Fn(&str)) -> anyhow::Result<()> {
                 seed: a.seed,
             };
             let report = ray_benchmark(&config);
-            print(&report.to_string());
+            print(&format!("{report}\n"));
             if let Some(path) = &a.json {
                 let text = report.to_json_string();
                 parallax_core::image::atomic_write(path, |tmp| {

@@ -97,7 +97,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Info(args) => info::run(args),
-        Command::Bench(args) => parallax_bench::run(args, &|text| outln!("{text}")),
+        Command::Bench(args) => parallax_bench::run(args, &|text| out!("{text}")),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

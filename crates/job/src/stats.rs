@@ -113,11 +113,11 @@ impl RunStats {
     /// Seconds of the method's preprocess: every phase but the load, the acceleration
     /// structure and the image's render pass.
     pub fn preprocess_seconds(&self) -> f64 {
+        // A fold from +0.0: `Sum` of no f64 is -0.0, which prints as "-0.00".
         self.seconds
             .iter()
             .filter(|(k, _)| !["load", "accel_build", "render"].contains(&k.as_str()))
-            .map(|(_, v)| v)
-            .sum()
+            .fold(0.0, |a, (_, v)| a + v)
     }
 
     /// Seconds of the render pass.

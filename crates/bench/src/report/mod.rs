@@ -28,9 +28,9 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use crate::results::{Results, RunRecord, SceneRecord};
 use anyhow::Context;
 use parallax_core::image::{self, exr_io, metrics, Image, ImageError};
-use serde_json::Value;
 
 mod images;
 mod plots;
@@ -58,11 +58,7 @@ const LAYERS: [(&str, &str); 2] = [("decomp", "samples"), ("irrcache", "records"
 
 /// Reads `out/results.json` and atomically writes `out/report.html`; returns its path.
 pub fn write(out: &Path) -> anyhow::Result<PathBuf> {
-    let json_path = out.join("results.json");
-    let text =
-        std::fs::read_to_string(&json_path).with_context(|| format!("reading {}", json_path.display()))?;
-    let results: Value =
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", json_path.display()))?;
+    let results = Results::read(&out.join("results.json"))?;
     let html = render(out, &results)?;
     let path = out.join("report.html");
     image::atomic_write(&path, |tmp| {
@@ -74,19 +70,15 @@ pub fn write(out: &Path) -> anyhow::Result<PathBuf> {
 }
 
 /// The whole page.
-fn render(out: &Path, results: &Value) -> anyhow::Result<String> {
-    let scenes = results["scenes"].as_array().cloned().unwrap_or_default();
+fn render(out: &Path, results: &Results) -> anyhow::Result<String> {
+    let scenes = &results.scenes;
     let mut h = String::new();
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str("<title>parallax bench report</title>\n<style>\n");
     h.push_str(CSS);
     h.push_str("</style>\n</head>\n<body>\n<h1>parallax bench report</h1>\n");
-    let command: Vec<&str> = results["command"]
-        .as_array()
-        .map(|a| a.iter().filter_map(Value::as_str).collect())
-        .unwrap_or_default();
-    let _ = writeln!(h, "<p class=\"meta\"><code>{}</code></p>", esc(&command.join(" ")));
-    headline_table(&mut h, &scenes);
+    let _ = writeln!(h, "<p class=\"meta\"><code>{}</code></p>", esc(&results.command.join(" ")));
+    headline_table(&mut h, scenes);
     for (i, s) in scenes.iter().enumerate() {
         scene_section(&mut h, out, i, s)?;
     }
@@ -96,7 +88,7 @@ fn render(out: &Path, results: &Value) -> anyhow::Result<String> {
     Ok(h)
 }
 
-fn headline_table(h: &mut String, scenes: &[Value]) {
+fn headline_table(h: &mut String, scenes: &[SceneRecord]) {
     h.push_str("<h2>Headline</h2>\n<p class=\"meta\">Geometric mean over decomp's own errors of method time / \
                 decomp time to reach them (above 1: decomp is faster); in brackets the number of targets.</p>\n");
     h.push_str(
@@ -110,12 +102,12 @@ fn headline_table(h: &mut String, scenes: &[Value]) {
     }
     h.push_str("</tr>\n");
     for s in scenes {
-        let name = s["name"].as_str().unwrap_or("?");
+        let name = &s.name;
         let _ = write!(h, "<tr><td><a href=\"#scene-{}\">{}</a></td>", esc(name), esc(name));
-        for hl in [&s["headline"], &s["headline"]["robust_rel_mse"]] {
+        for hl in [&s.headline.rel_mse, &s.headline.robust_rel_mse] {
             for m in ["irrcache", "photon", "path"] {
-                let v = hl[format!("{m}_over_decomp")].as_f64();
-                let n = hl[format!("{m}_targets")].as_u64().unwrap_or(0);
+                let (v, n) = hl.over_decomp(m);
+                let n = n.unwrap_or(0);
                 match v {
                     Some(v) => {
                         let _ = write!(h, "<td class=\"num\">{v:.2} <small>({n})</small></td>");
@@ -132,8 +124,8 @@ fn headline_table(h: &mut String, scenes: &[Value]) {
 }
 
 /// The decomposition's targets against irrcache, per scene and metric (`scenes::targets`).
-fn irrcache_targets(h: &mut String, scenes: &[Value]) {
-    if !scenes.iter().any(|s| s["headline"].get("irrcache_over_decomp_ceiling").is_some()) {
+fn irrcache_targets(h: &mut String, scenes: &[SceneRecord]) {
+    if !scenes.iter().any(|s| s.headline.rel_mse.irrcache_over_decomp_ceiling.is_some()) {
         return;
     }
     h.push_str(
@@ -147,19 +139,19 @@ fn irrcache_targets(h: &mut String, scenes: &[Value]) {
          <th>met</th><th>ceiling</th><th>samples / records</th><th>met</th></tr>\n",
     );
     for s in scenes {
-        for (label, hl) in [("relMSE", &s["headline"]), ("robust", &s["headline"]["robust_rel_mse"])] {
-            if hl.get("irrcache_over_decomp_ceiling").is_none() {
+        for (label, hl) in [("relMSE", &s.headline.rel_mse), ("robust", &s.headline.robust_rel_mse)] {
+            let Some(ceiling) = hl.irrcache_over_decomp_ceiling else {
                 continue;
-            }
+            };
             let _ = writeln!(
                 h,
                 "<tr><td>{}</td><td>{label}</td>{}<td>{}</td>{}{}<td>{}</td></tr>",
-                esc(s["name"].as_str().unwrap_or("?")),
-                ratio_cell(&hl["irrcache_over_decomp"], &hl["irrcache_targets"]),
-                yes_no(&hl["irrcache_time_target_met"]),
-                ratio_cell(&hl["irrcache_over_decomp_ceiling"], &hl["irrcache_ceiling_targets"]),
-                ratio_cell(&hl["samples_over_records"], &hl["samples_over_records_targets"]),
-                yes_no(&hl["samples_target_met"]),
+                esc(&s.name),
+                ratio_cell(hl.irrcache_over_decomp, Some(hl.irrcache_targets)),
+                yes_no(hl.irrcache_time_target_met.flatten()),
+                ratio_cell(ceiling, hl.irrcache_ceiling_targets),
+                ratio_cell(hl.samples_over_records.flatten(), hl.samples_over_records_targets),
+                yes_no(hl.samples_target_met.flatten()),
             );
         }
     }
@@ -168,8 +160,8 @@ fn irrcache_targets(h: &mut String, scenes: &[Value]) {
 
 /// Mitsuba's rows of the headline: time at equal error and error at equal time over
 /// decomp's, or why it did not run.
-fn peer_headline(h: &mut String, scenes: &[Value]) {
-    if !scenes.iter().any(|s| s["peers"].as_array().is_some_and(|p| !p.is_empty())) {
+fn peer_headline(h: &mut String, scenes: &[SceneRecord]) {
+    if !scenes.iter().any(|s| !s.peers.is_empty()) {
         return;
     }
     h.push_str(
@@ -181,22 +173,16 @@ fn peer_headline(h: &mut String, scenes: &[Value]) {
          <th>peer</th></tr>\n",
     );
     for s in scenes {
-        let name = s["name"].as_str().unwrap_or("?");
-        let hl = &s["headline"];
-        let notes: Vec<String> = s["peers"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .map(|p| format!("{}: {}", p["status"].as_str().unwrap_or("?"), p["note"].as_str().unwrap_or("")))
-            .collect();
+        let hl = &s.headline.rel_mse;
+        let notes: Vec<String> = s.peers.iter().map(|p| format!("{}: {}", p.status, p.note)).collect();
         let _ = writeln!(
             h,
             "<tr><td>{}</td>{}{}{}<td>{}</td><td>{}</td></tr>",
-            esc(name),
-            ratio_cell(&hl["mitsuba_over_decomp"], &hl["mitsuba_targets"]),
-            ratio_cell(&hl["mitsuba_error_over_decomp"], &hl["mitsuba_error_targets"]),
-            ratio_cell(&hl["mitsuba_error_at_least"], &hl["mitsuba_error_at_least_targets"]),
-            yes_no(&hl["mitsuba_error_target_met"]),
+            esc(&s.name),
+            ratio_cell(hl.mitsuba_over_decomp.flatten(), hl.mitsuba_targets),
+            ratio_cell(hl.mitsuba_error_over_decomp.flatten(), hl.mitsuba_error_targets),
+            ratio_cell(hl.mitsuba_error_at_least.flatten(), hl.mitsuba_error_at_least_targets),
+            yes_no(hl.mitsuba_error_target_met.flatten()),
             esc(&notes.join("; "))
         );
     }
@@ -204,18 +190,16 @@ fn peer_headline(h: &mut String, scenes: &[Value]) {
 }
 
 /// A headline ratio as a table cell, with its number of targets in brackets.
-fn ratio_cell(v: &Value, targets: &Value) -> String {
-    match v.as_f64() {
-        Some(v) => {
-            format!("<td class=\"num\">{v:.2} <small>({})</small></td>", targets.as_u64().unwrap_or(0))
-        }
+fn ratio_cell(v: Option<f64>, targets: Option<u64>) -> String {
+    match v {
+        Some(v) => format!("<td class=\"num\">{v:.2} <small>({})</small></td>", targets.unwrap_or(0)),
         None => "<td class=\"num\">&ndash;</td>".to_string(),
     }
 }
 
 /// Whether a target is met, for a table cell.
-fn yes_no(met: &Value) -> &'static str {
-    match met.as_bool() {
+fn yes_no(met: Option<bool>) -> &'static str {
+    match met {
         Some(true) => "yes",
         Some(false) => "no",
         None => "&ndash;",
@@ -223,8 +207,11 @@ fn yes_no(met: &Value) -> &'static str {
 }
 
 /// An image path from results.json, else the same file name in `out/<scene>/`.
-fn resolve(out: &Path, scene: &str, p: &Value) -> Option<PathBuf> {
-    let p = PathBuf::from(p.as_str()?);
+fn resolve(out: &Path, scene: &str, p: &Path) -> Option<PathBuf> {
+    let p = p.to_path_buf();
+    if p.as_os_str().is_empty() {
+        return None;
+    }
     if p.is_file() {
         return Some(p);
     }
@@ -232,77 +219,69 @@ fn resolve(out: &Path, scene: &str, p: &Value) -> Option<PathBuf> {
     alt.is_file().then_some(alt)
 }
 
-fn scene_section(h: &mut String, out: &Path, index: usize, s: &Value) -> anyhow::Result<()> {
-    let name = s["name"].as_str().unwrap_or("scene");
+fn scene_section(h: &mut String, out: &Path, index: usize, s: &SceneRecord) -> anyhow::Result<()> {
+    let name = s.name.as_str();
     let _ = writeln!(h, "<section class=\"scene\" id=\"scene-{}\">\n<h2>{}</h2>", esc(name), esc(name));
-    let _ =
-        writeln!(h, "<p class=\"meta\">scene <code>{}</code></p>", esc(s["scene"].as_str().unwrap_or("")));
-    if let Some(e) = s["error"].as_str() {
+    let _ = writeln!(h, "<p class=\"meta\">scene <code>{}</code></p>", esc(&s.scene.to_string_lossy()));
+    if let Some(e) = &s.error {
         let _ = writeln!(h, "<p class=\"error\">error: {}</p>", esc(e));
     }
-    let r = &s["reference"];
-    if r.is_object() {
+    if let Some(r) = &s.reference {
         let _ = writeln!(
             h,
             "<p class=\"meta\">reference <code>{}</code> ({}{}, {}&times;{})</p>",
-            esc(r["path"].as_str().unwrap_or("")),
-            esc(r["source"].as_str().unwrap_or("")),
-            r["spp"].as_u64().map_or(String::new(), |n| format!(", {n} spp")),
-            r["resolution"][0],
-            r["resolution"][1]
+            esc(&r.path.to_string_lossy()),
+            esc(&r.source),
+            r.spp.map_or(String::new(), |n| format!(", {n} spp")),
+            r.resolution[0],
+            r.resolution[1]
         );
     }
-    let floor = &s["noise_floor"];
-    if floor.is_object() {
-        let _ = writeln!(
-            h,
-            "<p class=\"meta\">noise floor relMSE {}, robust {} ({}: {}); runs marked * are below {}&times; it</p>",
-            fmt_e(floor["rel_mse"].as_f64()),
-            fmt_e(floor["robust_rel_mse"].as_f64()),
-            esc(floor["kind"].as_str().unwrap_or("")),
-            esc(floor["source"].as_str().unwrap_or("")),
-            floor["flag_below"]
-        );
-    } else {
-        h.push_str("<p class=\"meta\">noise floor unknown</p>\n");
-    }
-    let runs = s["runs"].as_array().cloned().unwrap_or_default();
-    runs_table(h, &runs);
-    for p in s["peers"].as_array().into_iter().flatten() {
-        let _ = writeln!(
-            h,
-            "<p class=\"meta\">peer {} ({}): {}</p>",
-            esc(p["peer"].as_str().unwrap_or("?")),
-            esc(p["status"].as_str().unwrap_or("?")),
-            esc(p["note"].as_str().unwrap_or(""))
-        );
-    }
-    for (key, label) in [("skipped", "reason"), ("failed", "error")] {
-        for x in s[key].as_array().into_iter().flatten() {
+    match &s.noise_floor {
+        Some(floor) => {
             let _ = writeln!(
                 h,
-                "<p class=\"meta\">{key} {}: {}</p>",
-                esc(x["run"].as_str().unwrap_or("?")),
-                esc(x[label].as_str().unwrap_or(""))
+                "<p class=\"meta\">noise floor relMSE {}, robust {} ({}: {}); runs marked * are below {}&times; it</p>",
+                fmt_e(floor.rel_mse),
+                fmt_e(floor.robust_rel_mse),
+                esc(&floor.kind),
+                esc(&floor.source),
+                serde_json::Value::from(floor.flag_below)
             );
         }
+        None => h.push_str("<p class=\"meta\">noise floor unknown</p>\n"),
+    }
+    let runs = &s.runs;
+    runs_table(h, runs);
+    for p in &s.peers {
+        let _ =
+            writeln!(h, "<p class=\"meta\">peer {} ({}): {}</p>", esc(&p.peer), esc(&p.status), esc(&p.note));
+    }
+    for x in &s.skipped {
+        let _ = writeln!(h, "<p class=\"meta\">skipped {}: {}</p>", esc(&x.run), esc(&x.reason));
+    }
+    for x in &s.failed {
+        let _ = writeln!(h, "<p class=\"meta\">failed {}: {}</p>", esc(&x.run), esc(&x.error));
     }
 
     h.push_str("<div class=\"plots\">\n");
     for (key, label) in [("rel_mse", "relMSE"), ("robust_rel_mse", "robust relMSE")] {
-        h.push_str(&curve_svg(&runs, key, label, floor[key].as_f64()));
+        let floor =
+            s.noise_floor.as_ref().map(|f| if key == "rel_mse" { f.rel_mse } else { f.robust_rel_mse });
+        h.push_str(&curve_svg(runs, key, label, floor.filter(|v| v.is_finite())));
     }
     h.push_str("</div>\n");
 
     // Images.
-    let reference = resolve(out, name, &r["path"]).and_then(|p| match Image::read(&p) {
+    let reference_path = s.reference.as_ref().map(|r| r.path.clone()).unwrap_or_default();
+    let reference = resolve(out, name, &reference_path).and_then(|p| match Image::read(&p) {
         Ok(img) => Some(img),
         Err(e) => {
             eprintln!("report: {name}: reference: {e}");
             None
         }
     });
-    let width = reference.as_ref().map(|i| i.width).or_else(|| r["resolution"][0].as_u64().map(|w| w as u32));
+    let width = reference.as_ref().map(|i| i.width).or_else(|| s.reference.as_ref().map(|r| r.resolution[0]));
     let factor = width.map_or(1, |w| w.div_ceil(THUMB_WIDTH).max(1));
     let small = width.map_or(1, |w| w.div_ceil(SMALL_WIDTH).max(1));
     let thumb_w = width.map_or(THUMB_WIDTH, |w| w / factor).max(1);
@@ -319,18 +298,18 @@ fn scene_section(h: &mut String, out: &Path, index: usize, s: &Value) -> anyhow:
         }
         None => cards.push_str("<p class=\"meta\">reference image not found: no error maps</p>\n"),
     }
-    for run in &runs {
-        let run_name = run["run"].as_str().unwrap_or("run");
-        let method = run["method"].as_str().unwrap_or("");
+    for run in runs {
+        let run_name = run.run.as_str();
+        let method = run.method.as_str();
         let _ = write!(
             cards,
             "<figure class=\"card\"><figcaption><b>{}</b> {}<br>{:.2} s, relMSE {}</figcaption>",
             esc(run_name),
-            esc(run["settings"].as_str().unwrap_or("")),
-            run["seconds_method"].as_f64().unwrap_or(f64::NAN),
-            fmt_e(run["rel_mse"].as_f64())
+            esc(&run.settings),
+            run.seconds_method,
+            fmt_e(run.rel_mse)
         );
-        let Some(path) = resolve(out, name, &run["image"]) else {
+        let Some(path) = resolve(out, name, &run.image) else {
             cards.push_str("<p class=\"meta\">image not found</p></figure>\n");
             continue;
         };
@@ -384,7 +363,7 @@ fn scene_section(h: &mut String, out: &Path, index: usize, s: &Value) -> anyhow:
     Ok(())
 }
 
-fn runs_table(h: &mut String, runs: &[Value]) {
+fn runs_table(h: &mut String, runs: &[RunRecord]) {
     if runs.is_empty() {
         h.push_str("<p class=\"meta\">no finished runs</p>\n");
         return;
@@ -395,31 +374,36 @@ fn runs_table(h: &mut String, runs: &[Value]) {
          <th title=\"without reference pixels over 20x its mean, grown by one pixel\">mean lum. without emitters</th></tr>\n",
     );
     for r in runs {
-        let mark = |key: &str| if r[key] == true { " *" } else { "" };
+        let mark = |on: Option<bool>| if on == Some(true) { " *" } else { "" };
         let _ = writeln!(
             h,
             "<tr><td>{}</td><td>{}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.3}</td>\
              <td class=\"num\">{:.3}</td><td class=\"num\">{}{}</td><td class=\"num\">{}{}</td>\
              <td class=\"num\">{:.4}</td><td class=\"num\">{}</td></tr>",
-            esc(r["run"].as_str().unwrap_or("")),
-            esc(r["settings"].as_str().unwrap_or("")),
-            r["seconds_method"].as_f64().unwrap_or(f64::NAN),
-            r["seconds_preprocess"].as_f64().unwrap_or(f64::NAN),
-            r["seconds_total"].as_f64().unwrap_or(f64::NAN),
-            fmt_e(r["rel_mse"].as_f64()),
-            mark("on_noise_floor"),
-            fmt_e(r["robust_rel_mse"].as_f64()),
-            mark("robust_on_noise_floor"),
-            r["mean_lum_ratio"].as_f64().unwrap_or(f64::NAN),
+            esc(&r.run),
+            esc(&r.settings),
+            r.seconds_method,
+            r.seconds_preprocess,
+            r.seconds_total,
+            fmt_e(r.rel_mse),
+            mark(r.on_noise_floor),
+            fmt_e(r.robust_rel_mse),
+            mark(r.robust_on_noise_floor),
+            r.mean_lum_ratio,
             // Results written before the column existed have no such key.
-            r["mean_lum_ratio_unlit"].as_f64().map_or("&ndash;".into(), |v| format!("{v:.4}"))
+            r.mean_lum_ratio_unlit.filter(|v| v.is_finite()).map_or("&ndash;".into(), |v| format!("{v:.4}"))
         );
     }
     h.push_str("</table>\n");
 }
 
-fn fmt_e(v: Option<f64>) -> String {
-    v.map_or("&ndash;".into(), |v| format!("{v:.3e}"))
+/// A number in scientific notation; NaN (null in results.json) as a dash.
+fn fmt_e(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3e}")
+    } else {
+        "&ndash;".into()
+    }
 }
 
 pub(super) fn esc(s: &str) -> String {

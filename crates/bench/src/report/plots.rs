@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use serde_json::Value;
+use crate::results::RunRecord;
 
 use super::{esc, COLOURS};
 
@@ -11,7 +11,7 @@ use super::{esc, COLOURS};
 type Series<'a> = (&'a str, &'a str, Vec<(f64, f64, &'a str)>);
 
 /// Log-log error (`key`) against method seconds, one polyline per method.
-pub(super) fn curve_svg(runs: &[Value], key: &str, label: &str, floor: Option<f64>) -> String {
+pub(super) fn curve_svg(runs: &[RunRecord], key: &str, label: &str, floor: Option<f64>) -> String {
     const W: f64 = 440.0;
     const H: f64 = 300.0;
     const L: f64 = 64.0;
@@ -23,15 +23,10 @@ pub(super) fn curve_svg(runs: &[Value], key: &str, label: &str, floor: Option<f6
         .map(|(m, c)| {
             let mut pts: Vec<(f64, f64, &str)> = runs
                 .iter()
-                .filter(|r| r["method"] == *m)
+                .filter(|r| r.method == *m)
                 .filter_map(|r| {
-                    let t = r["seconds_method"].as_f64()?;
-                    let e = r[key].as_f64()?;
-                    (t > 0.0 && e > 0.0 && t.is_finite() && e.is_finite()).then_some((
-                        t,
-                        e,
-                        r["run"].as_str().unwrap_or(""),
-                    ))
+                    let (t, e) = (r.seconds_method, r.error(key));
+                    (t > 0.0 && e > 0.0 && t.is_finite() && e.is_finite()).then_some((t, e, r.run.as_str()))
                 })
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -3,7 +3,11 @@
 //! ratios (definitions in the [`super`] module docs, "Interpolation").
 
 use parallax_core::image::metrics;
-use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+
+use crate::results::{
+    ErrorEstimate, EstimateStatus, MetricHeadline, Ratio, RatioStatus, TimeBudget, TimeEstimate, TimeTarget,
+};
 
 use super::execute::Run;
 use super::mitsuba::{MITSUBA, MITSUBA_ERROR_TARGET};
@@ -64,32 +68,7 @@ fn front(runs: &[Run], method: &str, metric: Metric) -> Vec<Point> {
     out
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Status {
-    /// A run sits exactly there.
-    Exact,
-    /// Log-log interpolation between two bracketing runs.
-    Interpolated,
-    /// Beyond the ladder on the good side: the value is a bound (at most).
-    AtMost,
-    /// Beyond the ladder on the bad side: unknown (`bound` says how far the ladder got).
-    NotReached,
-}
-
-impl Status {
-    pub(super) fn key(self) -> &'static str {
-        match self {
-            Status::Exact => "exact",
-            Status::Interpolated => "interpolated",
-            Status::AtMost => "at_most",
-            Status::NotReached => "not_reached",
-        }
-    }
-
-    pub(super) fn measured(self) -> bool {
-        matches!(self, Status::Exact | Status::Interpolated)
-    }
-}
+type Status = EstimateStatus;
 
 #[derive(Clone, Copy, Debug)]
 struct Estimate {
@@ -101,14 +80,16 @@ struct Estimate {
 }
 
 impl Estimate {
-    pub(super) fn to_json(self, key: &str, bound_key: &str) -> Value {
-        let mut m = Map::new();
-        m.insert(key.into(), json!(self.value));
-        m.insert("status".into(), json!(self.status.key()));
-        if self.status == Status::NotReached {
-            m.insert(bound_key.into(), json!(self.bound));
-        }
-        Value::Object(m)
+    /// As a time to an error; the bound is the slowest run's time.
+    fn as_time(self) -> TimeEstimate {
+        let bound = self.bound.filter(|_| self.status == Status::NotReached);
+        TimeEstimate { seconds: self.value, status: self.status, slowest_run_seconds: bound }
+    }
+
+    /// As an error at a time; the bound is the fastest run's time.
+    fn as_error(self) -> ErrorEstimate {
+        let bound = self.bound.filter(|_| self.status == Status::NotReached);
+        ErrorEstimate { error: self.value, status: self.status, fastest_run_seconds: bound }
     }
 }
 
@@ -154,21 +135,24 @@ fn error_at_time(front: &[Point], seconds: f64) -> Estimate {
 }
 
 /// A method's value over decomp's, as a number with what it means.
-fn ratio(m: Estimate, d: Estimate) -> Value {
+fn ratio(m: Estimate, d: Estimate) -> Ratio {
     let Some(dv) = d.value.filter(|v| *v > 0.0 && d.status.measured()) else {
-        return json!({ "value": null, "status": "unknown" });
+        return Ratio::UNKNOWN;
     };
     match (m.status, m.value, m.bound) {
-        (s, Some(v), _) if s.measured() => json!({ "value": v / dv, "status": "measured" }),
-        (Status::AtMost, Some(v), _) => json!({ "value": v / dv, "status": "at_most" }),
-        (Status::NotReached, _, Some(b)) => json!({ "value": b / dv, "status": "at_least" }),
-        _ => json!({ "value": null, "status": "unknown" }),
+        (s, Some(v), _) if s.measured() => Ratio { value: Some(v / dv), status: RatioStatus::Measured },
+        (Status::AtMost, Some(v), _) => Ratio { value: Some(v / dv), status: RatioStatus::AtMost },
+        (Status::NotReached, _, Some(b)) => Ratio { value: Some(b / dv), status: RatioStatus::AtLeast },
+        _ => Ratio::UNKNOWN,
     }
 }
 
 /// The comparisons of one scene for one metric: (time_to_error, error_at_equal_time,
 /// headline ratios per method with the number of targets used).
-pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map<String, Value>) {
+pub(super) fn analyse(
+    scene: &SceneResult,
+    metric: Metric,
+) -> (Vec<TimeTarget>, Vec<TimeBudget>, MetricHeadline) {
     let floor = scene.noise_floor();
     let fronts: Vec<(&str, Vec<Point>)> =
         RUN_METHODS.iter().map(|m| (*m, front(&scene.runs, m, metric))).collect();
@@ -186,24 +170,28 @@ pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map
     for target in decomp {
         let on_floor = floor.as_ref().map(|f| target.error < FLOOR_FACTOR * f.of(metric));
         let d = time_to_error(decomp, target.error);
-        let mut methods = Map::new();
-        let mut ratios = Map::new();
-        methods.insert("decomp".into(), d.to_json("seconds", "slowest_run_seconds"));
+        let mut methods = BTreeMap::new();
+        let mut ratios = BTreeMap::new();
+        methods.insert("decomp".to_string(), d.as_time());
         for (m, f) in &others {
             let e = time_to_error(f, target.error);
-            methods.insert(m.to_string(), e.to_json("seconds", "slowest_run_seconds"));
+            methods.insert(m.to_string(), e.as_time());
             let r = ratio(e, d);
-            if r["status"] == "measured" && on_floor != Some(true) {
-                if let Some(v) = r["value"].as_f64().filter(|v| *v > 0.0) {
+            if r.status == RatioStatus::Measured && on_floor != Some(true) {
+                if let Some(v) = r.value.filter(|v| *v > 0.0) {
                     log_ratios.iter_mut().find(|(k, _)| k == m).expect("listed").1.push(v.ln());
                 }
             }
             ratios.insert(m.to_string(), r);
         }
-        let mut entry = json!({
-            "target": target.error, "from_run": target.run, "on_noise_floor": on_floor,
-            "seconds": methods, "ratio_over_decomp": ratios,
-        });
+        let mut entry = TimeTarget {
+            target: target.error,
+            from_run: target.run.clone(),
+            on_noise_floor: on_floor,
+            seconds: methods,
+            ratio_over_decomp: ratios,
+            irrcache_targets: None,
+        };
         if let Some(run) = run_named(&target.run).filter(|_| !irrcache_front.is_empty()) {
             let irrcache = time_to_error(irrcache_front, target.error);
             let seconds = irrcache.value.filter(|_| irrcache.status.measured());
@@ -214,7 +202,7 @@ pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map
                 ceiling_logs.extend(checks.ceiling_log);
                 samples_logs.extend(checks.samples_log);
             }
-            entry["irrcache_targets"] = value;
+            entry.irrcache_targets = Some(value);
         }
         tte.push(entry);
     }
@@ -227,54 +215,84 @@ pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map
     for at in decomp {
         let d = error_at_time(decomp, at.seconds);
         let on_floor = floor.as_ref().is_some_and(|f| at.error < FLOOR_FACTOR * f.of(metric));
-        let mut methods = Map::new();
-        let mut ratios = Map::new();
-        methods.insert("decomp".into(), d.to_json("error", "fastest_run_seconds"));
+        let mut methods = BTreeMap::new();
+        let mut ratios = BTreeMap::new();
+        methods.insert("decomp".to_string(), d.as_error());
         for (m, f) in &others {
             let e = error_at_time(f, at.seconds);
-            methods.insert(m.to_string(), e.to_json("error", "fastest_run_seconds"));
+            methods.insert(m.to_string(), e.as_error());
             let r = match (e.status, e.value, d.value) {
                 (s, Some(v), Some(dv)) if s.measured() && dv > 0.0 => {
-                    json!({ "value": v / dv, "status": "measured" })
+                    Ratio { value: Some(v / dv), status: RatioStatus::Measured }
                 }
                 (Status::AtMost, Some(v), Some(dv)) if dv > 0.0 => {
-                    json!({ "value": v / dv, "status": "at_most" })
+                    Ratio { value: Some(v / dv), status: RatioStatus::AtMost }
                 }
                 // Faster than the method's fastest run: with less time its error is no lower.
                 (Status::NotReached, _, Some(dv)) if dv > 0.0 && !f.is_empty() => {
-                    json!({ "value": f[0].error / dv, "status": "at_least" })
+                    Ratio { value: Some(f[0].error / dv), status: RatioStatus::AtLeast }
                 }
-                _ => json!({ "value": null, "status": "unknown" }),
+                _ => Ratio::UNKNOWN,
             };
             if *m == MITSUBA && !on_floor {
-                if let Some(v) = r["value"].as_f64().filter(|v| *v > 0.0) {
-                    match r["status"].as_str() {
-                        Some("measured") => {
+                if let Some(v) = r.value.filter(|v| *v > 0.0) {
+                    match r.status {
+                        RatioStatus::Measured => {
                             peer_measured.push(v.ln());
                             peer_at_least.push(v.ln());
                         }
-                        Some("at_least") => peer_at_least.push(v.ln()),
+                        RatioStatus::AtLeast => peer_at_least.push(v.ln()),
                         _ => {}
                     }
                 }
             }
             ratios.insert(m.to_string(), r);
         }
-        eat.push(json!({
-            "seconds": at.seconds, "from_run": at.run, "on_noise_floor": floor.as_ref().map(|_| on_floor),
-            "error": methods, "ratio_over_decomp": ratios,
-        }));
+        eat.push(TimeBudget {
+            seconds: at.seconds,
+            from_run: at.run.clone(),
+            on_noise_floor: floor.as_ref().map(|_| on_floor),
+            error: methods,
+            ratio_over_decomp: ratios,
+        });
     }
 
-    let mut headline = Map::new();
-    let peers = !scene.peers.is_empty();
-    for m in ["irrcache", "photon", "path", MITSUBA] {
-        if m == MITSUBA && !peers {
-            continue;
-        }
+    let mean = |m: &str| {
         let logs = log_ratios.iter().find(|(k, _)| *k == m).map(|(_, v)| v.as_slice()).unwrap_or(&[]);
-        headline.insert(format!("{m}_over_decomp"), json!(geometric_mean(logs)));
-        headline.insert(format!("{m}_targets"), json!(logs.len()));
+        (geometric_mean(logs), logs.len() as u64)
+    };
+    let (irrcache, irrcache_targets) = mean("irrcache");
+    let (photon, photon_targets) = mean("photon");
+    let (path, path_targets) = mean("path");
+    let mut headline = MetricHeadline {
+        irrcache_over_decomp: irrcache,
+        irrcache_targets,
+        photon_over_decomp: photon,
+        photon_targets,
+        path_over_decomp: path,
+        path_targets,
+        mitsuba_over_decomp: None,
+        mitsuba_targets: None,
+        irrcache_time_target: None,
+        irrcache_time_target_met: None,
+        irrcache_over_decomp_ceiling: None,
+        irrcache_ceiling_targets: None,
+        samples_over_records: None,
+        samples_over_records_targets: None,
+        samples_over_records_target: None,
+        samples_target_met: None,
+        mitsuba_error_over_decomp: None,
+        mitsuba_error_targets: None,
+        mitsuba_error_at_least: None,
+        mitsuba_error_at_least_targets: None,
+        mitsuba_error_target: None,
+        mitsuba_error_target_met: None,
+    };
+    let peers = !scene.peers.is_empty();
+    if peers {
+        let (mitsuba, targets) = mean(MITSUBA);
+        headline.mitsuba_over_decomp = Some(mitsuba);
+        headline.mitsuba_targets = Some(targets);
     }
     if !irrcache_front.is_empty() {
         targets::headline(&mut headline, &ceiling_logs, &samples_logs);
@@ -287,14 +305,14 @@ pub(super) fn analyse(scene: &SceneResult, metric: Metric) -> (Value, Value, Map
             (_, Some(m)) if peer_at_least.len() == peer_measured.len() => Some(m >= MITSUBA_ERROR_TARGET),
             _ => None,
         };
-        headline.insert("mitsuba_error_over_decomp".into(), json!(measured));
-        headline.insert("mitsuba_error_targets".into(), json!(peer_measured.len()));
-        headline.insert("mitsuba_error_at_least".into(), json!(at_least));
-        headline.insert("mitsuba_error_at_least_targets".into(), json!(peer_at_least.len()));
-        headline.insert("mitsuba_error_target".into(), json!(MITSUBA_ERROR_TARGET));
-        headline.insert("mitsuba_error_target_met".into(), json!(met));
+        headline.mitsuba_error_over_decomp = Some(measured);
+        headline.mitsuba_error_targets = Some(peer_measured.len() as u64);
+        headline.mitsuba_error_at_least = Some(at_least);
+        headline.mitsuba_error_at_least_targets = Some(peer_at_least.len() as u64);
+        headline.mitsuba_error_target = Some(MITSUBA_ERROR_TARGET);
+        headline.mitsuba_error_target_met = Some(met);
     }
-    (Value::Array(tte), Value::Array(eat), headline)
+    (tte, eat, headline)
 }
 
 /// exp of the mean of `logs`; `None` when empty.

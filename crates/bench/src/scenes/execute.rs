@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use parallax_core::image::{metrics, Image};
-use serde_json::{Map, Value};
+use std::collections::BTreeMap;
+
+use crate::results::CountValue;
 
 use super::ladder::Step;
 use super::SceneBenchArgs;
@@ -25,8 +27,8 @@ pub(super) struct Run {
     pub(super) seconds_total: f64,
     pub(super) seconds_preprocess: f64,
     pub(super) seconds_render: f64,
-    pub(super) phases: Map<String, Value>,
-    pub(super) counts: Map<String, Value>,
+    pub(super) phases: BTreeMap<String, f64>,
+    pub(super) counts: BTreeMap<String, CountValue>,
     pub(super) cmp: metrics::Comparison,
     /// With `--repeat`: the times of every repetition, in run order; the fields above hold
     /// the one with the median method time. Empty for a run made once.
@@ -39,7 +41,7 @@ pub(super) struct Timing {
     pub(super) seconds_total: f64,
     pub(super) seconds_preprocess: f64,
     pub(super) seconds_render: f64,
-    pub(super) phases: Map<String, Value>,
+    pub(super) phases: BTreeMap<String, f64>,
 }
 
 impl Timing {
@@ -49,6 +51,11 @@ impl Timing {
 }
 
 impl Run {
+    /// A numeric count of the run's statistics, if it has it.
+    pub(super) fn count(&self, key: &str) -> Option<f64> {
+        self.counts.get(key).and_then(CountValue::as_f64)
+    }
+
     /// Preprocess + render: the time the comparisons use.
     pub(super) fn seconds(&self) -> f64 {
         self.seconds_preprocess + self.seconds_render
@@ -116,9 +123,6 @@ pub(super) fn execute(
     parallax_job::write_stats(&stats_path, &stats)?;
     let image = Image::read(&image_path)?;
     let cmp = metrics::compare(&image, reference).context("comparing with the reference")?;
-    let to_map = |m: &std::collections::BTreeMap<String, f64>| -> Map<String, Value> {
-        m.iter().map(|(k, v)| (k.clone(), Value::from(*v))).collect()
-    };
     Ok(Run {
         name: run_name.to_string(),
         step: step.clone(),
@@ -128,8 +132,8 @@ pub(super) fn execute(
         seconds_total: stats.total_seconds,
         seconds_preprocess: stats.preprocess_seconds(),
         seconds_render: stats.render_seconds(),
-        counts: to_map(&stats.counts),
-        phases: to_map(&stats.seconds),
+        counts: stats.counts.iter().map(|(k, v)| (k.clone(), CountValue::Number(*v))).collect(),
+        phases: stats.seconds.clone(),
         cmp,
         repeats: Vec::new(),
     })
@@ -149,8 +153,8 @@ impl Run {
             seconds_total: pre + render + 0.5,
             seconds_preprocess: pre,
             seconds_render: render,
-            phases: Map::new(),
-            counts: Map::new(),
+            phases: BTreeMap::new(),
+            counts: BTreeMap::new(),
             cmp: metrics::Comparison {
                 rmse: 0.1,
                 rel_mse,

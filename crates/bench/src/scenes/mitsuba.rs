@@ -51,7 +51,10 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use parallax_core::image::{metrics, Image};
-use serde_json::{json, Map, Value};
+use serde_json::Value;
+use std::collections::BTreeMap;
+
+use crate::results::{CountValue, PeerRecord};
 
 use super::execute::Run;
 use super::ladder::Step;
@@ -268,8 +271,8 @@ pub(super) fn parse_meta(text: &str) -> anyhow::Result<Meta> {
 }
 
 /// The scene's `peers` entry when Mitsuba cannot run (the reason is the row).
-pub(super) fn absent_entry(reason: &str) -> Value {
-    json!({ "peer": MITSUBA, "status": "absent", "note": reason })
+pub(super) fn absent_entry(reason: &str) -> PeerRecord {
+    PeerRecord::absent(MITSUBA, reason)
 }
 
 /// One Mitsuba run aiming at `target` seconds of whole wall time (`None`: one pass).
@@ -380,21 +383,21 @@ fn run_from(
     cmp: metrics::Comparison,
 ) -> Run {
     let render = meta.render_seconds.min(wall);
-    let mut phases = Map::new();
-    phases.insert("startup_and_writing".into(), json!((wall - render - meta.load_seconds).max(0.0)));
-    phases.insert("load".into(), json!(meta.load_seconds));
-    phases.insert("render".into(), json!(render));
+    let mut phases = BTreeMap::new();
+    phases.insert("startup_and_writing".into(), (wall - render - meta.load_seconds).max(0.0));
+    phases.insert("load".into(), meta.load_seconds);
+    phases.insert("render".into(), render);
     if let Some(f) = meta.first_pass_seconds {
-        phases.insert("first_pass_with_jit".into(), json!(f));
+        phases.insert("first_pass_with_jit".into(), f);
     }
-    let mut counts = Map::new();
-    counts.insert("passes".into(), json!(meta.passes));
-    counts.insert("pass_spp".into(), json!(meta.pass_spp));
+    let mut counts = BTreeMap::new();
+    counts.insert("passes".into(), CountValue::Integer(meta.passes as i64));
+    counts.insert("pass_spp".into(), CountValue::Integer(meta.pass_spp as i64));
     if let Some(t) = meta.threads {
-        counts.insert("threads".into(), json!(t));
+        counts.insert("threads".into(), CountValue::Integer(t as i64));
     }
-    counts.insert("renderer".into(), json!(meta.renderer));
-    counts.insert("integrator".into(), json!(meta.integrator));
+    counts.insert("renderer".into(), CountValue::Text(meta.renderer.clone()));
+    counts.insert("integrator".into(), CountValue::Text(meta.integrator.clone()));
     let mut set = match job.target {
         Some(t) => vec![
             ("target_s".to_string(), format!("{t:.3}")),
@@ -429,6 +432,7 @@ fn run_from(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
 
     /// A line the script printed (Mitsuba 3.9.1, scalar_rgb, the shared Cornell box).
     const SCRIPT_JSON: &str = r#"{"renderer": "mitsuba 3.9.1", "variant": "scalar_rgb", "scene": "scene-mi3.xml", "scene_params": {"max_depth": "-1"}, "out": "/tmp/mt/a.exr", "integrator": "PathIntegrator", "sampler": "IndependentSampler", "rfilter": "BoxFilter", "film": "HDRFilm", "resolution": [256, 256], "spp": 8, "spp_target": 0, "time_cap_s": 1.0, "pass_spp": 4, "passes": 2, "seed": 0, "pass_seeds": [0, 1], "max_depth": -1, "threads": 2, "load_s": 0.033, "render_s": 1.279, "first_pass_s": 0.634, "median_pass_s": 0.64, "wall_s_total": 1.893, "mean_rgb": [0.2267, 0.1163, 0.0265], "mean_luminance": 0.1333, "nonfinite_pixels": 0}"#;
@@ -495,7 +499,7 @@ mod tests {
         let info = json!({"error": "ModuleNotFoundError: No module named 'mitsuba'"});
         let e = parse_probe(&info, Path::new("python3"), None, Err("x".into())).unwrap_err();
         assert_eq!(e, "mitsuba not importable: ModuleNotFoundError: No module named 'mitsuba'");
-        assert_eq!(absent_entry(&e)["note"], e.as_str());
+        assert_eq!(absent_entry(&e).note, e);
     }
 
     #[test]

@@ -4,9 +4,9 @@
 
 use std::path::Path;
 
+use crate::results::{FailRecord, PeerRecord, SkipRecord};
 use parallax_core::image::ImageError;
 use parallax_core::render::Component;
-use serde_json::json;
 
 use super::execute::Run;
 use super::mitsuba::{absent_entry, execute, find_script, probe, Job, Setup, LLVM_19, MITSUBA, PASS_SPP};
@@ -74,14 +74,24 @@ impl Bench<'_> {
         let decomp: Vec<f64> =
             result.runs.iter().filter(|r| r.step.method == "decomp").map(Run::seconds).collect();
         let targets = targets(&decomp);
-        let mut entry = json!({
-            "peer": MITSUBA, "status": "ran", "note": setup.note, "version": setup.version,
-            "variant": setup.variant, "script": script, "python": setup.python, "pass_spp": PASS_SPP, "import_seconds": setup.startup_seconds,
-            "time_counted": "whole wall time: interpreter start, import, scene load, JIT, passes, EXR writing",
-        });
+        let mut entry = PeerRecord {
+            peer: MITSUBA.to_string(),
+            status: "ran".to_string(),
+            note: setup.note.clone(),
+            version: Some(setup.version.clone()),
+            variant: Some(setup.variant.to_string()),
+            script: Some(script.clone()),
+            python: Some(setup.python.clone()),
+            pass_spp: Some(PASS_SPP),
+            import_seconds: Some(setup.startup_seconds),
+            time_counted: Some(
+                "whole wall time: interpreter start, import, scene load, JIT, passes, EXR writing"
+                    .to_string(),
+            ),
+        };
         if targets.is_empty() {
-            entry["status"] = json!("no_targets");
-            entry["note"] = json!("no finished decomp run: no equal-time targets");
+            entry.status = "no_targets".to_string();
+            entry.note = "no finished decomp run: no equal-time targets".to_string();
             eprintln!("bench: {}: mitsuba: no finished decomp run, nothing to match", result.name);
             result.peers.push(entry);
             return self.write(Some(result));
@@ -109,10 +119,12 @@ impl Bench<'_> {
                     "decomp's {target:.3} s is within {MERGE_FACTOR}x of Mitsuba's one-pass run or below it \
                      ({one_pass_wall:.3} s: startup, load, JIT, {PASS_SPP} spp)"
                 );
-                result.skipped.push(json!({
-                    "run": format!("{MITSUBA}@{target:.3}s"), "method": MITSUBA,
-                    "settings": format!("target_s={target:.3}"), "reason": reason,
-                }));
+                result.skipped.push(SkipRecord {
+                    run: format!("{MITSUBA}@{target:.3}s"),
+                    method: MITSUBA.to_string(),
+                    settings: format!("target_s={target:.3}"),
+                    reason,
+                });
                 self.planned -= 1;
                 peer.planned -= 1;
                 continue;
@@ -184,17 +196,19 @@ impl Bench<'_> {
                 let size_mismatch = e
                     .chain()
                     .any(|c| matches!(c.downcast_ref::<ImageError>(), Some(ImageError::SizeMismatch(..))));
-                result.failed.push(json!({
-                    "run": run_name, "method": MITSUBA, "settings": job.settings_label(),
-                    "error": format!("{e:#}"),
-                }));
+                result.failed.push(FailRecord {
+                    run: run_name.to_string(),
+                    method: MITSUBA.to_string(),
+                    settings: job.settings_label(),
+                    error: format!("{e:#}"),
+                });
                 let peer_entry = result.peers.last_mut().expect("pushed before the runs");
-                peer_entry["status"] = json!("failed");
-                peer_entry["note"] = json!(format!(
+                peer_entry.status = "failed".to_string();
+                peer_entry.note = format!(
                     "{}; {run_name} failed: {e:#}{}",
                     peer.setup.note,
                     if size_mismatch { " (the reference has another size)" } else { "" }
-                ));
+                );
                 // Nothing else of this scene's Mitsuba plan runs.
                 self.planned -= peer.planned;
                 peer.planned = 0;

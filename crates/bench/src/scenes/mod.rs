@@ -145,8 +145,8 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use parallax_core::image::{self, ImageError};
 use parallax_core::render::Component;
-use serde_json::{json, Value};
 
+use crate::results::{FailRecord, PeerRecord, SkipRecord};
 use execute::{execute, Run};
 use ladder::{default_threshold, ladder, Step, METHODS};
 use parallax_core::accel::AccelKind;
@@ -246,10 +246,10 @@ struct SceneResult {
     scene: PathBuf,
     reference: Option<Reference>,
     runs: Vec<Run>,
-    skipped: Vec<Value>,
-    failed: Vec<Value>,
+    skipped: Vec<SkipRecord>,
+    failed: Vec<FailRecord>,
     /// One entry per `--compare-with` peer: whether it ran, and why not.
-    peers: Vec<Value>,
+    peers: Vec<PeerRecord>,
     error: Option<String>,
 }
 
@@ -480,9 +480,12 @@ impl Bench<'_> {
             if let Some((_, slow)) = over_budget.iter().find(|(m, _)| *m == step.method) {
                 let budget = args.budget.unwrap_or(0.0);
                 let reason = format!("--budget {budget}: an earlier {} run took {slow:.1} s", step.method);
-                result.skipped.push(json!({
-                    "run": run_name, "method": step.method, "settings": step.settings(), "reason": reason,
-                }));
+                result.skipped.push(SkipRecord {
+                    run: run_name.clone(),
+                    method: step.method.to_string(),
+                    settings: step.settings(),
+                    reason,
+                });
                 self.planned -= args.repeat as usize;
                 continue;
             }
@@ -519,10 +522,12 @@ impl Bench<'_> {
                 Err(e) => {
                     eprintln!("bench: {name} {run_name} failed: {e:#}");
                     self.planned -= args.repeat as usize - 1;
-                    result.failed.push(json!({
-                        "run": run_name, "method": step.method, "settings": step.settings(),
-                        "error": format!("{e:#}"),
-                    }));
+                    result.failed.push(FailRecord {
+                        run: run_name.clone(),
+                        method: step.method.to_string(),
+                        settings: step.settings(),
+                        error: format!("{e:#}"),
+                    });
                     // Every run is compared with the same reference: a size mismatch would
                     // fail them all, so it ends the scene.
                     if e.chain()

@@ -30,6 +30,8 @@ use parallax_core::integrator::CacheFiles;
 use parallax_core::render::{Cancel, NoProgress};
 use parallax_job::{JobSpec, LoadedScene, SceneSource};
 
+use crate::results::FloorRecord;
+
 /// The reference's own contribution to every relMSE against it.
 #[derive(Clone, Debug)]
 pub(super) struct NoiseFloor {
@@ -49,14 +51,14 @@ impl NoiseFloor {
         }
     }
 
-    pub(super) fn to_json(&self) -> Value {
-        json!({
-            "rel_mse": self.rel_mse,
-            "robust_rel_mse": self.robust_rel_mse,
-            "kind": self.kind,
-            "source": self.source,
-            "flag_below": FLOOR_FACTOR,
-        })
+    pub(super) fn record(&self) -> FloorRecord {
+        FloorRecord {
+            rel_mse: self.rel_mse,
+            robust_rel_mse: self.robust_rel_mse,
+            kind: self.kind.to_string(),
+            source: self.source.clone(),
+            flag_below: FLOOR_FACTOR,
+        }
     }
 }
 

@@ -2,7 +2,9 @@
 
 use std::path::Path;
 
-use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+
+use crate::results::{Headline, ReferenceRecord, Results, RunRecord, SceneRecord};
 
 use super::analysis::{analyse, Metric};
 use super::execute::Run;
@@ -15,77 +17,80 @@ const CSV_COUNTS: [&str; 4] = ["far_samples", "records", "photons_stored", "mean
 // ---------------------------------------------------------------------------------------
 // Results files
 
-fn run_json(r: &Run, floor: Option<&NoiseFloor>) -> Value {
-    let set: Map<String, Value> = r.step.set.iter().map(|(k, v)| (k.clone(), json!(v))).collect();
-    json!({
-        "run": r.name,
-        "method": r.step.method,
-        "variant": r.step.variant,
-        "settings": r.step.settings(),
-        "set": set,
-        "spp": r.step.spp,
-        "spp_done": r.spp_done,
-        "image": r.image,
-        "stats": r.stats,
-        "seconds_total": r.seconds_total,
-        "seconds_preprocess": r.seconds_preprocess,
-        "seconds_render": r.seconds_render,
-        "seconds_method": r.seconds(),
-        "seconds_method_repeats": r.repeat_seconds(),
-        "phases": r.phases,
-        "rel_mse": r.cmp.rel_mse,
-        "robust_rel_mse": r.cmp.robust_rel_mse,
-        "mean_lum_ratio": r.cmp.mean_luminance_ratio,
-        "mean_lum_error": r.cmp.mean_luminance_ratio - 1.0,
-        "mean_lum_ratio_unlit": r.cmp.mean_luminance_ratio_unlit,
-        "bright_pixels": r.cmp.bright_pixels,
-        "nonfinite_pixels": r.cmp.nonfinite_pixels,
-        "on_noise_floor": floor.map(|f| r.cmp.rel_mse < FLOOR_FACTOR * f.rel_mse),
-        "robust_on_noise_floor": floor.map(|f| r.cmp.robust_rel_mse < FLOOR_FACTOR * f.robust_rel_mse),
-        "counts": r.counts,
-    })
+fn run_record(r: &Run, floor: Option<&NoiseFloor>) -> RunRecord {
+    RunRecord {
+        run: r.name.clone(),
+        method: r.step.method.to_string(),
+        variant: r.step.variant.clone(),
+        settings: r.step.settings(),
+        set: r.step.set.iter().cloned().collect(),
+        spp: r.step.spp,
+        spp_done: r.spp_done,
+        image: r.image.clone(),
+        stats: r.stats.clone(),
+        seconds_total: r.seconds_total,
+        seconds_preprocess: r.seconds_preprocess,
+        seconds_render: r.seconds_render,
+        seconds_method: r.seconds(),
+        seconds_method_repeats: Some(r.repeat_seconds()),
+        phases: r.phases.clone(),
+        rel_mse: r.cmp.rel_mse,
+        robust_rel_mse: r.cmp.robust_rel_mse,
+        mean_lum_ratio: r.cmp.mean_luminance_ratio,
+        mean_lum_error: r.cmp.mean_luminance_ratio - 1.0,
+        mean_lum_ratio_unlit: Some(r.cmp.mean_luminance_ratio_unlit),
+        bright_pixels: Some(r.cmp.bright_pixels as u64),
+        nonfinite_pixels: r.cmp.nonfinite_pixels as u64,
+        on_noise_floor: floor.map(|f| r.cmp.rel_mse < FLOOR_FACTOR * f.rel_mse),
+        robust_on_noise_floor: floor.map(|f| r.cmp.robust_rel_mse < FLOOR_FACTOR * f.robust_rel_mse),
+        counts: r.counts.clone(),
+    }
 }
 
-pub(super) fn scene_json(s: &SceneResult) -> Value {
+/// The scene as results.json holds it, its analysis included.
+pub(super) fn scene_record(s: &SceneResult) -> SceneRecord {
     let floor = s.noise_floor();
-    let mut tte = Map::new();
-    let mut eat = Map::new();
-    let mut headline = Map::new();
-    headline.insert("metric".into(), json!("rel_mse"));
+    let mut time_to_error = BTreeMap::new();
+    let mut error_at_equal_time = BTreeMap::new();
+    let mut headlines = Vec::new();
     for metric in Metric::ALL {
         let (t, e, h) = analyse(s, metric);
-        tte.insert(metric.key().into(), t);
-        eat.insert(metric.key().into(), e);
-        match metric {
-            Metric::RelMse => headline.extend(h),
-            Metric::Robust => {
-                headline.insert(metric.key().into(), Value::Object(h));
-            }
-        }
+        time_to_error.insert(metric.key().to_string(), t);
+        error_at_equal_time.insert(metric.key().to_string(), e);
+        headlines.push(h);
     }
-    headline.insert(
-        "definition".into(),
-        json!("geometric mean over decomp's own errors (its Pareto front) of method time / decomp time to reach them, \
-               over the targets where both are exact or interpolated and the target is not on the noise floor; \
-               method time = preprocess + render seconds"),
-    );
-    json!({
-        "name": s.name,
-        "scene": s.scene,
-        "error": s.error,
-        "reference": s.reference.as_ref().map(|r| json!({
-            "path": r.path, "source": r.source, "spp": r.spp, "resolution": [r.image.width, r.image.height],
-        })),
-        "noise_floor": floor.as_ref().map(NoiseFloor::to_json),
-        "runs": s.runs.iter().map(|r| run_json(r, floor.as_ref())).collect::<Vec<_>>(),
-        "skipped": s.skipped,
-        "failed": s.failed,
-        "peers": s.peers,
-        "time_to_error": tte,
-        "error_at_equal_time": eat,
-        "headline": headline,
-    })
+    let robust = headlines.pop().expect("two metrics");
+    let rel = headlines.pop().expect("two metrics");
+    SceneRecord {
+        name: s.name.clone(),
+        scene: s.scene.clone(),
+        error: s.error.clone(),
+        reference: s.reference.as_ref().map(|r| ReferenceRecord {
+            path: r.path.clone(),
+            source: r.source.to_string(),
+            spp: r.spp,
+            resolution: [r.image.width, r.image.height],
+        }),
+        noise_floor: floor.as_ref().map(NoiseFloor::record),
+        runs: s.runs.iter().map(|r| run_record(r, floor.as_ref())).collect(),
+        skipped: s.skipped.clone(),
+        failed: s.failed.clone(),
+        peers: s.peers.clone(),
+        time_to_error,
+        error_at_equal_time,
+        headline: Headline {
+            metric: Metric::RelMse.key().to_string(),
+            rel_mse: rel,
+            robust_rel_mse: robust,
+            definition: HEADLINE_DEFINITION.to_string(),
+        },
+    }
 }
+
+/// What the headline ratios are.
+const HEADLINE_DEFINITION: &str = "geometric mean over decomp's own errors (its Pareto front) of method time / \
+    decomp time to reach them, over the targets where both are exact or interpolated and the target is not on the \
+    noise floor; method time = preprocess + render seconds";
 
 const CSV_HEADER: &str = "scene,method,settings,spp,seconds_total,seconds_preprocess,seconds_render,rel_mse,\
 robust_rel_mse,mean_lum_ratio,mean_lum_ratio_unlit,on_noise_floor,far_samples,records,photons_stored,mean_viable_triangles,run";
@@ -124,7 +129,7 @@ fn csv_rows(s: &SceneResult, out: &mut String) {
             floor.as_ref().map_or(String::new(), |f| (r.cmp.rel_mse < FLOOR_FACTOR * f.rel_mse).to_string()),
         ];
         for c in CSV_COUNTS {
-            fields.push(r.counts.get(c).and_then(Value::as_f64).map_or(String::new(), csv_number));
+            fields.push(r.count(c).map_or(String::new(), csv_number));
         }
         fields.push(csv_field(&r.name));
         out.push_str(&fields.join(","));
@@ -138,15 +143,13 @@ pub(super) fn write_results<'a>(
     scenes: impl Iterator<Item = &'a SceneResult>,
 ) -> anyhow::Result<()> {
     let scenes: Vec<&SceneResult> = scenes.collect();
-    let v = json!({
-        "command": command,
-        "scenes": scenes.iter().map(|s| scene_json(s)).collect::<Vec<_>>(),
-    });
+    let results =
+        Results { command: command.to_vec(), scenes: scenes.iter().map(|s| scene_record(s)).collect() };
     let mut csv = format!("{CSV_HEADER}\n");
     for s in &scenes {
         csv_rows(s, &mut csv);
     }
-    write_text(&out.join("results.json"), &serde_json::to_string_pretty(&v)?)?;
+    write_text(&out.join("results.json"), &serde_json::to_string_pretty(&results)?)?;
     write_text(&out.join("results.csv"), &csv)
 }
 

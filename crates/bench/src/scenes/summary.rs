@@ -1,33 +1,49 @@
 //! The plain-text summary printed at the end of a bench.
 
-use serde_json::Value;
-
 use super::analysis::Metric;
-use super::results::scene_json;
+use super::results::scene_record;
 use super::{SceneResult, FLOOR_FACTOR, RUN_METHODS};
+use crate::results::{ErrorEstimate, EstimateStatus, TimeEstimate};
 
 // ---------------------------------------------------------------------------------------
 // Summary
 
-fn fmt_estimate(e: &Value, key: &str, unit: &str) -> String {
-    let v = e[key].as_f64();
-    match (e["status"].as_str(), v) {
-        (Some("exact" | "interpolated"), Some(v)) => format!("{v:.3}{unit}"),
-        (Some("at_most"), Some(v)) => format!("<={v:.3}{unit}"),
+fn fmt_estimate(value: Option<f64>, status: EstimateStatus, unit: &str) -> String {
+    match (status, value) {
+        (EstimateStatus::Exact | EstimateStatus::Interpolated, Some(v)) => format!("{v:.3}{unit}"),
+        (EstimateStatus::AtMost, Some(v)) => format!("<={v:.3}{unit}"),
         _ => "not reached".into(),
     }
 }
 
-fn fmt_ratio(v: &Value) -> String {
-    v.as_f64().map_or("-".into(), |x| format!("{x:.2}"))
+fn fmt_time(e: Option<&TimeEstimate>) -> String {
+    e.map_or("not reached".into(), |e| fmt_estimate(e.seconds, e.status, " s"))
 }
 
-fn fmt_met(v: &Value) -> &'static str {
-    match v.as_bool() {
+fn fmt_error(e: Option<&ErrorEstimate>) -> String {
+    e.map_or("not reached".into(), |e| fmt_estimate(e.error, e.status, ""))
+}
+
+fn fmt_ratio(v: Option<f64>) -> String {
+    v.map_or("-".into(), |x| format!("{x:.2}"))
+}
+
+fn fmt_met(v: Option<bool>) -> &'static str {
+    match v {
         Some(true) => "met",
         Some(false) => "not met",
         None => "undecided",
     }
+}
+
+/// A target as results.json writes it (10.0, 0.1).
+fn fmt_target(v: Option<f64>) -> String {
+    v.map_or("null".into(), |x| serde_json::Value::from(x).to_string())
+}
+
+/// A count that may be absent, as results.json writes it.
+fn fmt_count(v: Option<u64>) -> String {
+    v.map_or("null".into(), |n| n.to_string())
 }
 
 /// The text summary of `results`, one block per scene, as `parallax bench` prints it.
@@ -112,26 +128,17 @@ pub(super) fn summary(results: &[SceneResult]) -> String {
             }
         }
         for r in &s.skipped {
-            outln!(
-                "   skipped {} ({})",
-                r["run"].as_str().unwrap_or("?"),
-                r["reason"].as_str().unwrap_or("")
-            );
+            outln!("   skipped {} ({})", r.run, r.reason);
         }
         for r in &s.failed {
-            outln!("   failed  {}: {}", r["run"].as_str().unwrap_or("?"), r["error"].as_str().unwrap_or(""));
+            outln!("   failed  {}: {}", r.run, r.error);
         }
         for p in &s.peers {
-            outln!(
-                "   peer {} ({}): {}",
-                p["peer"].as_str().unwrap_or("?"),
-                p["status"].as_str().unwrap_or("?"),
-                p["note"].as_str().unwrap_or("")
-            );
+            outln!("   peer {} ({}): {}", p.peer, p.status, p.note);
         }
-        let json = scene_json(s);
+        let record = scene_record(s);
         for metric in Metric::ALL {
-            let rows = json["time_to_error"][metric.key()].as_array().cloned().unwrap_or_default();
+            let rows = record.time_to_error.get(metric.key()).cloned().unwrap_or_default();
             if rows.is_empty() {
                 continue;
             }
@@ -140,78 +147,74 @@ pub(super) fn summary(results: &[SceneResult]) -> String {
                 metric.key()
             );
             let methods: Vec<&str> =
-                RUN_METHODS.iter().copied().filter(|m| rows[0]["seconds"].get(m).is_some()).collect();
+                RUN_METHODS.iter().copied().filter(|m| rows[0].seconds.contains_key(*m)).collect();
             out!("   {:<12} {:>11}", "from run", "target");
             for m in &methods {
                 out!(" {:>13}", m);
             }
             outln!();
             for row in &rows {
-                out!(
-                    "   {:<12} {:>11.4e}",
-                    row["from_run"].as_str().unwrap_or(""),
-                    row["target"].as_f64().unwrap_or(f64::NAN)
-                );
+                out!("   {:<12} {:>11.4e}", row.from_run, row.target);
                 for m in &methods {
-                    out!(" {:>13}", fmt_estimate(&row["seconds"][*m], "seconds", " s"));
+                    out!(" {:>13}", fmt_time(row.seconds.get(*m)));
                 }
-                outln!("{}", if row["on_noise_floor"] == true { "  (on the noise floor)" } else { "" });
+                outln!("{}", if row.on_noise_floor == Some(true) { "  (on the noise floor)" } else { "" });
             }
         }
-        let rows = json["error_at_equal_time"]["rel_mse"].as_array().cloned().unwrap_or_default();
+        let rows = record.error_at_equal_time.get("rel_mse").cloned().unwrap_or_default();
         if !rows.is_empty() {
             outln!("   relMSE at decomp's times:");
             let methods: Vec<&str> =
-                RUN_METHODS.iter().copied().filter(|m| rows[0]["error"].get(m).is_some()).collect();
+                RUN_METHODS.iter().copied().filter(|m| rows[0].error.contains_key(*m)).collect();
             for row in &rows {
-                out!("   {:>8.3} s", row["seconds"].as_f64().unwrap_or(f64::NAN));
+                out!("   {:>8.3} s", row.seconds);
                 for m in &methods {
-                    out!("  {m} {}", fmt_estimate(&row["error"][*m], "error", ""));
+                    out!("  {m} {}", fmt_error(row.error.get(*m)));
                 }
                 outln!();
             }
         }
-        let h = &json["headline"];
-        for (label, h) in [("relMSE", h), ("robust relMSE", &h["robust_rel_mse"])] {
+        let h = &record.headline;
+        for (label, h) in [("relMSE", &h.rel_mse), ("robust relMSE", &h.robust_rel_mse)] {
             outln!(
                 "   headline ({label}, time / decomp time at equal error): irrcache {} ({} targets), photon {} ({} targets), path {} ({} targets)",
-                fmt_ratio(&h["irrcache_over_decomp"]),
-                h["irrcache_targets"],
-                fmt_ratio(&h["photon_over_decomp"]),
-                h["photon_targets"],
-                fmt_ratio(&h["path_over_decomp"]),
-                h["path_targets"],
+                fmt_ratio(h.irrcache_over_decomp),
+                h.irrcache_targets,
+                fmt_ratio(h.photon_over_decomp),
+                h.photon_targets,
+                fmt_ratio(h.path_over_decomp),
+                h.path_targets,
             );
-            if h.get("irrcache_over_decomp_ceiling").is_some() {
+            if let Some(ceiling) = h.irrcache_over_decomp_ceiling {
                 outln!(
                     "   targets against irrcache ({label}): irrcache / decomp {} (target >= {}: {}); with the decomposition free (its phases and its share of the render) at most {} ({} targets); far-field samples / irrcache records at equal error {} ({} targets; target <= {}: {})",
-                    fmt_ratio(&h["irrcache_over_decomp"]),
-                    h["irrcache_time_target"],
-                    fmt_met(&h["irrcache_time_target_met"]),
-                    fmt_ratio(&h["irrcache_over_decomp_ceiling"]),
-                    h["irrcache_ceiling_targets"],
-                    fmt_ratio(&h["samples_over_records"]),
-                    h["samples_over_records_targets"],
-                    h["samples_over_records_target"],
-                    fmt_met(&h["samples_target_met"]),
+                    fmt_ratio(h.irrcache_over_decomp),
+                    fmt_target(h.irrcache_time_target),
+                    fmt_met(h.irrcache_time_target_met.flatten()),
+                    fmt_ratio(ceiling),
+                    fmt_count(h.irrcache_ceiling_targets),
+                    fmt_ratio(h.samples_over_records.flatten()),
+                    fmt_count(h.samples_over_records_targets),
+                    fmt_target(h.samples_over_records_target),
+                    fmt_met(h.samples_target_met.flatten()),
                 );
             }
-            if h.get("mitsuba_over_decomp").is_some() {
+            if let Some(mitsuba) = h.mitsuba_over_decomp {
                 outln!(
                     "   headline ({label}, time / decomp time at equal error): mitsuba {} ({} targets)",
-                    fmt_ratio(&h["mitsuba_over_decomp"]),
-                    h["mitsuba_targets"]
+                    fmt_ratio(mitsuba),
+                    fmt_count(h.mitsuba_targets)
                 );
             }
-            if h.get("mitsuba_error_over_decomp").is_some() {
+            if let Some(error) = h.mitsuba_error_over_decomp {
                 outln!(
                     "   headline ({label} at equal time, target mitsuba >= {}x decomp): mitsuba / decomp {} ({} targets), at least {} ({} targets with bounds): {}",
-                    h["mitsuba_error_target"],
-                    fmt_ratio(&h["mitsuba_error_over_decomp"]),
-                    h["mitsuba_error_targets"],
-                    fmt_ratio(&h["mitsuba_error_at_least"]),
-                    h["mitsuba_error_at_least_targets"],
-                    fmt_met(&h["mitsuba_error_target_met"])
+                    fmt_target(h.mitsuba_error_target),
+                    fmt_ratio(error),
+                    fmt_count(h.mitsuba_error_targets),
+                    fmt_ratio(h.mitsuba_error_at_least.flatten()),
+                    fmt_count(h.mitsuba_error_at_least_targets),
+                    fmt_met(h.mitsuba_error_target_met.flatten())
                 );
             }
         }

@@ -19,10 +19,9 @@
 //! (exact or interpolated) and the target is not on the noise floor, as for the other
 //! headline ratios.
 
-use serde_json::{json, Map, Value};
-
 use super::analysis::geometric_mean;
 use super::execute::Run;
+use crate::results::{IrrcacheTargets, MetricHeadline};
 
 /// The time target: irrcache's time over decomp's at equal error, at least.
 pub(super) const IRRCACHE_TIME_TARGET: f64 = 10.0;
@@ -40,9 +39,8 @@ pub(super) const RENDER_DECOMPOSITION_COUNT: &str = "render_decomposition_second
 /// Method seconds of `run` outside [`DECOMPOSITION_PHASES`] and outside the
 /// decomposition's share of the render phase.
 fn seconds_outside_decomposition(run: &Run) -> f64 {
-    let own: f64 =
-        DECOMPOSITION_PHASES.iter().filter_map(|k| run.phases.get(*k).and_then(Value::as_f64)).sum();
-    let in_render = run.counts.get(RENDER_DECOMPOSITION_COUNT).and_then(Value::as_f64).unwrap_or(0.0);
+    let own: f64 = DECOMPOSITION_PHASES.iter().filter_map(|k| run.phases.get(*k)).sum();
+    let in_render = run.count(RENDER_DECOMPOSITION_COUNT).unwrap_or(0.0);
     run.seconds() - own - in_render
 }
 
@@ -54,16 +52,16 @@ pub(super) struct TargetChecks {
 
 /// The checks of the target set by `decomp_run`: `irrcache_seconds` is irrcache's time to
 /// its error when measured, `irrcache_reaching` the cheapest irrcache run at or below it.
-/// Returns the per-target JSON and the logs to average.
+/// Returns the per-target record and the logs to average.
 pub(super) fn check(
     decomp_run: &Run,
     irrcache_seconds: Option<f64>,
     irrcache_reaching: Option<&Run>,
-) -> (Value, TargetChecks) {
+) -> (IrrcacheTargets, TargetChecks) {
     let outside = seconds_outside_decomposition(decomp_run);
     let ceiling = irrcache_seconds.filter(|_| outside > 0.0).map(|ic| ic / outside);
 
-    let count = |run: &Run, key: &str| run.counts.get(key).and_then(Value::as_f64).filter(|v| *v > 0.0);
+    let count = |run: &Run, key: &str| run.count(key).filter(|v| *v > 0.0);
     let samples = count(decomp_run, "far_samples");
     let records = irrcache_reaching.and_then(|r| count(r, "records"));
     let samples_over_records = samples.zip(records).map(|(s, r)| s / r);
@@ -72,45 +70,44 @@ pub(super) fn check(
         samples_log: samples_over_records.map(f64::ln),
     };
 
-    let value = json!({
-        "decomp_seconds_outside_decomposition": outside,
-        "irrcache_over_decomp_ceiling": ceiling,
-        "far_samples": samples,
-        "irrcache_records": records,
-        "records_from_run": irrcache_reaching.map(|r| r.name.clone()),
-        "samples_over_records": samples_over_records,
-    });
+    let value = IrrcacheTargets {
+        decomp_seconds_outside_decomposition: outside,
+        irrcache_over_decomp_ceiling: ceiling,
+        far_samples: samples,
+        irrcache_records: records,
+        records_from_run: irrcache_reaching.map(|r| r.name.clone()),
+        samples_over_records,
+    };
     (value, checks)
 }
 
 /// Adds the targets' headline values: `irrcache_over_decomp` (already in `headline`)
 /// against the time target, the mean ceiling, and the mean samples over records.
-pub(super) fn headline(headline: &mut Map<String, Value>, ceiling_logs: &[f64], samples_logs: &[f64]) {
-    let ratio = headline.get("irrcache_over_decomp").and_then(Value::as_f64);
-    headline.insert("irrcache_time_target".into(), json!(IRRCACHE_TIME_TARGET));
-    headline.insert("irrcache_time_target_met".into(), json!(ratio.map(|r| r >= IRRCACHE_TIME_TARGET)));
-    headline.insert("irrcache_over_decomp_ceiling".into(), json!(geometric_mean(ceiling_logs)));
-    headline.insert("irrcache_ceiling_targets".into(), json!(ceiling_logs.len()));
+pub(super) fn headline(headline: &mut MetricHeadline, ceiling_logs: &[f64], samples_logs: &[f64]) {
+    let ratio = headline.irrcache_over_decomp;
+    headline.irrcache_time_target = Some(IRRCACHE_TIME_TARGET);
+    headline.irrcache_time_target_met = Some(ratio.map(|r| r >= IRRCACHE_TIME_TARGET));
+    headline.irrcache_over_decomp_ceiling = Some(geometric_mean(ceiling_logs));
+    headline.irrcache_ceiling_targets = Some(ceiling_logs.len() as u64);
     let samples = geometric_mean(samples_logs);
-    headline.insert("samples_over_records".into(), json!(samples));
-    headline.insert("samples_over_records_targets".into(), json!(samples_logs.len()));
-    headline.insert("samples_over_records_target".into(), json!(SAMPLES_OVER_RECORDS_TARGET));
-    headline.insert("samples_target_met".into(), json!(samples.map(|s| s <= SAMPLES_OVER_RECORDS_TARGET)));
+    headline.samples_over_records = Some(samples);
+    headline.samples_over_records_targets = Some(samples_logs.len() as u64);
+    headline.samples_over_records_target = Some(SAMPLES_OVER_RECORDS_TARGET);
+    headline.samples_target_met = Some(samples.map(|s| s <= SAMPLES_OVER_RECORDS_TARGET));
 }
 
 #[cfg(test)]
 mod tests {
     use std::path::PathBuf;
 
-    use serde_json::json;
-
     use super::super::analysis::{analyse, Metric};
     use super::super::execute::Run;
     use super::super::SceneResult;
+    use crate::results::CountValue;
 
-    fn with(mut run: Run, phases: serde_json::Value, counts: serde_json::Value) -> Run {
-        run.phases = phases.as_object().unwrap().clone();
-        run.counts = counts.as_object().unwrap().clone();
+    fn with(mut run: Run, phases: &[(&str, f64)], counts: &[(&str, f64)]) -> Run {
+        run.phases = phases.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+        run.counts = counts.iter().map(|(k, v)| (k.to_string(), CountValue::Number(*v))).collect();
         run
     }
 
@@ -120,14 +117,19 @@ mod tests {
         // in its share of the render phase.
         let decomp = with(
             Run::for_tests("decomp", 1, 0.8, 0.2, 0.01),
-            json!({"photons": 0.1, "far_field": 0.5, "near_field": 0.1, "pixel_near": 0.1, "render": 0.2}),
-            json!({"far_samples": 400.0, "render_decomposition_seconds": 0.05}),
+            &[
+                ("photons", 0.1),
+                ("far_field", 0.5),
+                ("near_field", 0.1),
+                ("pixel_near", 0.1),
+                ("render", 0.2),
+            ],
+            &[("far_samples", 400.0), ("render_decomposition_seconds", 0.05)],
         );
         // irrcache: 0.02 in 1 s with 1000 records, 0.005 in 4 s with 3000: it reaches 0.01
         // halfway in log-log, at 2 s, and its first run at or below 0.01 is the second.
-        let fast = with(Run::for_tests("irrcache", 1, 0.5, 0.5, 0.02), json!({}), json!({"records": 1000.0}));
-        let slow =
-            with(Run::for_tests("irrcache", 2, 1.0, 3.0, 0.005), json!({}), json!({"records": 3000.0}));
+        let fast = with(Run::for_tests("irrcache", 1, 0.5, 0.5, 0.02), &[], &[("records", 1000.0)]);
+        let slow = with(Run::for_tests("irrcache", 2, 1.0, 3.0, 0.005), &[], &[("records", 3000.0)]);
         let scene = SceneResult {
             name: "box".into(),
             scene: PathBuf::new(),
@@ -139,16 +141,16 @@ mod tests {
             error: None,
         };
         let (tte, _, headline) = analyse(&scene, Metric::RelMse);
-        let t = &tte[0]["irrcache_targets"];
-        let close = |v: &serde_json::Value, want: f64| (v.as_f64().unwrap() - want).abs() < 1e-9;
-        assert!(close(&t["decomp_seconds_outside_decomposition"], 0.25), "{t}");
-        assert!(close(&t["irrcache_over_decomp_ceiling"], 2.0 / 0.25), "{t}");
-        assert_eq!(t["records_from_run"], "irrcache-2");
-        assert!(close(&t["samples_over_records"], 400.0 / 3000.0), "{t}");
-        assert!(close(&headline["irrcache_over_decomp"], 2.0));
-        assert_eq!(headline["irrcache_time_target_met"], false);
-        assert!(close(&headline["irrcache_over_decomp_ceiling"], 2.0 / 0.25));
-        assert!(close(&headline["samples_over_records"], 400.0 / 3000.0));
-        assert_eq!(headline["samples_target_met"], false);
+        let t = tte[0].irrcache_targets.as_ref().expect("irrcache ran");
+        let close = |v: Option<f64>, want: f64| (v.unwrap() - want).abs() < 1e-9;
+        assert!(close(Some(t.decomp_seconds_outside_decomposition), 0.25), "{t:?}");
+        assert!(close(t.irrcache_over_decomp_ceiling, 2.0 / 0.25), "{t:?}");
+        assert_eq!(t.records_from_run.as_deref(), Some("irrcache-2"));
+        assert!(close(t.samples_over_records, 400.0 / 3000.0), "{t:?}");
+        assert!(close(headline.irrcache_over_decomp, 2.0));
+        assert_eq!(headline.irrcache_time_target_met, Some(Some(false)));
+        assert!(close(headline.irrcache_over_decomp_ceiling.flatten(), 2.0 / 0.25));
+        assert!(close(headline.samples_over_records.flatten(), 400.0 / 3000.0));
+        assert_eq!(headline.samples_target_met, Some(Some(false)));
     }
 }
