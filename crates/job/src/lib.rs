@@ -257,7 +257,7 @@ fn render_job(
         peak_memory_bytes: peak_memory_bytes(),
         photon_map: outcome.photon_map.as_ref().map(PhotonMapStats::from),
         cache: outcome.cache.as_ref().map(CacheStats::from),
-        counts: outcome.counts.iter().cloned().collect(),
+        counts: outcome.counts.entries().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
     })
 }
 

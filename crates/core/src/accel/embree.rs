@@ -224,14 +224,15 @@ mod ffi {
 pub struct EmbreeOptions {
     /// `RTC_SCENE_FLAG_ROBUST`: conservative node traversal and a triangle test that is
     /// consistent across shared edges, so rays aimed at edges do not slip through (see
-    /// the edge-probe test below: 0 edge leaks, about 0.3–0.5% at exact vertices, against
-    /// 5% and 15% without it; the obvhs and brute-force backends leak nowhere).
+    /// the edge-probe test below: no ray leaks through an edge and few at exact vertices,
+    /// where the non-robust mode leaks through both; the obvhs and brute-force backends
+    /// leak nowhere).
     ///
-    /// On by default. It costs 15–20% of throughput (`bench.rs`, 1M triangles, Mrays per
-    /// CPU-second relative to non-robust: camera 0.80, diffuse 0.85, shadow 0.83), and
-    /// Embree is still 2.5–3x obvhs with it; in exchange every backend agrees on what a
-    /// ray hits near edges and no light leaks through mesh seams. The non-robust mode
-    /// (`embree-fast`) passes the oracle tests too; it is kept for the benchmark.
+    /// On by default. It costs some throughput (`bench.rs`), and Embree is still well ahead
+    /// of obvhs with it (measured: `docs/decisions/acceleration.md`); in exchange every
+    /// backend agrees on what a ray hits near edges and no light leaks through mesh seams.
+    /// The non-robust mode (`embree-fast`) passes the oracle tests too; it is kept for the
+    /// benchmark.
     pub robust: bool,
 }
 
@@ -591,9 +592,9 @@ mod tests {
         let o = Vec3::new(0.25, 0.25, 1.0);
         assert!(accel.intersect(&Ray::segment(o, -Vec3::Z, 0.5)).is_none());
         // A segment ending a few ulps short of the surface: Embree's computed t for an
-        // exact t = 1 carries the rounding of its ISA-specific kernel (on one AMD EPYC
-        // without AVX-512 it is 0.99999994, the float below 1), so the test stays clear of
-        // the exact boundary, where the trait cannot promise more than Embree computes.
+        // exact t = 1 carries the rounding of its ISA-specific kernel (on some CPUs it is
+        // the float below 1), so the test stays clear of the exact boundary, where the
+        // trait cannot promise more than Embree computes.
         assert!(!accel.occluded(&Ray::segment(o, -Vec3::Z, 1.0 - 1e-5)));
         assert!(accel.occluded(&Ray::segment(o, -Vec3::Z, 1.001)));
         let mut out = Vec::new();
@@ -603,13 +604,13 @@ mod tests {
 
     /// Rays aimed exactly at shared edges and vertices of a tilted planar grid with
     /// jittered vertices. Every ray crosses the plane, so a watertight backend hits every
-    /// one and a leak is a miss. Measured (40k rays, half at vertices): brute force and
-    /// obvhs (the Woop–Benthin–Wald test, sign-exact) 0; Embree robust 0 on edges and
-    /// about 0.5% of the vertex rays (its Plücker edge tests agree between the two
-    /// triangles of an edge but are not sign-exact, so the signs around a vertex can
-    /// contradict each other); Embree non-robust about 5% of the edge rays (none on quad
-    /// diagonals, where both triangles share the base vertex of its Möller test) and
-    /// 15% of the vertex rays.
+    /// one and a leak is a miss. Of 40k rays, half at vertices: brute force, obvhs (the
+    /// Woop–Benthin–Wald test, sign-exact) and the pure-Rust BVH must leak none; Embree
+    /// robust none on edges and under 2% of the vertex rays (its Plücker edge tests agree
+    /// between the two triangles of an edge but are not sign-exact, so the signs around a
+    /// vertex can contradict each other). Embree non-robust is printed, not checked: it
+    /// leaks on edges too, though none on quad diagonals, where both triangles share the
+    /// base vertex of its Möller test (measured: `docs/decisions/acceleration.md`).
     #[test]
     fn robust_mode_does_not_leak_through_shared_edges() {
         let n = 32u32;

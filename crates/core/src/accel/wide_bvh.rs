@@ -46,52 +46,31 @@
 //! Parameters: `build::WIDTH` (8), `build::BINS` (32), `build::LEAF_SIZE` (4),
 //! `stack::STACK` (64 inline stack entries; more spill to the heap).
 //!
-//! Measured (`parallax bench rays --rays 262144 --repetitions 5 --threads 1 --accel
-//! embree,bvh`, generated 1M-triangle interior, 1 thread, against Embree 3 robust with its
-//! run-time AVX-512 kernels; ratio of Mrays per CPU-second within each run; medians of 10
-//! runs of this build and 21 of the previous one, interleaved, load average 1.1-3.5 on 2
-//! shared cores, where one run's diffuse ratio spreads by about +-0.05):
+//! Camera and shadow rays are bound by the box test and gain most from AVX; diffuse bounce
+//! rays are bound by the latency of the loads of nodes and leaf blocks (they visit about as
+//! many nodes as camera rays but take much longer per ray), which the prefetching shortens
+//! (measured against Embree: `docs/decisions/acceleration.md`).
 //!
-//! | rays    | SSE2 only | AVX | + prefetch pushed | + child line (now) | Mrays/CPU-s now |
-//! |---------|-----------|-----|-------------------|--------------------|-----------------|
-//! | camera  | 0.74x | 0.83x | 0.87x | 0.88x | 4.1 |
-//! | diffuse | 0.74x | 0.70x | 0.77x | 0.86x | 1.8 |
-//! | shadow  | 0.79x | 0.91x | 0.93x | 0.95x | 4.3 |
-//!
-//! Camera and shadow rays are bound by the box test and gained from AVX; diffuse bounce
-//! rays are bound by the latency of the loads of nodes and leaf blocks: per ray they visit
-//! about as many nodes as camera rays (13.3 nodes and 2.5 leaf blocks, against 14.7 and
-//! 1.7; shadow rays 11.0 and 1.4) but took 2.6 times as long. Prefetching shortens that
-//! dependent chain of loads; camera and shadow figures moved within the noise. On the
-//! 1M-triangle mesh the tree is 82,905 nodes (21.2 MB) and 266,197 leaf blocks (42.6 MB,
-//! 94% of the lanes used), plus 12.0 MB of centroids for the near-field query: 75.8 MB.
-//!
-//! Tried and not kept, on the same benchmark:
+//! Tried and not kept (numbers in `docs/decisions/acceleration.md`):
 //! * compressed nodes (each child plane 8 bits relative to the node box, per-axis origin
 //!   and power-of-two scale, decoded to a float box checked at build to contain the child box,
-//!   so the robust test stays as it is; 128 bytes, two lines, 10.6 MB of nodes): diffuse
-//!   unchanged (1.51 against 1.50 Mrays/CPU-s), camera -19%, shadow -31%; with the decode
-//!   as one FMA (exact, since the product is): diffuse +4%, camera -16%, shadow -28%; on
-//!   top of prefetching: diffuse 0.76x against 0.79x, camera 0.70x, shadow 0.71x (6 runs).
-//!   Halving the node saves no misses here (the L3 holds the whole tree either way, the
-//!   2 MB L2 the upper levels either way), while the decode lengthens every step of the
-//!   dependent chain of loads. Embree's quantized nodes decode straight to slab
-//!   distances, which is shorter but needs its own error bound;
+//!   so the robust test stays as it is; 128 bytes, two lines): much slower for camera and
+//!   shadow rays; for diffuse ones about as fast (a little faster with the decode as one
+//!   FMA) and slower once prefetching is on. Halving the node saves no misses while the
+//!   caches hold the tree's levels either way, and the decode lengthens every step of the
+//!   dependent chain of loads.
+//!   Embree's quantized nodes decode straight to slab distances, which is shorter but needs
+//!   its own error bound;
 //! * prefetching pushed children every 128 bytes only (relying on the adjacent-line
-//!   prefetcher): no better.
+//!   prefetcher): no better;
+//! * the node, leaf and centroid arrays in 2 MB pages (`memmap2` with `Advice::HugePage`,
+//!   typed through `bytemuck`, no `unsafe`), as Embree `madvise`s its allocations into
+//!   transparent huge pages while these `Vec`s get 4 KB pages: a small gain, not worth two
+//!   dependencies; `GLIBC_TUNABLES=glibc.malloc.hugetlb=1` gives the same;
+//! * a whole-crate `-C target-feature=+avx2,+fma` build: no faster than the run-time AVX
+//!   dispatch.
 //!
-//! Huge pages: Embree `madvise`s its allocations into transparent huge pages (64 MB of
-//! `AnonHugePages` during its run; this machine's THP mode is `madvise`), while these
-//! `Vec`s get 4 KB pages. The node, leaf and centroid arrays were put in 2 MB pages
-//! (`memmap2` with `Advice::HugePage`, typed through `bytemuck`, no `unsafe`; 38 huge pages
-//! seen in `smaps_rollup`) and measured against this build, 16 interleaved runs: diffuse
-//! 0.907x → 0.918x of Embree, camera 0.889x → 0.907x, shadow unchanged, and the two-thread
-//! scaling unchanged (diffuse 2T/1T 1.86 → 1.84; Embree's own 1.87). Not worth two
-//! dependencies, so not kept; `GLIBC_TUNABLES=glibc.malloc.hugetlb=1` gives the same.
-//!
-//! A whole-crate `-C target-feature=+avx2,+fma` build measured as the AVX dispatch (0.90x,
-//! 0.70x, 0.86x, 4 runs). Build 0.8 s CPU (Embree 0.5 s, obvhs 1.4 s). Plain `[f32; 8]`
-//! loops instead of explicit intrinsics were tried first: see [`lanes`].
+//! Plain `[f32; 8]` loops instead of explicit intrinsics were tried first: see [`lanes`].
 
 mod build;
 mod lanes;

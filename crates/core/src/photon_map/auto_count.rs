@@ -1,15 +1,11 @@
 //! An automatic photon count: photons are shot in rounds until the map is dense enough
 //! where the camera looks, instead of a fixed number chosen per scene.
 //!
-//! A fixed count is either wasted or too small: one million photons cost the Cornell box
-//! 0.7 s of a 2.0 s render for an error that 200k photons nearly match, while veach-ajar,
-//! whose visible room gets light only through a door, needs about one million (relMSE
-//! 0.060 with 250k, 0.050 with 1M at 16 spp). What the two have in common at their
-//! good counts is that most estimates at the surfaces the camera sees are k-nearest
-//! estimates with their k photons, not fixed-radius ones starved at the map's maximum
-//! radius: at the shading points the median radius of the 50 nearest photons is 0.89 of
-//! the maximum on the Cornell box at 200k and 0.96 on veach-ajar at 1M, while at 500k
-//! veach-ajar's median estimate is starved.
+//! A fixed count is either wasted or too small: a small, directly lit room needs far fewer
+//! photons than one whose visible part gets light only through a door. What scenes have in
+//! common at their good counts is that most estimates at the surfaces the camera sees are
+//! k-nearest estimates with their k photons, not fixed-radius ones starved at the map's
+//! maximum radius (measured: `docs/decisions/photon-count.md`).
 //!
 //! **The goal** ([`DensityGoal`]): at least `fraction` of the probes (points with the
 //! normal of the side they shade) each see `photons` photons within `radius`, counted
@@ -22,24 +18,24 @@
 //! count that meets the goal; the next round shoots up to that prediction (at least
 //! [`MIN_GROWTH`] and at most [`MAX_GROWTH`] times the photons so far), until the goal is
 //! met or `max` photons are shot. A prediction just short costs one more small round; a
-//! margin on it cost more: with 1.1 × the prediction the Cornell box at 16 spp got 180k
-//! photons (56% of the probes served) where 164k serve 51%. The prediction from a small
-//! median count is coarse: with a first goal tied to the threshold, veach-ajar at 64 spp
-//! predicted from a median of 4 and, clamped at [`MAX_GROWTH`], ended at 2.1M photons with
-//! 61% served. Photon i is keyed by (i, seed) as in [`super::PhotonMap::build`], so the
-//! rounds' photons are those of one shot of the final count, and the count, the map and the image do not depend on the thread count.
+//! margin on it costs more, since it shoots photons beyond the goal on every render. The
+//! prediction from a small median count is coarse, so a round grows by at most
+//! [`MAX_GROWTH`], and such a round can still end well past the goal (measured:
+//! `docs/decisions/photon-count.md`). Photon i is keyed by (i, seed) as in
+//! [`super::PhotonMap::build`], so the rounds' photons are those of one shot of the final
+//! count, and the count, the map and the image do not depend on the thread count.
 //! The powers are divided by the final count once the last round is in.
 //!
 //! Each round's photons are counted against the probes in a uniform grid of cells at
 //! least twice the radius wide, so that a photon's probes lie in at most 2×2×2 cells.
 //! The photon kd-tree's range query (`KdTree::for_each_within`) over the probes does the
-//! same, but took 1.22 s against the grid's 0.45 s for veach-ajar's 7.3M stored photons at
-//! 64 spp, most of them far from every probe.
+//! same, but is slower where most photons are far from every probe (measured:
+//! `docs/decisions/photon-count.md`).
 //!
 //! *Limitation:* a probe that no light reaches counts as not dense enough however many
 //! photons are shot, so a view in which most shading points are unlit drives the count to
-//! `max`. Telling an unlit point from a sparsely lit one (veach-ajar's room sees about one
-//! photon per probe after the first round) would need more than the counts.
+//! `max`. Telling an unlit point from a sparsely lit one (a room lit through a door may
+//! see about one photon per probe after the first round) would need more than the counts.
 
 use std::time::Instant;
 

@@ -5,9 +5,9 @@
 //! surface ends within r of the query point (a wall meeting the floor, the corner of a
 //! room, the edge of a table) the photons come only from the part of the disc that is
 //! surface, so the estimate is too dark: by half on a wall–floor edge, by three quarters in
-//! a room's corner (the boundary bias of density estimation; Silverman 1986). On the Cornell
-//! box it made the indirect light of every photon-based method here 1.7–2.0% too dark and
-//! drew dark lines along every edge.
+//! a room's corner (the boundary bias of density estimation; Silverman 1986). Uncorrected,
+//! it darkens the indirect light of every photon-based method here and draws dark lines
+//! along every edge.
 //!
 //! [`DiscCoverage`] finds which part of the disc is surface: `COVERAGE_PROBES` points q of
 //! the disc in the plane of (p, n), spread by Vogel's spiral (a sunflower pattern: the
@@ -28,30 +28,16 @@
 //! near-field radiosities. The full estimate at every ray hit, and the fallback where no
 //! radiance photon serves, stay uncorrected.
 //!
-//! Measured with indirect light only (`--component indirect`, 16 spp, against
-//! `ref.exr` − `direct.exr`): relMSE / robust relMSE / mean luminance, without → with.
-//!
-//! | scene, method | without | with |
-//! |---|---|---|
-//! | Cornell box, decomp | 5.81e-4 / 1.80e-4 / 0.980 | 5.36e-4 / 1.34e-4 / 0.995 |
-//! | Cornell box, irrcache | 4.47e-4 / 9.5e-5 / 0.983 | 4.24e-4 / 6.7e-5 / 0.999 |
-//! | Cornell box, photon | 2.94e-3 / 2.30e-4 / 0.981 | 2.95e-3 / 1.90e-4 / 0.999 |
-//! | veach-ajar, decomp | 0.0523 / 0.00748 / 0.990 | 0.0524 / 0.00723 / 1.005 |
-//! | veach-ajar, irrcache | 0.0522 / 0.00758 / 0.996 | 0.0527 / 0.00762 / 1.016 |
-//! | veach-ajar, photon | 0.277 / 0.0244 / 0.986 | 0.313 / 0.0263 / 1.012 |
-//!
-//! Before photons beyond the walls were left out, veach-ajar's decomp went to 0.0839 /
-//! 0.0107. The final-gather methods (`photon`, `irrcache`), with their fixed 200k photons,
-//! end 1.2–1.6% too bright on veach-ajar with it, for reasons not found yet, and
-//! `irrcache`'s gradients lost their edge on the little test room (indirect relMSE over
-//! seeds 3–7 about 15% higher with gradients, unchanged without): the correction is on by
-//! default for `decomp` only. In a furnace (E = π everywhere) estimates 0.01 from the
-//! floor's edges read 0.646 π without and 0.929 π with it, where the exact area of the cut
-//! disc would give 0.966 π: the cells' staircase costs about 3% (a covered cell straddling
-//! the edge counts area beyond it, an uncovered one loses its photons on the surface side).
+//! The correction is on by default for `decomp` only: the final-gather methods (`photon`,
+//! `irrcache`), with their fixed photon counts, end too bright with it where estimates are
+//! starved, and on a small test room it takes away `irrcache`'s gain from its gradients.
+//! In a furnace (E = π everywhere) the probe cells' staircase leaves an estimate near a
+//! floor's edge a little below the exact cut disc's value (a covered cell straddling the
+//! edge counts area beyond it, an uncovered one loses its photons on the surface side).
 //! Counting the photons of cells that are merely not surface, and tracing a ray to each
-//! photon of a hidden cell, gave 0.958 π there, but on veach-ajar 0.0530 / 0.00739 against
-//! 0.0524 / 0.00723, so the simpler rule stays.
+//! photon of a hidden cell, comes closer there but is worse on a real scene, so the simpler
+//! rule stays (measured, with and without the correction per method:
+//! `docs/decisions/boundary-correction.md`).
 
 use glam::{Vec2, Vec3};
 

@@ -4,14 +4,14 @@
 //! reading) is [`crate::cache_file`]'s.
 //!
 //! Payload: the settings that made the map (photons u64, lookup u64, radius f32, seed u64,
-//! radiance fraction f32, kernel u8: 0 box, 1 Epanechnikov (since version 3), boundary
-//! correction u8: 0 or 1 (since version 4)), then the photon count n (u64), n photons (p, wi, power, n: 12
-//! f32), their n kd-tree split axes (u8), then a flag (u8: 1 = radiance photons follow),
-//! and if set their count m (u64), m radiance photons (p, n, e: 9 f32) and m axes; then
-//! (since version 2) a flag (u8: 1 = a caustic map follows) and if set the caustic map's
-//! settings (photons u64, lookup u64, radius f32, seed u64), its count c (u64), c photons
-//! and c axes. The photons are kept in tree order together with the split axes, so the
-//! loaded maps are the same maps bit for bit (same lookups, same image).
+//! radiance fraction f32, kernel u8: 0 box, 1 Epanechnikov, boundary correction u8: 0 or
+//! 1), then the photon count n (u64), n photons (p, wi, power, n: 12 f32), their n
+//! kd-tree split axes (u8), then a flag (u8: 1 = radiance photons follow), and if set
+//! their count m (u64), m radiance photons (p, n, e: 9 f32) and m axes; then a flag (u8:
+//! 1 = a caustic map follows) and if set the caustic map's settings (photons u64, lookup
+//! u64, radius f32, seed u64), its count c (u64), c photons and c axes. The photons are
+//! kept in tree order together with the split axes, so the loaded maps are the same maps
+//! bit for bit (same lookups, same image).
 //!
 //! A loaded map is checked as it is read: counts against the bytes left, radius and k
 //! in range, split axes valid. It never panics on a bad file.

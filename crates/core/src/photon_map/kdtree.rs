@@ -10,12 +10,11 @@
 //! permuted into tree order once at the end.
 //!
 //! Queries treat ranges of at most `LEAF` (16) items as leaves and test their points in
-//! memory order rather than descending to each. Measured on 2M points on the faces of
-//! a box with a normal test per point, against descending to every item: k-nearest with
-//! k = 16 and 50 in 0.55–0.6 of the time, range queries in 0.23, nearest-one in 0.9
-//! (leaves of 8 and 32 were slower for k-nearest). Arya and Mount's incremental cell
-//! distance was tried too and was slower here: on points spread over planes the split
-//! plane alone prunes almost as well, and the bookkeeping costs more.
+//! memory order rather than descending to each: faster than descending to every item for
+//! every query kind, and faster for k-nearest than leaves of 8 or 32. Arya and Mount's
+//! incremental cell distance is slower here: on points spread over planes the split plane
+//! alone prunes almost as well, and the bookkeeping costs more (measured:
+//! `docs/decisions/photon-kdtree.md`).
 //!
 //! The interface is deliberately tiny (`build`, `nearest`) so a crate such as `kiddo` can
 //! replace it without touching the photon map.

@@ -37,8 +37,9 @@
 //! the map is built, every round(1/f)-th photon in tree order (f = `radiance_photons`, see
 //! [`radiance_stride`]) becomes a radiance photon, its position and normal in a second
 //! kd-tree. Its irradiance E (the full estimate above, from the map) is computed the first
-//! time a lookup picks it and kept (Christensen precomputes them all; most are never read:
-//! on veach-ajar, 486k radiance photons took 1.64 s against 0.71 s of photon tracing). E is
+//! time a lookup picks it and kept (Christensen precomputes them all; most are never read,
+//! and computing them all can cost more than tracing the photons:
+//! `docs/decisions/radiance-photons.md`). E is
 //! a pure function of the photon, so which thread computes it first does not matter: the
 //! result is deterministic. Saving a map computes the ones not yet read.
 //! [`PhotonMap::fast_irradiance`] then reads the ONE nearest radiance photon within the
@@ -461,11 +462,10 @@ impl PhotonMap {
                 .sum();
             // Photons were found, but none on the disc's surface part: with nothing to
             // correct, the plain estimate stands. A zero would read as darkness that no
-            // photon showed: on veach-ajar's door frame such near-field pieces turned
-            // pixels black where the reference is 0.13 (indirect light, 16 spp, seeds 1–3:
-            // black pixels 4 / 6 / 4 -> 2 / 3 / 2, below a tenth of the reference 13 / 18 /
-            // 15 -> 7 / 8 / 7, relMSE and robust relMSE within 0.2%; leaving such pieces
-            // to the far field instead overshot: relMSE +2.9%).
+            // photon showed: near-field pieces on thin faces (a door frame) would turn
+            // pixels black where the reference is lit. Leaving such pieces to the far field
+            // instead overshoots in the same crevices (measured:
+            // `docs/decisions/near-starved-pieces.md`).
             if on_surface == 0 {
                 return Some(plain(out));
             }

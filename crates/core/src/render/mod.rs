@@ -11,7 +11,7 @@ pub mod estimator;
 pub mod phases;
 
 pub use component::Component;
-pub use counters::{RayCounters, Tally};
+pub use counters::{Entries, MethodCounts, NoCounts, RayCounters, Tally};
 pub use estimator::{PixelEstimator, NO_PIXEL};
 pub use phases::{CacheReport, PhaseReport, PhotonMapReport, Source};
 
@@ -78,7 +78,7 @@ impl Cancel {
 }
 
 /// A finished (possibly partial) render.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct RenderOutcome {
     pub film: Film,
     /// Samples per pixel in the film (equal in every pixel).
@@ -93,12 +93,20 @@ pub struct RenderOutcome {
     pub aux_names: Vec<String>,
     /// Further whole-image layers the method made (e.g. where its cache samples are).
     pub extra_layers: Vec<(String, crate::image::Image)>,
-    /// Method-specific counts for statistics (photons stored, cache samples, …).
-    pub counts: Vec<(String, f64)>,
+    /// The method's counts for statistics (photons stored, cache samples, …), typed by the
+    /// method: `counts.as_any().downcast_ref::<DecompCounts>()`.
+    pub counts: Box<dyn MethodCounts>,
     /// Where the photon map came from and whether it was saved (methods that read one).
     pub photon_map: Option<PhotonMapReport>,
     /// The same for the method's cache (`decomp`, `irrcache`).
     pub cache: Option<CacheReport>,
+}
+
+impl RenderOutcome {
+    /// One of the method's counts by name, if this render has it.
+    pub fn count(&self, name: &str) -> Option<f64> {
+        self.counts.entries().into_iter().find(|(k, _)| *k == name).map(|(_, v)| v)
+    }
 }
 
 struct Tile {
@@ -230,7 +238,7 @@ pub fn render_tiles<E: PixelEstimator>(
         phases: vec![("render".to_string(), start.elapsed().as_secs_f64())],
         aux_names: Vec::new(),
         extra_layers: Vec::new(),
-        counts: Vec::new(),
+        counts: Box::new(NoCounts),
         photon_map: None,
         cache: None,
     };

@@ -6,15 +6,16 @@ use std::time::Instant;
 
 use super::ProgressSink;
 
-/// Seconds per named phase, in order, the method's counts, and the rays the phases traced.
+/// Seconds per named phase, in order, the method's counts (its own type `C`), and the
+/// rays the phases traced.
 #[derive(Clone, Debug, Default)]
-pub struct PhaseReport {
+pub struct PhaseReport<C = ()> {
     pub phases: Vec<(String, f64)>,
-    pub counts: Vec<(String, f64)>,
+    pub counts: C,
     pub rays: u64,
 }
 
-impl PhaseReport {
+impl<C> PhaseReport<C> {
     /// Runs `f` as the phase `name`: shown as one step of progress, its wall time kept.
     pub fn phase<R>(&mut self, progress: &dyn ProgressSink, name: &str, f: impl FnOnce() -> R) -> R {
         let start = Instant::now();
@@ -24,11 +25,6 @@ impl PhaseReport {
         progress.end();
         self.phases.push((name.to_string(), start.elapsed().as_secs_f64()));
         r
-    }
-
-    /// Adds a count.
-    pub fn count(&mut self, name: &str, value: f64) {
-        self.counts.push((name.to_string(), value));
     }
 
     /// Adds a phase timed elsewhere.

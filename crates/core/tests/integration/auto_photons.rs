@@ -5,7 +5,7 @@
 
 use parallax_core::accel::AccelKind;
 use parallax_core::integrator::common::PhotonMapParams;
-use parallax_core::integrator::decomp::{shading_points, DecompIntegrator};
+use parallax_core::integrator::decomp::{shading_points, DecompCounts, DecompIntegrator};
 use parallax_core::integrator::Integrator;
 use parallax_core::photon_map::auto_count::{
     build_to_density, AutoCountReport, CountLimits, DensityGoal, Probe,
@@ -126,7 +126,7 @@ fn decomp_counts_photons_by_default_and_reports_the_count() {
             &Cancel::new(),
         )
         .expect("render");
-    let count = |name: &str| outcome.counts.iter().find(|(k, _)| k == name).map(|(_, v)| *v);
+    let count = |name: &str| outcome.count(name);
     let emitted = count("photons_emitted").expect("photons_emitted");
     assert!(count("photon_rounds").is_some_and(|r| r >= 1.0));
     assert!(emitted > 0.0 && emitted <= decomp.max_photons as f64);
@@ -142,8 +142,8 @@ fn decomp_counts_photons_by_default_and_reports_the_count() {
             &Cancel::new(),
         )
         .expect("render");
-    assert!(outcome.counts.iter().any(|(k, v)| k == "photons_emitted" && *v == 5000.0));
-    assert!(!outcome.counts.iter().any(|(k, _)| k == "photon_rounds"));
+    let counts = outcome.counts.as_any().downcast_ref::<DecompCounts>().expect("decomp's counts");
+    assert_eq!((counts.photons_emitted, counts.photon_rounds), (Some(5000), None));
 }
 
 #[test]

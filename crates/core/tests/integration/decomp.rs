@@ -315,7 +315,7 @@ fn pixel_sums_serve_samples(size: u32, reference_spp: u32, spp: u32, far_reused:
                 &Cancel::new(),
             )
             .expect("render");
-        let count = |name: &str| out.counts.iter().find(|(n, _)| n == name).map_or(0.0, |c| c.1);
+        let count = |name: &str| out.count(name).unwrap_or(0.0);
         let (sums, reused) = (count("near_sums"), count("near_reused"));
         (out.film.develop().beauty, sums, reused, count("far_reused"))
     };

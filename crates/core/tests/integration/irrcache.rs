@@ -21,7 +21,7 @@ use parallax_core::math::luminance;
 use parallax_core::photon_map::PhotonMap;
 use parallax_core::render::PhaseReport;
 use parallax_core::render::RayCounters;
-use parallax_core::render::{Cancel, Component, NoProgress, RenderSettings};
+use parallax_core::render::{Cancel, Component, NoProgress, RenderOutcome, RenderSettings};
 use parallax_core::sampling::Sampler;
 use parallax_core::scene::{MeshInput, Scene, SceneBuilder};
 use parallax_core::{Color, Vec3};
@@ -50,8 +50,8 @@ fn bits(image: &Image) -> Vec<u32> {
     image.pixels.iter().flat_map(|p| p.to_array().map(f32::to_bits)).collect()
 }
 
-fn count(outcome_counts: &[(String, f64)], name: &str) -> f64 {
-    outcome_counts.iter().find(|(n, _)| n == name).map_or(f64::NAN, |c| c.1)
+fn count(outcome: &RenderOutcome, name: &str) -> f64 {
+    outcome.count(name).unwrap_or(f64::NAN)
 }
 
 /// The first pass of `ic` over `scene` with its own photon map (as `render` makes them).
@@ -61,7 +61,8 @@ fn build(ic: &IrrCacheIntegrator, scene: &Scene, seed: u64) -> IrrCache {
     let cache = ic.build_cache(scene, Some(&map), seed, &NoProgress, &Cancel::new(), &mut report);
     let names: Vec<&str> = report.phases.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["points", "records"]);
-    assert!(report.rays >= count(&report.counts, "gather_rays") as u64 && report.rays > 0);
+    let gather_rays = report.counts.first_pass.expect("the first pass ran").gather_rays;
+    assert!(report.rays >= gather_rays && report.rays > 0);
     cache
 }
 
@@ -167,11 +168,11 @@ fn little_room_is_close_to_the_path_tracer_and_independent_of_threads() {
     let (one, two) = (run(1), run(2));
     let (a, b) = (one.film.develop().beauty, two.film.develop().beauty);
     assert!(bits(&a) == bits(&b), "the image depends on the thread count");
-    assert_eq!(one.counts, two.counts, "the counts depend on the thread count");
+    assert_eq!(one.counts.entries(), two.counts.entries(), "the counts depend on the thread count");
     let err = rel_mse(&a, &reference).unwrap();
     let ratio = mean(&a).dot(Vec3::ONE) / mean(&reference).dot(Vec3::ONE);
     let (records, final_gathers, lookups) =
-        (count(&one.counts, "records"), count(&one.counts, "final_gathers"), count(&one.counts, "lookups"));
+        (count(&one, "records"), count(&one, "final_gathers"), count(&one, "lookups"));
     eprintln!(
         "little room: irrcache 16 spp ({records} records, {final_gathers} of {lookups} lookups gathered anew) \
          vs path 512 spp: relMSE {err:.5}, mean ratio {ratio:.4}; phases {:?}",
@@ -229,7 +230,7 @@ fn the_gradient_limit_holds_where_min_spacing_sets_the_radius() {
         limited += (change >= 0.999 * a * level && level > 0.0) as usize;
     }
     let outcome = ic.render(&scene, &indirect(16, 2), &NoProgress, &Cancel::new()).expect("render");
-    let counted = count(&outcome.counts, "gradient_limited");
+    let counted = count(&outcome, "gradient_limited");
     eprintln!("{} records, {limited} at the gradient limit, {counted} counted as limited", cache.len());
     assert!(counted > 0.0 && limited > 0, "the case is not exercised");
     let with = rel_mse(&outcome.film.develop().beauty, &reference).unwrap();
@@ -399,8 +400,8 @@ fn a_saved_cache_loads_bit_for_bit_and_renders_the_same_image() {
     assert_eq!(bits(&built.film.develop().beauty), bits(&reused.film.develop().beauty));
     let names: Vec<&str> = reused.phases.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["photons", "render"], "a preloaded cache skips the first pass");
-    assert_eq!(count(&reused.counts, "records"), cache.len() as f64);
-    let (fresh, lookups) = (count(&reused.counts, "final_gathers"), count(&reused.counts, "lookups"));
+    assert_eq!(count(&reused, "records"), cache.len() as f64);
+    let (fresh, lookups) = (count(&reused, "final_gathers"), count(&reused, "lookups"));
     assert!(fresh < 0.02 * lookups, "{fresh} of {lookups} lookups gathered anew");
     // Saving the loaded cache again gives the same file.
     let again = scratch("roundtrip-again.pxic");

@@ -142,10 +142,10 @@ impl CoarseRadiance for PhotonCoarse<'_> {
             let wo_local = frame.to_local(wo);
             let smooth = bsdf.bsdf.has_smooth_component();
             // A near-mirror is not read through the map: it is shaded exactly and the path
-            // goes on, as through a delta surface (with the same bounce budget). On the
-            // bathroom, decomp's far-field rays that read the map on its α = 0.001 mirror
-            // averaged 0.066 with 64 rays per sample and 1.09 with 256 (98% from a few rays
-            // above 100); traced, the far field's total E moves 2.7% between 64 and 256.
+            // goes on, as through a delta surface (with the same bounce budget). Through so
+            // narrow a lobe one photon weighs far more than the rest, so reading the map
+            // there gives rare, huge radiances whose mean grows with the ray count
+            // (measured: `docs/decisions/near-mirrors.md`).
             let sharp = smooth && bsdf.bsdf.is_near_mirror();
             // YafaRay's fg_bounces: a hit closer than fg_min_dist is shaded exactly (direct
             // light) and the path goes on, instead of reading the map's blur right where

@@ -14,12 +14,12 @@ use crate::scene::Scene;
 /// Loads the maps in `path` for `scene` as the phase `photon_load`. The file's map is used
 /// whatever the render asked for; settings that differ from `wanted` (the photon count
 /// aside when `automatic_count`, since an automatic count decides it) get a warning.
-pub fn load_photon_file(
+pub fn load_photon_file<C>(
     path: &Path,
     scene: &Scene,
     wanted: &PhotonSettings,
     automatic_count: bool,
-    report: &mut PhaseReport,
+    report: &mut PhaseReport<C>,
 ) -> Result<PhotonFile, CacheFileError> {
     let start = Instant::now();
     let file = photon_io::load(path, scene)?;
@@ -50,13 +50,13 @@ pub fn load_photon_file(
 
 /// Saves the maps to `path` for `scene` as the phase `photon_save`; returns the path for the
 /// render's report.
-pub fn save_photon_file(
+pub fn save_photon_file<C>(
     path: &Path,
     scene: &Scene,
     map: &PhotonMap,
     settings: &PhotonSettings,
     caustic: Option<(&CausticMap, &CausticSettings)>,
-    report: &mut PhaseReport,
+    report: &mut PhaseReport<C>,
 ) -> Result<PathBuf, CacheFileError> {
     let start = Instant::now();
     photon_io::save(path, scene, map, settings, caustic)?;

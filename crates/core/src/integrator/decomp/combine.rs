@@ -12,17 +12,14 @@ pub enum NearCombine {
     /// the sums over-count, and the net near term is scaled back by it ([`near_overlap_scale`]).
     Subtract,
     /// Σ F B / max(1, Σ F) + max(0, 1 − Σ F) E_far: Pixie's variant, with the same
-    /// over-count division as `Subtract` (veach-ajar indirect, 16 spp, seeds 1 / 2: relMSE /
-    /// robust 0.04256 / 0.00790, 0.04462 / 0.00678 without it, 0.04173 / 0.00763, 0.04383 /
-    /// 0.00659 with it; the Cornell box bitwise unchanged).
+    /// over-count division as `Subtract` (measured: `docs/decisions/near-combine.md`).
     Scale,
 }
 
 /// 1 / max(1, Σ F): the near sums' over-count where pieces hide one another. It happens
-/// in slits and at coincident faces: on veach-ajar, 84 of the 293 sums with Σ F above 0.7 at
-/// 1 spp had Σ F above 1, up to 2.7 (a point 0.0012 from two parallel faces, each covering
-/// half its hemisphere, with 680 viable pieces). Indirect light at 16 spp, seeds 0–5,
-/// relMSE 0.04391 → 0.04389, robust 0.006214 → 0.006210; no Cornell box sum has Σ F above 1.
+/// in slits and at coincident faces: a point close to two parallel faces, which between
+/// them cover its whole hemisphere, also sums every piece hidden behind them (measured:
+/// `docs/decisions/near-combine.md`).
 pub fn near_overlap_scale(f: f32) -> f32 {
     1.0 / f.max(1.0)
 }

@@ -126,13 +126,9 @@ const PARALLEL_SET: usize = 2048;
 /// How far a sample's gradient carries it, in set radii: a point farther from the sample
 /// gets the value at this distance along the way to it. The gradient is a tangent; the
 /// irradiance between surfaces is concave, so the tangent overshoots more the farther it
-/// reaches, and with `falloff` 2.5 it reached 2.5 radii. Indirect light, 16 spp, relMSE /
-/// robust relMSE, unclamped → clamped to 1: Cornell box seeds 0–3 means 1.845e-4 / 8.22e-5
-/// → 1.775e-4 / 7.65e-5 (every seed better); at x = 4% and 8% of the diagonal, seed 1:
-/// 3.06e-4 / 1.75e-4 → 2.72e-4 / 1.44e-4 and 5.60e-4 / 4.02e-4 → 4.11e-4 / 2.57e-4 (mean
-/// luminance 1.011 → 1.001); veach-ajar seeds 1–3 0.04201 / 0.006151 → 0.04189 / 0.006101.
-/// 0.75 was better at 8% (3.92e-4 / 2.37e-4) and worse at 1% (1.79e-4 / 7.85e-5); 0.5
-/// worse at both.
+/// reaches; unclamped it would reach the whole influence radius (`falloff` radii). The
+/// clamp at one radius lowers the error against no clamp, and smaller reaches do not lower
+/// it further at the default threshold (measured: `docs/decisions/far-gradients.md`).
 pub const EXTRAPOLATION_REACH: f32 = 1.0;
 
 /// One far-field cache sample.
@@ -396,8 +392,8 @@ fn radical_inverse_2(i: u32) -> f32 {
 /// sampler, dealt to the rays in a shuffled order. In pattern order, round robin over 2^m
 /// members would give each an azimuth wedge of 2π/2^m (the radical inverse's top bits are
 /// the index's low ones), and consecutive members (neighbours in the point array) a band
-/// of elevations: a set on the Cornell box's ceiling then saw the walls from one part of
-/// it and the floor from another.
+/// of elevations: a set on a room's ceiling would see the walls from one part of it and
+/// the floor from another.
 fn ray_pattern(len: usize, n_rays: usize, sampler: &mut Sampler) -> Vec<(usize, Vec2)> {
     let rotation = sampler.next_2d();
     let jitter = sampler.next_1d();
@@ -483,7 +479,8 @@ impl Projection {
     /// L_lm = (2π/N) Σ w_i L_i Y_lm(ω_i) over all N directions, a discarded one counting
     /// as the (weighted) mean of the kept ones: a neutral guess for the far radiance behind
     /// near geometry. Leaving it out would tilt the order-2 fit away from the near geometry,
-    /// and the near field would then subtract too little there (+2% in the furnace).
+    /// and the near field would then subtract too little there (measured in a furnace:
+    /// `docs/decisions/far-rays.md`).
     /// The gradient is scaled alike; a discarded direction adds none to it.
     fn finish(mut self) -> (Sh9, ShGradient) {
         if self.kept == 0 || self.kept_weight <= 0.0 {

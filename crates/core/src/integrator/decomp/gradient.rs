@@ -169,8 +169,8 @@ mod tests {
         // Walls whose radiance varies across the box: the gradient at a point must match
         // central differences of the ray-cast projection. (The radiance is continuous:
         // a jump at a wall's edge would make the differences of a fixed direction pattern
-        // count whole cells in or out; a surface quadrature, not kept, confirmed the
-        // formula to 4 digits with one bright wall.)
+        // count whole cells in or out; a surface quadrature outside the tests checked the
+        // formula with one bright wall: `docs/decisions/far-gradients.md`.)
         let radiance = |h: Vec3| 2.0 + 0.8 * h.x + 0.5 * h.y - 0.3 * h.x * h.z;
         let x = Vec3::new(0.1, -0.2, 0.3);
         let h = 0.02;

@@ -74,7 +74,7 @@ use super::io as far_io;
 use super::params::DecompMode;
 use super::pixel_near::PixelNearSums;
 use super::preprocess::pixel_shading_point;
-use super::{DecompIntegrator, FarField, NearField};
+use super::{DecompCounts, DecompIntegrator, FarField, NearField};
 use crate::cache_file::CacheFileError;
 use crate::integrator::common::photon_file::{load_photon_file, save_photon_file};
 use crate::integrator::common::{visible_points_layer, CachedIndirectPaths};
@@ -96,7 +96,7 @@ impl Integrator for DecompIntegrator {
         progress: &dyn ProgressSink,
         cancel: &Cancel,
     ) -> Result<RenderOutcome, CacheFileError> {
-        let mut report = PhaseReport::default();
+        let mut report = PhaseReport::<DecompCounts>::default();
         let loaded_map = match &self.files.load_photons {
             Some(path) => {
                 let wanted = self.photon_map.photon_settings(scene, settings.seed);
@@ -141,7 +141,7 @@ impl Integrator for DecompIntegrator {
                 (&owned_map, made_with)
             }
         };
-        report.count("photons_stored", map.len() as f64);
+        report.counts.photons_stored = map.len() as u64;
         let photons_saved = match &self.files.save_photons {
             Some(path) => Some(save_photon_file(path, scene, map, &map_settings, None, &mut report)?),
             None => None,
@@ -150,7 +150,7 @@ impl Integrator for DecompIntegrator {
         let owned_far;
         let far: &FarField = match (preloaded_far, self.mode) {
             (Some(far), _) => {
-                report.count("far_samples", far.len() as f64);
+                report.counts.far_samples = Some(far.len() as u64);
                 far
             }
             (None, DecompMode::Near) => {
@@ -196,7 +196,7 @@ impl Integrator for DecompIntegrator {
                 near_stats.triangles,
                 near_stats.source_triangles
             );
-            report.count("near_triangles", near_stats.triangles as f64);
+            report.counts.near_triangles = Some(near_stats.triangles);
             near
         };
 
@@ -217,31 +217,31 @@ impl Integrator for DecompIntegrator {
                     },
                 )
             });
-            report.count("pixel_near_sums", table.len() as f64);
+            report.counts.pixel_near_sums = Some(table.len() as u64);
             table
         });
         indirect.pixel_near = pixel_near.as_ref();
         let estimator = CachedIndirectPaths { indirect: &indirect, component: settings.component };
         let (mut outcome, tally) = render::render_tiles(scene, &estimator, settings, progress, cancel);
-        report.count("near_radiosities_read", near.radiosities_read() as f64);
-        report.count("radiance_photons_computed", map.radiance_photons_computed() as f64);
+        report.counts.near_radiosities_read = near.radiosities_read() as u64;
+        report.counts.radiance_photons_computed = map.radiance_photons_computed() as u64;
         outcome.counters.rays += report.rays;
         let c = tally;
-        report.count("near_sums", c.near_sums as f64);
+        report.counts.near_sums = c.near_sums;
         // Wall-time equivalent, as if the render's threads shared the work evenly.
         let threads = rayon::current_num_threads().max(1) as f64;
-        report.count("render_decomposition_seconds", c.decomposition_nanos as f64 * 1e-9 / threads);
-        report.count("near_reused", c.near_reused as f64);
-        report.count("far_reused", c.far_reused as f64);
-        report.count("mean_viable_triangles", c.near_viable as f64 / c.near_sums.max(1) as f64);
-        report.count("mean_examined_points", c.near_examined as f64 / c.near_sums.max(1) as f64);
+        report.counts.render_decomposition_seconds = c.decomposition_nanos as f64 * 1e-9 / threads;
+        report.counts.near_reused = c.near_reused;
+        report.counts.far_reused = c.far_reused;
+        report.counts.mean_viable_triangles = c.near_viable as f64 / c.near_sums.max(1) as f64;
+        report.counts.mean_examined_points = c.near_examined as f64 / c.near_sums.max(1) as f64;
         report.phases.append(&mut outcome.phases);
         outcome.phases = report.phases;
         outcome.aux_names = vec!["far".into(), "near".into()];
         outcome
             .extra_layers
             .push(("samples".into(), visible_points_layer(scene, far.samples().iter().map(|s| s.p))));
-        outcome.counts = report.counts;
+        outcome.counts = Box::new(report.counts);
         outcome.photon_map = Some(PhotonMapReport {
             source: if preloaded_map.is_some() { Source::Loaded } else { Source::Built },
             file: self.files.load_photons.clone(),

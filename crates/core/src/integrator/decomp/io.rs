@@ -4,12 +4,11 @@
 //! covers fall back to the nearest sample). The container (magic `PLXFARSH`, version,
 //! scene hash, checksum) is [`crate::cache_file`]'s.
 //!
-//! Payload: the settings that built the cache (threshold f32, rays u32, far_rays u8
-//! (0 discard, 1 skip; 2 keep and 3 shared added later, in the same version, so that
-//! older files still load; an older build calls a newer value bad settings), normal_split u8, falloff f32, split_reach f32 (since version
-//! 2), ray_growth f32 (since version 3), gradients u8 and split_gradient f32 (since version
-//! 4), seed u64), the sample count n (u64) and n samples in build order (p, n: 6 f32,
-//! radius f32, 27 SH coefficients channel-interleaved per coefficient: 34 f32; with
+//! Payload: the settings that built the cache (threshold f32, rays u32, far_rays u8 (0
+//! discard, 1 skip, 2 keep, 3 shared; an unknown value is reported as written by a newer
+//! build), normal_split u8, falloff f32, split_reach f32, ray_growth f32, gradients u8,
+//! split_gradient f32, seed u64), the sample count n (u64) and n samples in build order
+//! (p, n: 6 f32, radius f32, 27 SH coefficients channel-interleaved per coefficient: 34 f32; with
 //! gradients, then the x, y and z derivatives of those 27: 81 f32 more). A loaded cache
 //! interpolates as the file's settings say (its `falloff`, its `gradients`), whatever the
 //! command line asks for the build it replaces. The index is rebuilt from the samples in

@@ -17,6 +17,7 @@
 //! pieces together, with its parameters and defaults, is `integrator::decomp`.
 
 mod combine;
+mod counts;
 mod estimator;
 pub mod far_field;
 pub mod form_factor;
@@ -30,6 +31,7 @@ mod preprocess;
 pub mod sh;
 
 pub use combine::{combine, near_overlap_scale, NearCombine};
+pub use counts::DecompCounts;
 pub use estimator::DecompTally;
 pub use far_field::{FarField, FarRays, FarSample, FarSettings, FarStats};
 pub use near_field::{NearField, NearStats, NearSum, NearTriangle};

@@ -40,12 +40,10 @@
 //! with ω_t toward the clipped piece's centre; the integrator combines them
 //! (`near_combine`). A piece whose radiosity has no estimate (the coarse solution finds no
 //! photon on that side of its centroid within the map's radius: thin faces, slits) is left
-//! out, its directions to the far field: a starved zero read as darkness subtracted the far
-//! field there and left black pixels where the reference is lit. veach-ajar, indirect
-//! light, 16 spp, means of seeds 0–5, relMSE / robust relMSE / mean luminance: 0.04389 /
-//! 0.006210 / 0.995 → 0.04341 / 0.005958 / 0.997, every seed better, black pixels at seed 1
-//! 13 → 4; the Cornell box unchanged (seeds 0, 1). Leaving out pieces with fewer than 4
-//! photons instead was worse (0.04445 / 0.006223): a thin estimate is better than none.
+//! out, its directions to the far field: a starved zero read as darkness would subtract the
+//! far field there and leave black pixels where the reference is lit. Pieces whose estimate
+//! rests on only a few photons are kept: a thin estimate is better than none (measured:
+//! `docs/decisions/near-starved-pieces.md`).
 
 use std::sync::OnceLock;
 use std::time::Instant;

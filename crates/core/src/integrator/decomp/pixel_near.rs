@@ -16,20 +16,15 @@
 //! normal, uses the stored sums. A sample its own pixel's point does not serve (another
 //! surface in the pixel, a vertex seen through a glossy reflection) tries the 8
 //! neighbouring pixels' points by the same test and uses the closest that serves it; only
-//! a sample none serves sums on its own, as without reuse. The neighbours took veach-ajar's
-//! own sums at 16 spp from 160k to 113k (render phase 1.56 → 1.21 s, seed 2) and the
-//! Cornell box's from 14k to about 50, with indirect light's relMSE / robust relMSE no worse
-//! (veach-ajar seeds 1–3: 0.035203 / 0.005339 → 0.035174 / 0.005261, 0.041749 / 0.005862
-//! → 0.041643 / 0.005751, 0.048732 / 0.007102 → 0.048694 / 0.007025; Cornell box seeds
-//! 0–2: 1.75e-4 / 7.5e-5 → 1.73e-4 / 7.4e-5, 1.76e-4 / 7.4e-5 → 1.74e-4 / 7.3e-5, 1.84e-4 /
-//! 8.3e-5 → 1.83e-4 / 8.2e-5). The table
-//! stores what its caller computes per point (`decomp` keeps the far field's interpolated
-//! SH there too, evaluated at each sample's own normal: the far field varies over x,
-//! not over a pixel).
+//! a sample none serves sums on its own, as without reuse. The neighbours serve many of
+//! the samples their own pixel's point does not, without raising the error (measured:
+//! `docs/decisions/near-reuse.md`). The table stores what its caller computes per point
+//! (`decomp` keeps the far field's interpolated SH there too, evaluated at each sample's
+//! own normal: the far field varies over x, not over a pixel).
 //!
 //! The error this adds is the change of the near sums across a pixel, which is below the
-//! image's resolution; the time it saves is most of the render (veach-ajar at 16 spp spends
-//! about 85% of its render in near sums: 917k sums of ~27 form factors each).
+//! image's resolution; the time it saves can be most of the render, whose cost the near
+//! sums can dominate (measured: `docs/decisions/near-reuse.md`).
 
 use glam::Vec3;
 use rayon::prelude::*;

@@ -7,7 +7,7 @@ use glam::Vec2;
 use rayon::prelude::*;
 
 use super::params::{AUTO_PHOTONS_FIRST_ROUND, AUTO_PHOTON_FRACTION, AUTO_PHOTON_PROBES, AUTO_PHOTON_SPP};
-use super::{DecompIntegrator, FarField, FarSettings};
+use super::{DecompCounts, DecompIntegrator, FarField, FarSettings};
 use crate::integrator::common::{first_diffuse_vertex, DiffuseVertex, OrientedPoint, PhotonCoarse};
 use crate::photon_map::auto_count::{build_to_density, CountLimits, DensityGoal, Probe};
 use crate::photon_map::{PhotonMap, PhotonSettings};
@@ -27,7 +27,7 @@ impl DecompIntegrator {
         map: &PhotonMap,
         seed: u64,
         progress: &dyn ProgressSink,
-        report: &mut PhaseReport,
+        report: &mut PhaseReport<DecompCounts>,
     ) -> FarField {
         let mut points = self.shading_point_phase(scene, seed, progress, report);
         self.build_far_field_at(scene, map, &mut points, seed, progress, report)
@@ -40,7 +40,7 @@ impl DecompIntegrator {
         scene: &Scene,
         seed: u64,
         progress: &dyn ProgressSink,
-        report: &mut PhaseReport,
+        report: &mut PhaseReport<DecompCounts>,
     ) -> Vec<OrientedPoint> {
         let points =
             report.phase(progress, "shading_points", || shading_points(scene, self.points_per_pixel, seed));
@@ -65,7 +65,7 @@ impl DecompIntegrator {
         spp: u32,
         points: &[OrientedPoint],
         progress: &dyn ProgressSink,
-        report: &mut PhaseReport,
+        report: &mut PhaseReport<DecompCounts>,
     ) -> (PhotonMap, PhotonSettings) {
         let mut settings = self.photon_map.photon_settings(scene, seed);
         let (map, stats, rounds) = report.phase(progress, "photons", || {
@@ -103,9 +103,9 @@ impl DecompIntegrator {
             (map, stats, Some(auto.rounds))
         });
         stats.log();
-        report.count("photons_emitted", stats.emitted as f64);
+        report.counts.photons_emitted = Some(stats.emitted);
         if let Some(rounds) = rounds {
-            report.count("photon_rounds", rounds as f64);
+            report.counts.photon_rounds = Some(rounds as u64);
         }
         report.rays += stats.rays;
         settings.photons = stats.emitted;
@@ -133,7 +133,7 @@ impl DecompIntegrator {
         points: &mut [OrientedPoint],
         seed: u64,
         progress: &dyn ProgressSink,
-        report: &mut PhaseReport,
+        report: &mut PhaseReport<DecompCounts>,
     ) -> FarField {
         let x = self.threshold_for(scene);
         let coarse = PhotonCoarse::at_hits(map, self.photon_map.radiance_lookup);
@@ -162,12 +162,13 @@ impl DecompIntegrator {
             stats.sample_rays,
             stats.near_hits
         );
-        report.count("shading_points", stats.points as f64);
-        report.count("far_sets", stats.sets as f64);
-        report.count("far_samples", stats.samples as f64);
-        report.count("far_probe_rays", stats.probe_rays as f64);
-        report.count("far_sample_rays", stats.sample_rays as f64);
-        report.count("far_grown_samples", stats.grown_samples as f64);
+        let c = &mut report.counts;
+        c.shading_points = Some(stats.points);
+        c.far_sets = Some(stats.sets);
+        c.far_samples = Some(stats.samples);
+        c.far_probe_rays = Some(stats.probe_rays);
+        c.far_sample_rays = Some(stats.sample_rays);
+        c.far_grown_samples = Some(stats.grown_samples);
         report.rays += stats.probe_rays + stats.sample_rays;
         far
     }

@@ -32,8 +32,8 @@
 //! gradient of such a record is then scaled down to |∇_t E|·R = scale·E, so the
 //! extrapolation still changes E by at most the accuracy's share within the record's
 //! reach. Without that, records in corners and at contact shadows (short hit distances,
-//! photon-map radiance noise divided by them) extrapolated up to 200 E: veach-ajar at 16 spp
-//! had relMSE 0.298 with gradients against 0.052 without (0.0516 with the scaling).
+//! photon-map radiance noise divided by them) extrapolate to many times E, and gradients
+//! then raise the error instead of lowering it (measured: `docs/decisions/irrcache-settings.md`).
 
 use std::time::Instant;
 

@@ -28,8 +28,8 @@
 //!
 //! Both are returned in the local frame (z component 0), one vector per colour channel.
 //! The unit tests check them against closed forms: a sky L = 1 + ω_x (∇_r E = 2π/3 ŷ,
-//! matched to 0.2% with 24 × 72 cells) and a ceiling whose radiance ramps along x
-//! (∇_t E = π c x̂, matched to 1.8% with 16 × 48 cells and 1.2% with 32 × 96).
+//! within 1% with 24 × 72 cells) and a ceiling whose radiance ramps along x
+//! (∇_t E = π c x̂, within 3% with 16 × 48 and with 32 × 96 cells).
 
 use glam::Vec3;
 

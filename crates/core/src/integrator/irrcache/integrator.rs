@@ -50,7 +50,7 @@ use rayon::prelude::*;
 use super::build::{self, coarse_to_fine, Candidate};
 use super::hemisphere::{self, HemisphereLayout};
 use super::io as irrcache_io;
-use super::{CacheSettings, GatherKind, IrrCache, WeightKind, MAX_RAYS};
+use super::{CacheSettings, GatherKind, IrrCache, IrrCacheCounts, WeightKind, MAX_RAYS};
 use crate::cache_file::CacheFileError;
 use crate::film::AUX_LAYERS;
 use crate::geometry::{Hit, Ray};
@@ -240,7 +240,7 @@ impl IrrCacheIntegrator {
         seed: u64,
         progress: &dyn ProgressSink,
         cancel: &Cancel,
-        report: &mut PhaseReport,
+        report: &mut PhaseReport<IrrCacheCounts>,
     ) -> IrrCache {
         if self.gather == GatherKind::Photon && map.is_none() {
             tracing::warn!("irradiance cache: gather = photon without a photon map; gathers bring no light");
@@ -279,15 +279,7 @@ impl IrrCacheIntegrator {
             stats.gradient_limited,
             stats.seconds
         );
-        let mut count = |name: &str, value: u64| report.counts.push((name.to_string(), value as f64));
-        count("candidates", stats.candidates);
-        count("record_gathers", stats.gathers);
-        count("wasted_gathers", stats.wasted_gathers);
-        count("gather_rays", stats.gather_rays);
-        count("gather_shadow_rays", stats.shadow_rays);
-        count("thinned", stats.thinned);
-        count("neighbour_clamped", stats.neighbour_clamped);
-        count("gradient_limited", stats.gradient_limited);
+        report.counts.first_pass = Some(stats);
         report.rays += stats.gather_rays;
         cache
     }
@@ -300,7 +292,7 @@ impl IrrCacheIntegrator {
         settings: &RenderSettings,
         progress: &dyn ProgressSink,
         cancel: &Cancel,
-        report: &mut PhaseReport,
+        report: &mut PhaseReport<IrrCacheCounts>,
     ) -> Result<Preprocessed, CacheFileError> {
         let loaded_map = match &self.files.load_photons {
             Some(path) => {
@@ -322,13 +314,13 @@ impl IrrCacheIntegrator {
                 progress.end();
                 report.phases.push(("photons".to_string(), start.elapsed().as_secs_f64()));
                 stats.log();
-                report.counts.push(("photons_emitted".into(), stats.emitted as f64));
+                report.counts.photons_emitted = Some(stats.emitted);
                 report.rays += stats.rays;
                 Some(Arc::new(map))
             }
         };
         if let Some(map) = &map {
-            report.counts.push(("photons_stored".into(), map.len() as f64));
+            report.counts.photons_stored = Some(map.len() as u64);
         }
         let photons_saved = match (&self.files.save_photons, &map) {
             (Some(path), Some(map)) => {
@@ -380,11 +372,11 @@ impl IrrCacheIntegrator {
             tracing::info!("saved irradiance cache {} ({} records)", path.display(), cache.len());
             cache_saved = Some(path.clone());
         }
-        report.counts.push(("records".into(), cache.len() as f64));
+        report.counts.records = cache.len() as u64;
         let footprint = PixelFootprint::from_camera(&scene.camera);
         let mean_px = cache.records().iter().map(|r| (r.radius / footprint.at(r.p)) as f64).sum::<f64>()
             / cache.len().max(1) as f64;
-        report.counts.push(("mean_radius_pixels".into(), mean_px));
+        report.counts.mean_radius_pixels = mean_px;
         let photon_map = map.as_ref().map(|map| PhotonMapReport {
             source: if preloaded_map.is_some() { FileSource::Loaded } else { FileSource::Built },
             file: self.files.load_photons.clone(),
@@ -416,7 +408,7 @@ impl Integrator for IrrCacheIntegrator {
         progress: &dyn ProgressSink,
         cancel: &Cancel,
     ) -> Result<RenderOutcome, CacheFileError> {
-        let mut report = PhaseReport::default();
+        let mut report = PhaseReport::<IrrCacheCounts>::default();
         let Preprocessed { map, cache, photon_map, cache_report } =
             self.preprocess(scene, settings, progress, cancel, &mut report)?;
         let source = GatherSource::new(self, map.as_deref());
@@ -432,15 +424,15 @@ impl Integrator for IrrCacheIntegrator {
         let (mut outcome, ()) = render::render_tiles(scene, &paths, settings, progress, cancel);
         outcome.counters.rays += report.rays;
         let mut counts = report.counts;
-        counts.push(("lookups".into(), estimator.lookups.load(Ordering::Relaxed) as f64));
-        counts.push(("final_gathers".into(), estimator.final_gathers.load(Ordering::Relaxed) as f64));
+        counts.lookups = estimator.lookups.load(Ordering::Relaxed);
+        counts.final_gathers = estimator.final_gathers.load(Ordering::Relaxed);
         report.phases.append(&mut outcome.phases);
         outcome.phases = report.phases;
         outcome.aux_names = vec!["irradiance".into()];
         outcome
             .extra_layers
             .push(("records".into(), visible_points_layer(scene, cache.records().iter().map(|r| r.p))));
-        outcome.counts = counts;
+        outcome.counts = Box::new(counts);
         outcome.photon_map = photon_map;
         outcome.cache = Some(cache_report);
         Ok(outcome)

@@ -31,7 +31,8 @@
 //! | `io.rs` | save / load in the shared cache-file container |
 //!
 //! The integrator that uses it (camera paths, the first pass over the image, parameters
-//! and output layers) is `integrator::irrcache`. Its parameters (defaults measured there):
+//! and output layers) is `integrator::irrcache`. Its parameters (the measurements behind the
+//! defaults: `docs/decisions/irrcache-settings.md`):
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
@@ -48,6 +49,7 @@
 
 pub mod build;
 pub mod cache;
+mod counts;
 pub mod gradients;
 pub mod hemisphere;
 pub mod index;
@@ -58,6 +60,7 @@ pub mod weight;
 
 pub use build::{BuildStats, Candidate};
 pub use cache::IrrCache;
+pub use counts::IrrCacheCounts;
 pub use hemisphere::{Gathered, HemisphereLayout};
 pub use integrator::IrrCacheIntegrator;
 pub use record::Record;

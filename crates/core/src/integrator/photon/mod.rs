@@ -63,8 +63,8 @@ use crate::math::Frame;
 use crate::photon_map::caustic::{CausticMap, CausticSettings};
 use crate::photon_map::{PhotonMap, PhotonSettings};
 use crate::render::{
-    self, Cancel, Component, PhaseReport, PixelEstimator, ProgressSink, RayCounters, RenderOutcome,
-    RenderSettings, Tally,
+    self, Cancel, Component, Entries, MethodCounts, PhaseReport, PixelEstimator, ProgressSink, RayCounters,
+    RenderOutcome, RenderSettings, Tally,
 };
 use crate::sampling::warp::square_to_cosine_hemisphere;
 use crate::sampling::Sampler;
@@ -224,7 +224,7 @@ impl Integrator for PhotonIntegrator {
         progress: &dyn ProgressSink,
         cancel: &Cancel,
     ) -> Result<RenderOutcome, CacheFileError> {
-        let mut report = PhaseReport::default();
+        let mut report = PhaseReport::<PhotonCounts>::default();
         let wanted = self.photon_settings(scene, settings.seed);
         let loaded = match &self.files.load_photons {
             Some(path) => Some(load_photon_file(path, scene, &wanted, false, &mut report)?),
@@ -261,16 +261,16 @@ impl Integrator for PhotonIntegrator {
         let (mut outcome, tally) = render::render_tiles(scene, &estimator, settings, progress, cancel);
         outcome.counters.rays += report.rays;
         if source == Source::Loaded {
-            report.count("photons_stored", map.len() as f64);
-            report.count("radiance_photons", map.radiance_photon_count() as f64);
+            report.counts.photons_stored = map.len() as u64;
+            report.counts.radiance_photons = map.radiance_photon_count() as u64;
         }
-        report.count("gather_rays", tally.gather_rays as f64);
+        report.counts.gather_rays = tally.gather_rays;
         if source == Source::Built {
-            report.count("radiance_photons_computed", map.radiance_photons_computed() as f64);
+            report.counts.radiance_photons_computed = Some(map.radiance_photons_computed() as u64);
         }
         report.phases.append(&mut outcome.phases);
         outcome.phases = report.phases;
-        outcome.counts = report.counts;
+        outcome.counts = Box::new(report.counts);
         outcome.photon_map = Some(PhotonMapReport {
             source,
             file: self.files.load_photons.clone(),
@@ -291,7 +291,7 @@ impl PhotonIntegrator {
         scene: &Scene,
         seed: u64,
         progress: &dyn ProgressSink,
-        report: &mut PhaseReport,
+        report: &mut PhaseReport<PhotonCounts>,
     ) -> (PhotonMap, Option<CausticMap>) {
         let start = Instant::now();
         progress.begin("photons", self.map.photons);
@@ -322,13 +322,11 @@ impl PhotonIntegrator {
         });
         report.push("photons", start.elapsed().as_secs_f64());
         report.rays += stats.rays;
-        report.count("photons_emitted", stats.emitted as f64);
-        report.count("photons_stored", stats.stored as f64);
-        report.count("radiance_photons", stats.radiance_photons as f64);
-        report.count("photon_map_build_seconds", stats.build_seconds);
-        if let Some(c) = &caustic {
-            report.count("caustic_photons_stored", c.len() as f64);
-        }
+        report.counts.photons_emitted = Some(stats.emitted);
+        report.counts.photons_stored = stats.stored;
+        report.counts.radiance_photons = stats.radiance_photons;
+        report.counts.photon_map_build_seconds = Some(stats.build_seconds);
+        report.counts.caustic_photons_stored = caustic.as_ref().map(|c| c.len() as u64);
         (map, caustic)
     }
 }
@@ -358,6 +356,39 @@ impl<'a> PhotonEstimator<'a> {
             caustics_apart: caustic.is_some(),
         };
         PhotonEstimator { params, coarse, caustic, component }
+    }
+}
+
+/// `photon`'s counts.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhotonCounts {
+    /// Photons emitted, when this render shot them.
+    pub photons_emitted: Option<u64>,
+    pub photons_stored: u64,
+    pub radiance_photons: u64,
+    pub photon_map_build_seconds: Option<f64>,
+    /// With a caustic map.
+    pub caustic_photons_stored: Option<u64>,
+    /// Final-gather rays.
+    pub gather_rays: u64,
+    /// Radiance photons whose estimate a lookup computed (when this render built the map).
+    pub radiance_photons_computed: Option<u64>,
+}
+
+impl MethodCounts for PhotonCounts {
+    fn entries(&self) -> Vec<(&'static str, f64)> {
+        Entries::new()
+            .optional_count("photons_emitted", self.photons_emitted)
+            .count("photons_stored", self.photons_stored)
+            .count("radiance_photons", self.radiance_photons)
+            .optional("photon_map_build_seconds", self.photon_map_build_seconds)
+            .optional_count("caustic_photons_stored", self.caustic_photons_stored)
+            .count("gather_rays", self.gather_rays)
+            .optional_count("radiance_photons_computed", self.radiance_photons_computed)
+            .done()
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
     }
 }
 
