@@ -27,6 +27,15 @@ impl<C> PhaseReport<C> {
         r
     }
 
+    /// Runs `f` as the phase `name` without progress (a file read or written): its wall time
+    /// is kept whether it succeeds or not.
+    pub fn timed<T, E>(&mut self, name: &str, f: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
+        let start = Instant::now();
+        let r = f();
+        self.phases.push((name.to_string(), start.elapsed().as_secs_f64()));
+        r
+    }
+
     /// Adds a phase timed elsewhere.
     pub fn push(&mut self, name: &str, seconds: f64) {
         self.phases.push((name.to_string(), seconds));

@@ -2,7 +2,6 @@
 //! and saved to one as its output.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use crate::cache_file::CacheFileError;
 use crate::photon_map::caustic::{CausticMap, CausticSettings};
@@ -21,9 +20,7 @@ pub fn load_photon_file<C>(
     automatic_count: bool,
     report: &mut PhaseReport<C>,
 ) -> Result<PhotonFile, CacheFileError> {
-    let start = Instant::now();
-    let file = photon_io::load(path, scene)?;
-    report.push("photon_load", start.elapsed().as_secs_f64());
+    let file = report.timed("photon_load", || photon_io::load(path, scene))?;
     let made = &file.settings;
     let differ = (wanted.photons != made.photons && !automatic_count)
         || wanted.seed != made.seed
@@ -58,9 +55,7 @@ pub fn save_photon_file<C>(
     caustic: Option<(&CausticMap, &CausticSettings)>,
     report: &mut PhaseReport<C>,
 ) -> Result<PathBuf, CacheFileError> {
-    let start = Instant::now();
-    photon_io::save(path, scene, map, settings, caustic)?;
-    report.push("photon_save", start.elapsed().as_secs_f64());
+    report.timed("photon_save", || photon_io::save(path, scene, map, settings, caustic))?;
     tracing::info!("saved photon map {} ({} photons)", path.display(), map.len());
     Ok(path.to_path_buf())
 }

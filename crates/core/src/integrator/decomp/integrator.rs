@@ -65,8 +65,6 @@
 //! The photon map and the far-field cache can be saved and loaded (`integrator::files`;
 //! the far-field cache's format is `io`); a loaded cache's threshold overrides `threshold`.
 
-use std::time::Instant;
-
 use glam::Vec3;
 
 use super::estimator::DecompEstimator;
@@ -106,9 +104,7 @@ impl Integrator for DecompIntegrator {
         };
         let loaded_far = match &self.files.load_cache {
             Some(path) => {
-                let start = Instant::now();
-                let far = far_io::load(path, scene)?;
-                report.push("cache_load", start.elapsed().as_secs_f64());
+                let far = report.timed("cache_load", || far_io::load(path, scene))?;
                 tracing::info!(
                     "loaded far-field cache {} ({} samples), shading-point and far-field phases skipped",
                     path.display(),
@@ -165,9 +161,7 @@ impl Integrator for DecompIntegrator {
         };
         let cache_saved = match &self.files.save_cache {
             Some(path) => {
-                let start = Instant::now();
-                far_io::save(path, scene, far)?;
-                report.push("cache_save", start.elapsed().as_secs_f64());
+                report.timed("cache_save", || far_io::save(path, scene, far))?;
                 tracing::info!("saved far-field cache {} ({} samples)", path.display(), far.len());
                 Some(path.clone())
             }

@@ -331,9 +331,7 @@ impl IrrCacheIntegrator {
         };
         let loaded_cache = match &self.files.load_cache {
             Some(path) => {
-                let start = Instant::now();
-                let cache = irrcache_io::load(path, scene)?;
-                report.push("cache_load", start.elapsed().as_secs_f64());
+                let cache = report.timed("cache_load", || irrcache_io::load(path, scene))?;
                 tracing::info!(
                     "loaded irradiance cache {} ({} records), first pass skipped",
                     path.display(),
@@ -366,9 +364,7 @@ impl IrrCacheIntegrator {
         };
         let mut cache_saved = None;
         if let Some(path) = self.files.save_cache.as_ref().filter(|_| !cancel.is_cancelled()) {
-            let start = Instant::now();
-            irrcache_io::save(path, scene, &cache)?;
-            report.push("cache_save", start.elapsed().as_secs_f64());
+            report.timed("cache_save", || irrcache_io::save(path, scene, &cache))?;
             tracing::info!("saved irradiance cache {} ({} records)", path.display(), cache.len());
             cache_saved = Some(path.clone());
         }
