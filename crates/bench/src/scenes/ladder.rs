@@ -56,10 +56,9 @@ pub(super) fn ladder(method: &'static str, quick: bool, threshold: f32) -> Vec<S
         ("photon", false) => spp(&[4, 16, 64], &[]),
         ("photon", true) => spp(&[1, 4], &[q()]),
         ("irrcache", false) => {
-            // The photon map's boundary correction is off by default (mixed on veach-ajar),
-            // but on the Cornell box's indirect light it lifts irrcache's 1.6% darkening
-            // (16 spp, seed 0: relMSE / robust 1.67e-4 / 8.5e-5 -> 1.41e-4 / 6.0e-5), so
-            // the ladder has it too: the bench measures against the best irrcache.
+            // The photon map's boundary correction is off by default but helps irrcache on
+            // some scenes (`docs/decisions/boundary-correction.md`), so the ladder has it
+            // too: the bench measures against the best irrcache.
             let corrected = |s: u32| {
                 Step::new(
                     method,

@@ -32,10 +32,11 @@
 //! Everything else is the method's default (or the scene file's parameters for the scene's
 //! own integrator). `--budget S` skips the rest of a method's ladder once one of its runs
 //! took longer than S seconds (total seconds; the skipped steps are listed in results.json).
-//! `-D name=value` defines reach every render (e.g. `-D res=16` for tests). Each run is
-//! `parallax render` in-process ([`crate::render::run`]) with `--stats`: the image goes to
-//! `OUT/<scene>/<method>-<k>.exr`, the stats to `OUT/<scene>/<method>-<k>.json`, and both
-//! are read back.
+//! `-D name=value` defines reach every render (e.g. `-D res=16` for tests). Each scene is
+//! loaded once ([`parallax_job::load`]) and each run is a render job over it
+//! ([`parallax_job::run_loaded`]): the image goes to `OUT/<scene>/<method>-<k>.exr`, the
+//! job's statistics to `OUT/<scene>/<method>-<k>.json` and are used as they are, and the
+//! image is read back to be compared with the reference.
 //!
 //! # Repetitions
 //!

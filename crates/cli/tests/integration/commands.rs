@@ -134,7 +134,7 @@ fn photon_maps_save_and_load_through_the_cli() {
     );
 }
 
-/// decomp's map carries its boundary correction (`photon::coverage`) through a file: the
+/// decomp's map carries its boundary correction (`photon_map::coverage`) through a file: the
 /// loaded map renders the image of the built one, which is the plain render's.
 #[test]
 fn decomp_photon_maps_keep_their_boundary_correction_through_a_file() {

@@ -118,7 +118,7 @@ impl CausticMap {
         CausticMap { photons, tree, lookup: lookup.max(1), radius }
     }
 
-    /// A map over photons already in tree order with their tree (as saved; see `photon::io`).
+    /// A map over photons already in tree order with their tree (as saved; see `photon_map::io`).
     pub(crate) fn from_parts(photons: Vec<Photon>, tree: KdTree, lookup: usize, radius: f32) -> CausticMap {
         CausticMap { photons, tree, lookup: lookup.max(1), radius }
     }

@@ -1,4 +1,4 @@
-//! The automatic photon count (`photon::auto_count`, decomp's default `photons` = 0):
+//! The automatic photon count (`photon_map::auto_count`, decomp's default `photons` = 0):
 //! it stops once the shading points are dense enough and not much later, its rounds give
 //! the photons of one shot of the final count, its count follows the goal's density, and
 //! it does not depend on the thread count.

@@ -1,4 +1,4 @@
-//! The photon map's boundary-bias correction (`photon::coverage`): the probed disc
+//! The photon map's boundary-bias correction (`photon_map::coverage`): the probed disc
 //! coverage against the exact areas at a wall, an edge and a corner, and, in a furnace
 //! (E = π on every wall), corrected estimates beside the edges against uncorrected ones.
 

@@ -1,4 +1,4 @@
-//! Saving and loading photon maps (`photon::io`): a bitwise round trip that renders the
+//! Saving and loading photon maps (`photon_map::io`): a bitwise round trip that renders the
 //! same image, and clear errors for a stale, damaged, truncated or foreign file.
 
 use std::path::PathBuf;

@@ -6,7 +6,7 @@
 //!
 //! A path passes at most `MAX_PASS_THROUGHS` times; after that masked surfaces are
 //! opaque to it, which only guards against rays caught in stacks of coplanar cut-outs.
-//! Photon paths (`crate::photon`) pass through masks too, counted against their bounce
+//! Photon paths (`crate::photon_map`) pass through masks too, counted against their bounce
 //! limit instead.
 
 use crate::geometry::ray::offset_origin;

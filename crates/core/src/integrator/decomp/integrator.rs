@@ -1,5 +1,5 @@
 //! Integrator `decomp`: irradiance decomposition (Arikan, Forsyth & O'Brien 2005; the
-//! method of `method.md`, pieces in `crate::decomp`).
+//! method of `method.md`; its pieces are the modules of this folder).
 //!
 //! **Preprocess**, each phase timed and shown in the progress display:
 //! 1. `shading_points`: `points_per_pixel` camera paths per pixel, each followed through
@@ -7,15 +7,15 @@
 //!    points the far field must serve, and where the photon count is judged.
 //! 2. `photons`: the global photon map, the coarse solution (as for `photon`; its
 //!    parameters pass through). By default its count is automatic
-//!    (`photon::auto_count`): photons are shot in rounds until half of (up to 4096 of)
+//!    (`photon_map::auto_count`): photons are shot in rounds until half of (up to 4096 of)
 //!    the shading points see `lookup` photons within the map's `radius` (at 16 spp; the
 //!    count asked for grows as √spp).
 //! 3. `near_field`: the scene's triangles split to x/2 and each piece's radiosity
-//!    B = ρ E_photon at its centroid (`decomp::near_field`).
+//!    B = ρ E_photon at its centroid (`near_field`).
 //! 4. `far_field`: the seed's recursive bounding-sphere splitting and one SH sample per
-//!    final set (`decomp::far_field`).
+//!    final set (`far_field`).
 //! 5. `pixel_near` (when `near_reuse` > 0): the near sums at each pixel's first shading
-//!    point, which the pixel's samples on the same triangle reuse (`integrator::pixel_near`).
+//!    point, which the pixel's samples on the same triangle reuse (`integrator::decomp::pixel_near`).
 //!
 //! **Render**: camera paths as in the path tracer (next-event estimation with MIS at
 //! every vertex, delta and glossy vertices continue by BSDF sampling, Russian roulette);
@@ -30,30 +30,9 @@
 //! bench takes out with the phases above when it bounds what a faster decomposition could
 //! gain (`docs/decisions/decomp-time-profile.md`).
 //!
-//! | parameter | default | meaning |
-//! |---|---|---|
-//! | `threshold` | 0 | near/far distance x, world units; 0 = 1% (`DEFAULT_THRESHOLD_FRACTION`) of the scene's bounding-box diagonal (printed) |
-//! | `rays` | 128 | rays per far-field sample (samples serving many shading points get more: `ray_growth`) |
-//! | `far_rays` | `shared` (`discard` with `near_combine` = `scale`) | far-field rays' hits closer than x on surfaces the near field holds: `shared`, `keep`, `discard` (the seed's) or `skip` (`far_field::FarRays`) |
-//! | `near_combine` | `subtract` | `subtract`: E_far + ΣF(B − πL_far(ω_t)) / max(1, ΣF); `scale`: ΣFB / max(1, ΣF) + max(0, 1 − ΣF)E_far (`combine`) |
-//! | `normal_split` | true | also split far-field sets whose normals spread beyond 60° |
-//! | `falloff` | 2.5 | far-field influence radius / set radius (Pixie uses 3) |
-//! | `split_reach` | 4 | far-field sets larger than x split when a ray hits within this many set radii of the centroid (1: the seed's bounding-sphere rule) |
-//! | `ray_growth` | 8 | the most rays a far-field sample gets, as a multiple of `rays`: `rays` × √(n / n̄) for a set of n shading points, n̄ on average (`far_field::sample_rays`) |
-//! | `far_gradients` | true | far-field samples carry translational gradients of their SH coefficients (`gradient`), each carried at most one set radius (`far_field::EXTRAPOLATION_REACH`) |
-//! | `split_gradient` | 0 (off) | with `far_gradients`, a set larger than x also splits where its irradiance changes by more than this fraction across its radius |
-//! | `points_per_pixel` | 1 | shading points gathered per pixel for the far field |
-//! | `near_lookup` | 16 | photons per radiosity estimate of a near-field piece |
-//! | `near_reuse` | 1.5 | pixel footprints within which a sample on its pixel's shading-point surface reuses the near sums computed there (`pixel_near`; 0: every sample sums); within `FAR_REUSE_REACH` · x it reuses the far SH too |
-//! | `mode` | `full` | `full`; `near`: direct light plus the near field only; `far`: direct light plus the far field only |
-//! | `photons` | 0 | photons of the coarse solution; 0 = automatic: shot in rounds until half the shading points see `lookup` × √(spp/16) photons within the map's `radius` (`auto_photon_goal`) |
-//! | `max_photons` | 8000000 | the most photons the automatic count shoots (a warning says when it stops there) |
-//! | `radiance_photons` | 1/32 | fraction of the stored photons made radiance photons (the far-field rays read them) |
-//! | `lookup`, `radius`, `radiance_lookup`, `kernel` | as `photon` | the coarse solution's lookups (`common::photon_params`) |
-//! | `boundary_correction` | true | the photon map's estimates over the surface part of their disc (`photon_map::coverage`) |
-//!
-//! Every default was chosen by measurement against the Mitsuba references; the numbers and
-//! their history are in `docs/decisions/` (`docs/decisions/README.md` indexes them).
+//! Parameters: [`DecompIntegrator::param_specs`] (`parallax render --help-integrator decomp`);
+//! every default was chosen by measurement against the Mitsuba references, and the numbers
+//! and their history are in `docs/decisions/` (`docs/decisions/README.md` indexes them).
 //!
 //! Output layers: `far` and `near` (E_far and the net near term E_indirect − E_far at
 //! the first diffuse vertex, W/m², signed), and `samples` (1 where a far-field sample

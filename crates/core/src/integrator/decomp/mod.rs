@@ -13,7 +13,7 @@
 //! 9 spherical-harmonic coefficients per channel, and the near sum runs over the scene's
 //! triangles (split to the threshold's scale) within x, with a coarse radiosity B_t from
 //! the photon map and no visibility test. Both read their radiances from the coarse
-//! solution, the global photon map (`crate::photon`). The integrator that puts the
+//! solution, the global photon map (`crate::photon_map`). The integrator that puts the
 //! pieces together, with its parameters and defaults, is `integrator::decomp`.
 
 mod combine;

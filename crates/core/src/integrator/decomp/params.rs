@@ -13,7 +13,7 @@ use crate::scene::Scene;
 
 /// The default threshold as a fraction of the scene's bounding-box diagonal.
 pub const DEFAULT_THRESHOLD_FRACTION: f32 = 0.01;
-/// Photons of the coarse solution by default: 0, the automatic count (`photon::auto_count`).
+/// Photons of the coarse solution by default: 0, the automatic count (`photon_map::auto_count`).
 pub const DEFAULT_PHOTONS: u64 = 0;
 /// The fraction of the probes that must meet the automatic count's goal: the median
 /// (`docs/decisions/photon-count.md` says why not more).
@@ -63,7 +63,7 @@ pub struct DecompIntegrator {
     pub split_reach: f32,
     /// The most rays a far-field sample gets, as a multiple of `rays`.
     pub ray_growth: f32,
-    /// Far-field samples carry translational gradients (`decomp::gradient`).
+    /// Far-field samples carry translational gradients (`gradient`).
     pub far_gradients: bool,
     /// Far-field sets larger than x also split where their irradiance changes by more than
     /// this fraction across them (0: off).

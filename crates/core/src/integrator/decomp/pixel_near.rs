@@ -10,7 +10,7 @@
 //! first diffuse vertex lies on the same surface (the same scene triangle, or another one
 //! within `PLANE_TOLERANCE` of the reuse distance from the point's tangent plane: fine
 //! meshes have triangles smaller than a pixel), within `near_reuse` pixel
-//! footprints of that point (the footprint of `irrcache::PixelFootprint`, distance to the
+//! footprints of that point (the footprint of `common::PixelFootprint`, distance to the
 //! eye times one pixel's angle, divided by the cosine between the view ray and the normal,
 //! at most by 4, since a pixel covers more of a surface seen obliquely) and with a normal within `REUSE_NORMAL_COS` of its
 //! normal, uses the stored sums. A sample its own pixel's point does not serve (another

@@ -55,7 +55,7 @@ impl DecompIntegrator {
 
     /// The coarse solution's photon map for `spp` samples per pixel, a timed phase in
     /// `report`: `photons` photons, or with `photons` = 0 the automatic count
-    /// (`photon::auto_count`): rounds until half of the probes taken from `points` see
+    /// (`photon_map::auto_count`): rounds until half of the probes taken from `points` see
     /// [`Self::auto_photon_goal`] photons within the map's radius, at most `max_photons`.
     /// Returns the map and the settings it was made with (`photons` = those shot).
     pub fn build_photon_map(
@@ -116,10 +116,8 @@ impl DecompIntegrator {
     /// map's radius at `spp` samples per pixel: `lookup` at 16 spp, times √(spp / 16)
     /// (rounded, at least 1). The photon map's error is a fixed pattern that more samples
     /// do not average, so a render with more samples needs a denser map; growing the
-    /// photons as √spp keeps the image converging as spp grows. Measured at 64 spp (fixed
-    /// counts): Cornell box relMSE / robust 0.000507 / 0.000136 at 180k photons, 0.000484 /
-    /// 0.000113 at 400k, 0.000461 / 0.000097 at 1M; veach-ajar 0.01817 / 0.00470 at 1M,
-    /// 0.01843 / 0.00456 at 2M (mean luminance 0.9918 → 1.0006), 2.2 s more.
+    /// photons as √spp keeps the image converging as spp grows
+    /// (`docs/decisions/photon-count.md`).
     pub fn auto_photon_goal(&self, spp: u32) -> usize {
         let scale = (spp.max(1) as f64 / AUTO_PHOTON_SPP as f64).sqrt();
         ((self.photon_map.lookup as f64 * scale).round() as usize).max(1)

@@ -1,14 +1,14 @@
 //! Integrator `irrcache`: Ward irradiance caching with gradients (the cache and its
-//! sources are `crate::irrcache`), the second baseline beside `photon`.
+//! sources are `crate::integrator::irrcache`), the second baseline beside `photon`.
 //!
 //! **Preprocess**, each phase timed:
 //! 1. `photons` (only for `gather = photon`): the global photon map, exactly as for
 //!    `decomp` (its parameters pass through).
 //! 2. `points`: one camera path per pixel of the film (or its crop), followed through
 //!    delta and glossy vertices to its first diffuse vertex (`decomp`'s shading-point
-//!    walk), listed coarse to fine (`irrcache::build::coarse_to_fine`).
+//!    walk), listed coarse to fine (`build::coarse_to_fine`).
 //! 3. `records`: the first pass places records over those points in batches, with
-//!    sequential insertion decisions and parallel gathers (`irrcache::build`); the cache
+//!    sequential insertion decisions and parallel gathers (`build`); the cache
 //!    is then frozen. A cache given by [`IrrCacheIntegrator::with_cache`] skips 2 and 3.
 //!
 //! For cache files (`crate::integrator::irrcache::io`), as `decomp` does with its far field: build

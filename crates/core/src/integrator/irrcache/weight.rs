@@ -1,6 +1,6 @@
 //! Error control: which records may serve a point, and with what weight.
 //!
-//! Every record stores its *influence radius* R (module docs of `crate::irrcache`): the
+//! Every record stores its *influence radius* R (module docs of `crate::integrator::irrcache`): the
 //! distance at which, with equal normals, its estimated error reaches the accuracy. Both
 //! weights are written in that normalised form, so a record never serves a point farther
 //! than R and one octree query radius serves both:

@@ -1,5 +1,5 @@
 //! Photon mapping with final gathering (Jensen 1996; Jensen 2001, ch. 9), YafaRay's
-//! baseline: a global photon map (`crate::photon`) is built once per render, then each
+//! baseline: a global photon map (`crate::photon_map`) is built once per render, then each
 //! camera path
 //!
 //! 1. follows delta (specular) lobes, adding emission it meets;
@@ -15,7 +15,7 @@
 //!    followed the same way, after next-event estimation there, instead of being read
 //!    through the map, whose few photons in so narrow a lobe are fireflies.
 //!    With `radiance_lookup = true` a gather hit on a `diffuse` surface reads instead the
-//!    one nearest precomputed radiance photon (Christensen 1999; `crate::photon` module
+//!    one nearest precomputed radiance photon (Christensen 1999; `crate::photon_map` module
 //!    docs): ρ(uv)·E/π, falling back to the full estimate when no radiance photon with a
 //!    compatible normal lies within the radius. Other (glossy, plastic) gather hits keep
 //!    the full estimate.
