@@ -322,8 +322,8 @@ pub fn run(args: SceneBenchArgs, print: &dyn Fn(&str)) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
 
     // Ctrl-C ends the bench at once: results.json and results.csv already hold every finished
-    // run (they are rewritten atomically after each). Installed before any render, so the
-    // handler `render::run` would install (which only stops its own render) is not.
+    // run (they are rewritten atomically after each). The bench's renders take a cancel flag
+    // that nothing sets: the bench, not one render, is what Ctrl-C stops.
     let finished = Arc::new(AtomicUsize::new(0));
     let peer_child = mitsuba::ChildSlot::default();
     {
