@@ -11,7 +11,9 @@
 # reused by the next call. Environment: SPP (default 4), METHODS (default "path photon
 # irrcache decomp"), SCENES (default: every scene file below), THREADS (default: all cores;
 # the images must not depend on it), BASE_BIN (a binary already built from BASE_COMMIT, to
-# skip building it).
+# skip building it). Both binaries must use the same ray-query backend: with Embree
+# installed, run it as `PARALLAX_NO_EMBREE=1 tools/same_images.sh ...` when the base binary
+# was built without it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
