@@ -9,13 +9,12 @@ use crate::geometry::{Geometry, Hit, Ray};
 
 pub struct BruteForce {
     triangles: Vec<[Vec3; 3]>,
-    centroids: Vec<Vec3>,
 }
 
 impl BruteForce {
     pub fn new(geometry: &Geometry) -> Self {
         let triangles = (0..geometry.triangle_count() as u32).map(|i| geometry.vertices(i)).collect();
-        BruteForce { triangles, centroids: super::centroids(geometry) }
+        BruteForce { triangles }
     }
 }
 
@@ -40,16 +39,5 @@ impl Accelerator for BruteForce {
     fn occluded(&self, ray: &Ray) -> bool {
         let shear = RayShear::new(ray);
         self.triangles.iter().any(|[a, b, c]| shear.intersect(*a, *b, *c, ray.t_min, ray.t_max).is_some())
-    }
-
-    fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>) {
-        let r2 = radius * radius;
-        out.extend(
-            self.centroids
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| c.distance_squared(center) <= r2)
-                .map(|(i, _)| i as u32),
-        );
     }
 }

@@ -2,8 +2,6 @@
 //! by PLOC with reinsertion, traversed with our watertight triangle test. Triangles are
 //! stored in the BVH's leaf order so a leaf's triangles sit together in memory.
 //!
-//! The near-field query uses a separate binary BVH over triangle centroids.
-//!
 //! obvhs' CWBVH was reported to miss hits very close to the ray origin (contact shadows).
 //! The cause: its node test clamps a child box's entry distance to at least an absolute
 //! 1e-4 (`cwbvh/node.rs` and `cwbvh/simd.rs`, `EPSILON`, marked "ray.tmin?"), so a box the
@@ -20,7 +18,6 @@ use std::time::Duration;
 
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
-use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::RayHit;
 use obvhs::BvhBuildParams;
@@ -36,8 +33,6 @@ pub struct ObvhsBvh {
     bvh: CwBvh,
     /// Triangle vertices in BVH primitive order.
     triangles: Vec<[Vec3; 3]>,
-    centroid_bvh: Bvh2,
-    centroids: Vec<Vec3>,
 }
 
 impl ObvhsBvh {
@@ -59,12 +54,7 @@ impl ObvhsBvh {
         let mut build_time = Duration::ZERO;
         let bvh = obvhs::cwbvh::builder::build_cwbvh(&boxes, BvhBuildParams::medium_build(), &mut build_time);
         let triangles = bvh.primitive_indices.iter().map(|&i| geometry.vertices(i)).collect();
-
-        let centroids = super::centroids(geometry);
-        let boxes: Vec<Aabb> = centroids.iter().map(|&c| Aabb::from_point(c.into())).collect();
-        let centroid_bvh =
-            obvhs::bvh2::builder::build_bvh2(&boxes, BvhBuildParams::fast_build(), &mut build_time);
-        ObvhsBvh { bvh, triangles, centroid_bvh, centroids }
+        ObvhsBvh { bvh, triangles }
     }
 
     /// The traversal ray: origin moved back by `ORIGIN_SHIFT` (for unit directions; the
@@ -122,21 +112,5 @@ impl Accelerator for ObvhsBvh {
                 .intersect(a, b, c, t_min, r.tmax - ORIGIN_SHIFT)
                 .map_or(f32::INFINITY, |h| h.0 + ORIGIN_SHIFT)
         })
-    }
-
-    fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>) {
-        let r2 = radius * radius;
-        let query =
-            Aabb::new(Vec3A::from(center - Vec3::splat(radius)), Vec3A::from(center + Vec3::splat(radius)));
-        self.centroid_bvh.aabb_traverse(query, |bvh, node_index| {
-            let node = &bvh.nodes[node_index as usize];
-            for k in node.first_index..node.first_index + node.prim_count {
-                let prim = bvh.primitive_indices[k as usize];
-                if self.centroids[prim as usize].distance_squared(center) <= r2 {
-                    out.push(prim);
-                }
-            }
-            true
-        });
     }
 }

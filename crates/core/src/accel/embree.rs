@@ -21,11 +21,6 @@
 //!   a finite `t_max` is passed as the next float below it (an infinite one as is);
 //! * occlusion: `rtcOccluded1` sets `tfar = -inf` when anything was found.
 //!
-//! The near-field query uses `rtcPointQuery` on the same BVH: Embree calls back for every
-//! triangle in each leaf whose box meets the query sphere (a superset of the triangles
-//! whose centroid is inside it, since a centroid lies in its triangle's box), and the
-//! callback keeps those whose centroid is within the radius.
-//!
 //! Denormals: Embree recommends setting FTZ/DAZ in MXCSR on every tracing thread. That is
 //! state of the caller's threads (doing it here would mean touching threads we do not
 //! own, or a CSR write per ray), and setting it in the benchmark's rayon workers
@@ -34,8 +29,6 @@
 use std::ffi::{c_char, c_void, CStr};
 use std::ptr::NonNull;
 use std::sync::Mutex;
-
-use glam::Vec3;
 
 use super::{AccelError, Accelerator};
 use crate::geometry::{Geometry, Hit, Ray};
@@ -131,41 +124,8 @@ mod ffi {
         pub instID: [c_uint; 1],
     }
 
-    /// `struct RTC_ALIGN(16) RTCPointQuery`. The header order is x, y, z, time, radius
-    /// (the 3.13.5 man page shows radius before time; the header is what counts).
-    #[repr(C, align(16))]
-    pub struct RTCPointQuery {
-        pub x: f32,
-        pub y: f32,
-        pub z: f32,
-        pub time: f32,
-        pub radius: f32,
-    }
-
-    /// `struct RTC_ALIGN(16) RTCPointQueryContext` with one instance level.
-    #[repr(C, align(16))]
-    pub struct RTCPointQueryContext {
-        pub world2inst: [[f32; 16]; 1],
-        pub inst2world: [[f32; 16]; 1],
-        pub instID: [c_uint; 1],
-        pub instStackSize: c_uint,
-    }
-
-    /// `struct RTC_ALIGN(16) RTCPointQueryFunctionArguments`.
-    #[repr(C, align(16))]
-    pub struct RTCPointQueryFunctionArguments {
-        pub query: *mut RTCPointQuery,
-        pub userPtr: *mut c_void,
-        pub primID: c_uint,
-        pub geomID: c_uint,
-        pub context: *mut RTCPointQueryContext,
-        pub similarityScale: f32,
-    }
-
     pub type RTCErrorFunction =
         Option<unsafe extern "C" fn(user_ptr: *mut c_void, code: RTCError, str: *const c_char)>;
-    pub type RTCPointQueryFunction =
-        Option<unsafe extern "C" fn(args: *mut RTCPointQueryFunctionArguments) -> bool>;
 
     // Linked by build.rs (`cargo:rustc-link-lib=dylib=embree3`).
     extern "C" {
@@ -195,13 +155,6 @@ mod ffi {
 
         pub fn rtcIntersect1(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit);
         pub fn rtcOccluded1(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay);
-        pub fn rtcPointQuery(
-            scene: RTCScene,
-            query: *mut RTCPointQuery,
-            context: *mut RTCPointQueryContext,
-            query_func: RTCPointQueryFunction,
-            user_ptr: *mut c_void,
-        ) -> bool;
     }
 
     // Layouts as in the 3.13.5 headers (x86_64 / aarch64, LP64).
@@ -212,10 +165,6 @@ mod ffi {
         assert!(size_of::<RTCRayHit>() == 80 && offset_of!(RTCRayHit, hit) == 48);
         assert!(size_of::<RTCIntersectContext>() == 24);
         assert!(offset_of!(RTCIntersectContext, instID) == 16);
-        assert!(size_of::<RTCPointQuery>() == 32 && offset_of!(RTCPointQuery, radius) == 16);
-        assert!(size_of::<RTCPointQueryContext>() == 144);
-        assert!(offset_of!(RTCPointQueryFunctionArguments, primID) == 16);
-        assert!(offset_of!(RTCPointQueryFunctionArguments, context) == 24);
     };
 }
 
@@ -271,15 +220,13 @@ pub struct EmbreeAccel {
     device: NonNull<ffi::RTCDeviceTy>,
     /// Null only while construction has not created it yet.
     scene: ffi::RTCScene,
-    /// Triangle centroids, for the near-field query's exact test.
-    centroids: Vec<Vec3>,
     name: &'static str,
     /// Target of the error callback; dropped after the device.
     errors: Box<ErrorSink>,
 }
 
 // SAFETY: the handles are only used for queries after `rtcCommitScene` returned, and
-// Embree documents `rtcIntersect1`, `rtcOccluded1` and `rtcPointQuery` on a committed
+// Embree documents `rtcIntersect1` and `rtcOccluded1` on a committed
 // scene as safe to call from any number of threads at once (they only read the BVH;
 // per-query state lives in the caller's ray/hit/context structs, which are on each
 // caller's stack). Nothing mutates the scene after construction, and release happens in
@@ -318,8 +265,7 @@ impl EmbreeAccel {
         }
         let name = if options.robust { "embree" } else { "embree-fast" };
         // From here on `accel`'s Drop releases whatever was created.
-        let mut accel =
-            EmbreeAccel { device, scene: std::ptr::null_mut(), centroids: Vec::new(), name, errors };
+        let mut accel = EmbreeAccel { device, scene: std::ptr::null_mut(), name, errors };
         let scene = unsafe { ffi::rtcNewScene(device.as_ptr()) };
         if scene.is_null() {
             return Err(accel.error("rtcNewScene failed"));
@@ -378,7 +324,6 @@ impl EmbreeAccel {
         if let Some(e) = accel.take_error() {
             return Err(AccelError::Embree(e));
         }
-        accel.centroids = super::centroids(geometry);
         Ok(accel)
     }
 
@@ -446,32 +391,6 @@ fn next_down(x: f32) -> f32 {
     }
 }
 
-/// State of one near-field query, passed to the point-query callback through `userPtr`.
-struct PointQueryState<'a> {
-    centroids: &'a [Vec3],
-    center: Vec3,
-    r2: f32,
-    out: &'a mut Vec<u32>,
-}
-
-/// Called by `rtcPointQuery` for every triangle in a BVH leaf near the query sphere.
-unsafe extern "C" fn point_query_callback(args: *mut ffi::RTCPointQueryFunctionArguments) -> bool {
-    // SAFETY: Embree passes valid arguments; `userPtr` is the `PointQueryState` that
-    // `triangles_within` keeps alive (and borrows mutably only through this pointer)
-    // for the duration of the `rtcPointQuery` call, which runs callbacks on the calling
-    // thread.
-    let (prim, state) = unsafe {
-        let args = &*args;
-        (args.primID, &mut *(args.userPtr as *mut PointQueryState))
-    };
-    if let Some(c) = state.centroids.get(prim as usize) {
-        if c.distance_squared(state.center) <= state.r2 {
-            state.out.push(prim);
-        }
-    }
-    false // the query radius was not changed
-}
-
 impl Accelerator for EmbreeAccel {
     fn name(&self) -> &'static str {
         self.name
@@ -510,36 +429,6 @@ impl Accelerator for EmbreeAccel {
         unsafe { ffi::rtcOccluded1(self.scene, &mut ctx, &mut r) };
         r.tfar == f32::NEG_INFINITY
     }
-
-    fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>) {
-        if radius.is_nan() || radius < 0.0 || self.centroids.is_empty() {
-            return;
-        }
-        // The BVH is only a filter; the exact test is in the callback. Widen its sphere a
-        // little so rounding in Embree's box test cannot drop a centroid on the boundary.
-        let slack = 1e-6 * (radius + center.abs().max_element()) + f32::MIN_POSITIVE;
-        let mut query =
-            ffi::RTCPointQuery { x: center.x, y: center.y, z: center.z, time: 0.0, radius: radius + slack };
-        // What `rtcInitPointQueryContext` does (inline in the header), plus zeroed matrices.
-        let mut context = ffi::RTCPointQueryContext {
-            world2inst: [[0.0; 16]; 1],
-            inst2world: [[0.0; 16]; 1],
-            instID: [ffi::RTC_INVALID_GEOMETRY_ID],
-            instStackSize: 0,
-        };
-        let mut state = PointQueryState { centroids: &self.centroids, center, r2: radius * radius, out };
-        // SAFETY: committed scene; `query`, `context` and `state` outlive the call, and
-        // the callback only reads `centroids` and appends to `out`.
-        unsafe {
-            ffi::rtcPointQuery(
-                self.scene,
-                &mut query,
-                &mut context,
-                Some(point_query_callback),
-                &mut state as *mut PointQueryState as *mut c_void,
-            );
-        }
-    }
 }
 
 impl Drop for EmbreeAccel {
@@ -559,6 +448,7 @@ impl Drop for EmbreeAccel {
 mod tests {
     use super::*;
     use crate::sampling::Sampler;
+    use glam::Vec3;
 
     #[test]
     fn next_down_is_the_previous_float() {
@@ -573,9 +463,6 @@ mod tests {
         let accel = EmbreeAccel::new(&Geometry::default()).unwrap();
         assert!(accel.intersect(&Ray::new(Vec3::ZERO, Vec3::X)).is_none());
         assert!(!accel.occluded(&Ray::new(Vec3::ZERO, Vec3::X)));
-        let mut out = Vec::new();
-        accel.triangles_within(Vec3::ZERO, 10.0, &mut out);
-        assert!(out.is_empty());
     }
 
     #[test]
@@ -597,9 +484,6 @@ mod tests {
         // trait cannot promise more than Embree computes.
         assert!(!accel.occluded(&Ray::segment(o, -Vec3::Z, 1.0 - 1e-5)));
         assert!(accel.occluded(&Ray::segment(o, -Vec3::Z, 1.001)));
-        let mut out = Vec::new();
-        accel.triangles_within(Vec3::new(1.0 / 3.0, 1.0 / 3.0, 0.0), 0.0, &mut out);
-        assert_eq!(out, vec![0]);
     }
 
     /// Rays aimed exactly at shared edges and vertices of a tilted planar grid with

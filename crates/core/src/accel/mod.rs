@@ -9,8 +9,8 @@
 //!
 //! `parallax bench rays` (`crates/bench`) measures ray throughput of the real backends.
 //!
-//! Besides closest hit and occlusion, an accelerator answers "which triangles have their
-//! centre within r of p", the query the near field of irradiance decomposition sums over.
+//! An accelerator answers closest-hit and occlusion queries; the near field's range queries
+//! are over its own pieces (`integrator::decomp::near_field`), not the scene's triangles.
 
 pub mod brute;
 pub mod bvh;
@@ -20,8 +20,6 @@ pub mod wide_bvh;
 #[allow(unsafe_code)]
 mod embree;
 
-use glam::Vec3;
-
 use crate::geometry::{Geometry, Hit, Ray};
 
 pub trait Accelerator: Send + Sync {
@@ -30,8 +28,6 @@ pub trait Accelerator: Send + Sync {
     fn intersect(&self, ray: &Ray) -> Option<Hit>;
     /// Whether anything lies on the open segment `(t_min, t_max)`.
     fn occluded(&self, ray: &Ray) -> bool;
-    /// Appends to `out` every triangle whose centroid lies within `radius` of `center`.
-    fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>);
 }
 
 /// Which backend to build.
@@ -118,14 +114,4 @@ pub fn build_embree_other_robustness(geometry: &Geometry) -> Result<Box<dyn Acce
         let _ = geometry;
         Err(AccelError::EmbreeUnavailable)
     }
-}
-
-/// Centroids of every triangle, the points the near-field query tests.
-pub(crate) fn centroids(geometry: &Geometry) -> Vec<Vec3> {
-    (0..geometry.triangle_count() as u32)
-        .map(|i| {
-            let [a, b, c] = geometry.vertices(i);
-            (a + b + c) / 3.0
-        })
-        .collect()
 }

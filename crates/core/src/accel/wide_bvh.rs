@@ -39,10 +39,6 @@
 //!   those loads overlap the descent into the nearest child instead of starting when the
 //!   child is popped.
 //!
-//! The near-field query ([`Accelerator::triangles_within`]) walks the same tree, visiting
-//! nodes whose boxes meet the query ball's padded bounding box and testing the centroids of
-//! the leaf triangles (portable lanes only: it is not a hot loop).
-//!
 //! Parameters: `build::WIDTH` (8), `build::BINS` (32), `build::LEAF_SIZE` (4),
 //! `stack::STACK` (64 inline stack entries; more spill to the heap).
 //!
@@ -77,7 +73,7 @@ mod lanes;
 mod stack;
 mod tri4;
 
-use glam::{Vec3, Vec3A};
+use glam::Vec3A;
 
 use self::build::{Aabb, BuildNode, PrimRef, WIDTH};
 use self::lanes::{Lanes8, Portable, Row, N};
@@ -115,8 +111,6 @@ struct Node {
 pub struct WideBvh {
     nodes: Vec<Node>,
     blocks: Vec<Tri4>,
-    /// Centroid of every triangle, by global index (as [`super::centroids`] computes it).
-    centroids: Vec<Vec3>,
     /// AVX2/FMA when the CPU has them (detected once, at build): the ray queries then run
     /// in a function compiled for them, else in the portable SSE2 build.
     #[cfg(target_arch = "x86_64")]
@@ -185,11 +179,9 @@ impl WideBvh {
                 PrimRef { bb: Aabb { lo: a.min(b).min(c), hi: a.max(b).max(c) }, index: i }
             })
             .collect();
-        let centroids = super::centroids(geometry);
         let mut bvh = WideBvh {
             nodes: Vec::new(),
             blocks: Vec::new(),
-            centroids,
             #[cfg(target_arch = "x86_64")]
             avx: pulp::x86::V3::try_new(),
         };
@@ -411,56 +403,18 @@ impl Accelerator for WideBvh {
         }
         self.occluded_in(Portable, ray)
     }
-
-    fn triangles_within(&self, center: Vec3, radius: f32, out: &mut Vec<u32>) {
-        if self.nodes.is_empty() || radius.is_nan() || radius < 0.0 {
-            return;
-        }
-        let r2 = radius * radius;
-        // Padded so rounding in the centroid or the distance never drops a candidate.
-        let pad = radius * 1.0001 + 1e-6 * (1.0 + center.abs().max_element());
-        let l = Portable;
-        let lo = (center - Vec3::splat(pad)).to_array().map(|x| l.splat(x));
-        let hi = (center + Vec3::splat(pad)).to_array().map(|x| l.splat(x));
-        let mut stack = Stack::new();
-        stack.push(0, 0.0);
-        while let Some((cur, _)) = stack.pop() {
-            if cur & LEAF != 0 {
-                for (_, prim) in self.blocks[(cur & !LEAF) as usize].triangles() {
-                    if self.centroids[prim as usize].distance_squared(center) <= r2 {
-                        out.push(prim);
-                    }
-                }
-                continue;
-            }
-            let node = &self.nodes[cur as usize];
-            let b = &node.bounds;
-            let mut mask = (0..3)
-                .map(|axis| {
-                    l.le_mask(l.load(&b[0][axis]), hi[axis]) & l.le_mask(lo[axis], l.load(&b[1][axis]))
-                })
-                .fold(u32::MAX, |a, m| a & m);
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                stack.push(node.children[lane], 0.0);
-            }
-        }
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
 
     #[test]
     fn empty_geometry_builds_and_misses() {
         let accel = WideBvh::new(&Geometry::default());
         assert!(accel.intersect(&Ray::new(Vec3::ZERO, Vec3::X)).is_none());
         assert!(!accel.occluded(&Ray::new(Vec3::ZERO, Vec3::X)));
-        let mut out = Vec::new();
-        accel.triangles_within(Vec3::ZERO, 10.0, &mut out);
-        assert!(out.is_empty());
     }
 
     #[test]
@@ -480,9 +434,6 @@ mod tests {
         // A flat (zero-thickness) box hit from 1e-6 above, straight down (-0.0 in x, z).
         let down = Ray::new(Vec3::new(0.25, 0.25, 1e-6), Vec3::new(-0.0, -0.0, -1.0));
         assert!((accel.intersect(&down).unwrap().t - 1e-6).abs() < 1e-9);
-        let mut out = Vec::new();
-        accel.triangles_within(Vec3::new(1.0 / 3.0, 1.0 / 3.0, 0.0), 0.0, &mut out);
-        assert_eq!(out, vec![0]);
     }
 
     /// The AVX traversal (when this CPU has it) and the portable one return the same hits,

@@ -1,6 +1,6 @@
-//! The real backends against the brute-force oracle: random rays in a cluttered scene,
+//! The real backends against the brute-force oracle: random rays in a cluttered scene, and
 //! contact rays that start a hair above an axis-aligned floor under objects resting on it
-//! (where obvhs' CWBVH was reported to lose hits), and the near-field radius query.
+//! (where obvhs' CWBVH was reported to lose hits).
 
 use parallax_core::accel::{self, AccelKind, Accelerator};
 use parallax_core::geometry::{Geometry, Ray};
@@ -133,24 +133,5 @@ fn contact_rays_just_above_the_floor_find_near_hits() {
             }
         }
         assert!(failures.is_empty(), "{} disagreements, first: {}", failures.len(), failures[0]);
-    }
-}
-
-#[test]
-fn radius_query_matches_the_oracle() {
-    let g = cluttered_geometry();
-    let oracle = accel::build(AccelKind::Brute, &g).unwrap();
-    for backend in backends(&g) {
-        for i in 0..200 {
-            let mut s = Sampler::for_domain(3, i, 4);
-            let c = Vec3::new(s.next_1d() * 10.0 - 5.0, s.next_1d() * 2.0, s.next_1d() * 10.0 - 5.0);
-            let r = s.next_1d() * 1.5;
-            let (mut a, mut b) = (Vec::new(), Vec::new());
-            oracle.triangles_within(c, r, &mut a);
-            backend.triangles_within(c, r, &mut b);
-            a.sort_unstable();
-            b.sort_unstable();
-            assert_eq!(a, b, "{} radius query at {c} r={r}", backend.name());
-        }
     }
 }

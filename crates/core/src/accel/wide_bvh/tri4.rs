@@ -44,11 +44,6 @@ impl Tri4 {
         }
         Tri4 { v: v.map(|vertex| vertex.map(f32x4::from)), prim }
     }
-
-    /// `(lane, global index)` of the used lanes.
-    pub fn triangles(&self) -> impl Iterator<Item = (usize, u32)> + '_ {
-        self.prim.iter().enumerate().filter(|(_, &p)| p != u32::MAX).map(|(i, &p)| (i, p))
-    }
 }
 
 /// Per-ray constants of the watertight test, splatted across lanes: the axis permutation
