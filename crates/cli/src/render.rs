@@ -84,11 +84,17 @@ impl RenderArgs {
         if self.spp == Some(0) {
             bail!("--spp must be at least 1");
         }
-        if let Some(t) = self.time_limit {
-            if !(t.is_finite() && t > 0.0) {
-                bail!("--time-limit must be a positive number of seconds");
-            }
-        }
+        let time_limit = match self.time_limit {
+            None => None,
+            // `Duration` holds up to about 5.8e11 years; beyond that is no limit a user means.
+            Some(t) => match Duration::try_from_secs_f64(t) {
+                Ok(d) if t > 0.0 => Some(d),
+                _ => bail!(
+                    "--time-limit must be a positive number of seconds, at most {}",
+                    Duration::MAX.as_secs()
+                ),
+            },
+        };
         if self.threads == Some(0) {
             bail!("--threads must be at least 1");
         }
@@ -110,7 +116,7 @@ impl RenderArgs {
             spp: self.spp,
             seed: self.seed,
             threads: self.threads,
-            time_limit: self.time_limit.map(Duration::from_secs_f64),
+            time_limit,
             set,
             component: self.component,
             files,

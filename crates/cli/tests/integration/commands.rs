@@ -213,6 +213,11 @@ fn bad_input_gives_clear_errors() {
         "unknown integrator",
     );
     fails_with(&["render", s, "--spp", "0"], "--spp");
+    // `--time-limit 1e300` once panicked converting to a `Duration`.
+    for value in ["1e300", "inf", "nan", "-1", "0"] {
+        let arg = format!("--time-limit={value}");
+        fails_with(&["render", s, &arg, "-o", scratch("x.exr").to_str().unwrap()], "--time-limit must be");
+    }
     let bad = scratch("bad.xml");
     std::fs::write(&bad, "<scene version=\"3.0.0\">\n  <shape type=\"rectangle\">\n    <float name=\"nonsense\" value=\"1\"/>\n  </shape>\n</scene>\n").unwrap();
     fails_with(&["render", bad.to_str().unwrap()], "bad.xml:3:");
