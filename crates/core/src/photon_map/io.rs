@@ -20,7 +20,7 @@ use std::path::Path;
 
 use super::caustic::{CausticMap, CausticSettings};
 use super::kdtree::KdTree;
-use super::{Kernel, Photon, PhotonMap, PhotonSettings, RadianceMap, RadiancePhoton};
+use super::{Kernel, Photon, PhotonMap, PhotonSettings, RadianceMap, RadiancePhoton, MAX_LOOKUP};
 use crate::cache_file::{self, FileKind, Reader, Writer};
 pub use crate::cache_file::{fnv1a64, scene_hash, CacheFileError as PhotonFileError, Fnv64};
 use crate::scene::Scene;
@@ -159,12 +159,16 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
         Some(1) => true,
         _ => return Err(malformed("bad boundary-correction flag")),
     };
+    // A forged file with a valid checksum must not make a search allocate 2^62 slots.
     let lookup = usize::try_from(lookup)
         .ok()
-        .filter(|&k| k >= 1)
-        .ok_or_else(|| malformed("lookup must be at least 1"))?;
+        .filter(|k| (1..=MAX_LOOKUP).contains(k))
+        .ok_or_else(|| malformed(&format!("lookup must be between 1 and {MAX_LOOKUP}")))?;
     if !(radius >= 0.0 && radius.is_finite()) {
         return Err(malformed("radius must be finite and non-negative"));
+    }
+    if !(0.0..=1.0).contains(&radiance_photons) {
+        return Err(malformed("radiance_photons must be a fraction in [0, 1]"));
     }
     let settings =
         PhotonSettings { photons, lookup, radius, seed, radiance_photons, kernel, boundary_correction };
@@ -198,8 +202,8 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
                 read.ok_or_else(|| malformed("caustic settings cut short"))?;
             let lookup = usize::try_from(lookup)
                 .ok()
-                .filter(|&k| k >= 2)
-                .ok_or_else(|| malformed("caustic lookup must be at least 2"))?;
+                .filter(|k| (2..=MAX_LOOKUP).contains(k))
+                .ok_or_else(|| malformed(&format!("caustic lookup must be between 2 and {MAX_LOOKUP}")))?;
             if !(radius >= 0.0 && radius.is_finite()) {
                 return Err(malformed("caustic radius must be finite and non-negative"));
             }

@@ -90,6 +90,9 @@ use kdtree::{KdTree, Neighbour};
 /// Domain tag of photon random streams (see `Sampler::for_domain`).
 pub const PHOTON_DOMAIN: u64 = 0x5048_4f54; // "PHOT"
 /// Photons per parallel batch; fixed, so the map does not depend on the thread count.
+/// The most photons a density estimate gathers (`lookup`): more would not be a local
+/// estimate, and the kd-tree's search allocates this many slots.
+pub const MAX_LOOKUP: usize = 10_000;
 pub const BATCH: u64 = 4096;
 /// Safety cap on the bounces of one photon (Russian roulette ends nearly all before).
 pub const MAX_BOUNCES: u32 = 64;

@@ -113,6 +113,28 @@ fn a_map_of_another_scene_is_a_clear_error() {
     assert_ne!(io::scene_hash(&same), io::scene_hash(&other));
 }
 
+/// A file whose checksum is valid but whose settings are not: a hostile file, not a damaged
+/// one. A `lookup` of 2^62 once made the first search allocate that many slots.
+#[test]
+fn forged_settings_with_a_valid_checksum_are_clear_errors() {
+    let (scene, integrator, map, path) = saved("forged.pxpm");
+    let settings = integrator.photon_settings(&scene, 4);
+    let hash = io::scene_hash(&scene);
+    let forged = |s: PhotonSettings| io::decode(&path, &io::encode(&scene, &map, &s, None), hash);
+    assert!(forged(settings.clone()).is_ok());
+    for (what, bad) in [
+        ("lookup", PhotonSettings { lookup: 1 << 62, ..settings.clone() }),
+        ("lookup", PhotonSettings { lookup: 1 << 34, ..settings.clone() }),
+        ("lookup", PhotonSettings { lookup: 0, ..settings.clone() }),
+        ("radius", PhotonSettings { radius: f32::NAN, ..settings.clone() }),
+        ("radiance_photons", PhotonSettings { radiance_photons: 7.0, ..settings.clone() }),
+        ("radiance_photons", PhotonSettings { radiance_photons: f32::NAN, ..settings.clone() }),
+    ] {
+        let err = forged(bad).expect_err(what).to_string();
+        assert!(err.contains(what) && err.contains("malformed"), "{what}: {err}");
+    }
+}
+
 #[test]
 fn damaged_truncated_and_foreign_files_are_errors() {
     let (scene, _, _, path) = saved("damaged.pxpm");

@@ -5,7 +5,7 @@
 //! (`parallax render --help-integrator photon`).
 
 use crate::integrator::params::{ParamError, ParamSpec, Params, Range};
-use crate::photon_map::{Kernel, PhotonSettings};
+use crate::photon_map::{Kernel, PhotonSettings, MAX_LOOKUP};
 use crate::scene::Scene;
 
 /// The automatic maximum search radius is the scene's bounding radius over this.
@@ -55,7 +55,7 @@ impl PhotonMapParams {
             ParamSpec::integer(
                 "lookup",
                 d.lookup as i64,
-                Range::closed(1.0, 10_000.0),
+                Range::closed(1.0, MAX_LOOKUP as f64),
                 "k, photons per density estimate",
             ),
             ParamSpec::float(
