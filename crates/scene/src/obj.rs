@@ -94,7 +94,7 @@ pub(crate) fn load(
     let mut materials: Vec<MaterialDesc> = Vec::new();
     let mut emission: Vec<Option<Vec3>> = Vec::new();
     for m in &file.materials {
-        let (desc, ke) = convert_material(m, path, &file_loc, &mut warnings);
+        let (desc, ke) = convert_material(m, path, &file_loc, &mut warnings)?;
         materials.push(desc);
         emission.push(ke);
     }
@@ -157,13 +157,14 @@ pub(crate) fn load(
     })
 }
 
-/// One MTL material: the description and its emission.
+/// One MTL material: the description and its emission. A `Ke` that is not finite is an
+/// error (a light that would silently vanish); a negative one is clamped with a warning.
 fn convert_material(
     m: &tobj::Material,
     path: &Path,
     loc: &SourceLoc,
     w: &mut Warnings,
-) -> (MaterialDesc, Option<Vec3>) {
+) -> Result<(MaterialDesc, Option<Vec3>), SceneError> {
     let p = path.display();
     let name = &m.name;
     let kd = match m.diffuse {
@@ -178,8 +179,21 @@ fn convert_material(
         w.once("mtl-kd-range", || format!("{p}: material '{name}': Kd {kd:?} is clamped to [0, 1]"));
     }
     let clamped = if clamped.is_finite() { clamped } else { Vec3::splat(0.5) };
-    let ke =
-        m.emissive.map(Vec3::from_array).map(|e| if e.is_finite() { e.max(Vec3::ZERO) } else { Vec3::ZERO });
+    let ke = match m.emissive.map(Vec3::from_array) {
+        Some(e) if !e.is_finite() => {
+            return Err(SceneError::file(
+                path,
+                format!("material '{name}' (its MTL library): Ke {e:?} must be finite"),
+            ));
+        }
+        Some(e) if e.min_element() < 0.0 => {
+            w.once("mtl-ke-negative", || {
+                format!("{p}: material '{name}': negative Ke {e:?} is clamped to 0")
+            });
+            Some(e.max(Vec3::ZERO))
+        }
+        e => e,
+    };
     let ke = ke.filter(|e| *e != Vec3::ZERO);
 
     let textures = [
@@ -217,7 +231,7 @@ fn convert_material(
         opacity: None,
         loc: loc.clone(),
     };
-    (desc, ke)
+    Ok((desc, ke))
 }
 
 #[cfg(test)]
@@ -269,6 +283,22 @@ mod tests {
         let files = MemFiles::default().with("/o/a.obj", "v 0 0 0\nf 1 2 7\n");
         let err = load(&files, Path::new("/o/a.obj"), &Default::default()).unwrap_err().to_string();
         assert!(err.starts_with("/o/a.obj: line 2"), "{err}");
+    }
+
+    /// A lamp whose `Ke` is inf or NaN once rendered black without a word.
+    #[test]
+    fn non_finite_emission_is_an_error_and_negative_is_clamped_with_a_warning() {
+        for ke in ["inf inf inf", "nan 1 1", "1 -inf 1"] {
+            let mtl = MTL.replace("Ke 10 5 1", &format!("Ke {ke}"));
+            let files = MemFiles::default().with("/o/a.obj", OBJ).with("/o/box.mtl", &mtl);
+            let err = load(&files, Path::new("/o/a.obj"), &Default::default()).unwrap_err().to_string();
+            assert!(err.contains("/o/a.obj") && err.contains("'lamp'") && err.contains("Ke"), "{ke}: {err}");
+        }
+        let mtl = MTL.replace("Ke 10 5 1", "Ke 10 -5 1");
+        let files = MemFiles::default().with("/o/a.obj", OBJ).with("/o/box.mtl", &mtl);
+        let d = load(&files, Path::new("/o/a.obj"), &Default::default()).unwrap();
+        assert_eq!(d.shapes[1].emission, Some(Vec3::new(10.0, 0.0, 1.0)));
+        assert!(d.warnings.iter().any(|w| w.contains("negative Ke")), "{:?}", d.warnings);
     }
 
     #[test]
