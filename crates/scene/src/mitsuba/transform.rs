@@ -130,6 +130,18 @@ fn parse_op(el: &Element) -> Result<DMat4, SceneError> {
             match n.len() {
                 16 => {
                     let rows: Vec<DVec4> = n.chunks_exact(4).map(|r| DVec4::new(r[0], r[1], r[2], r[3])).collect();
+                    // Points and normals are transformed as affine; a projective matrix would
+                    // be silently misread.
+                    if !rows[3].abs_diff_eq(DVec4::W, 1e-9) {
+                        return Err(SceneError::at(
+                            &a.loc,
+                            format!(
+                                "<matrix> is projective (bottom row {} {} {} {}); only affine transforms \
+                                 (bottom row 0 0 0 1) are supported",
+                                rows[3].x, rows[3].y, rows[3].z, rows[3].w
+                            ),
+                        ));
+                    }
                     Ok(DMat4::from_cols(rows[0], rows[1], rows[2], rows[3]).transpose())
                 }
                 9 => {
@@ -249,6 +261,10 @@ mod tests {
         assert!(m.transform_point3(DVec3::X).abs_diff_eq(DVec3::new(1.0, 1.0, 0.0), 1e-12));
         let err = transform(r#"<matrix value="1 2 3"/>"#).unwrap_err().to_string();
         assert!(err.contains("16"), "{err}");
+        // A projective matrix was once read as affine without a word.
+        let err =
+            transform(r#"<matrix value="1 0 0 0  0 1 0 0  0 0 1 0  0 0 0.5 1"/>"#).unwrap_err().to_string();
+        assert!(err.starts_with("t.xml:1:") && err.contains("projective"), "{err}");
         let err = transform(r#"<rotate angle="10"/>"#).unwrap_err().to_string();
         assert!(err.contains("axis"), "{err}");
         let err = transform(r#"<rotate x="1" angle="ten"/>"#).unwrap_err().to_string();
