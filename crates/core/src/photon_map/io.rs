@@ -59,7 +59,15 @@ fn read_photons(r: &mut Reader<'_>) -> Result<(Vec<Photon>, KdTree), &'static st
     let mut list = Vec::with_capacity(n);
     for _ in 0..n {
         match (r.vec3(), r.vec3(), r.vec3(), r.vec3()) {
-            (Some(p), Some(wi), Some(power), Some(n)) => list.push(Photon { p, wi, power, n }),
+            // A forged photon (NaN position, infinite power) would poison every estimate
+            // that gathers it.
+            (Some(p), Some(wi), Some(power), Some(n)) => {
+                let finite = p.is_finite() && wi.is_finite() && n.is_finite() && power.is_finite();
+                if !(finite && power.min_element() >= 0.0) {
+                    return Err("a photon is not finite or has negative power");
+                }
+                list.push(Photon { p, wi, power, n })
+            }
             _ => return Err("photons cut short"),
         }
     }
@@ -183,6 +191,9 @@ pub fn decode(path: &Path, bytes: &[u8], scene_hash: u64) -> Result<PhotonFile, 
             let mut rps = Vec::with_capacity(m);
             for _ in 0..m {
                 match (r.vec3(), r.vec3(), r.vec3()) {
+                    (Some(p), Some(n), Some(e)) if !(p.is_finite() && n.is_finite() && e.is_finite()) => {
+                        return Err(malformed("a radiance photon is not finite"));
+                    }
                     (Some(p), Some(n), Some(e)) => rps.push(RadiancePhoton { p, n, e }),
                     _ => return Err(malformed("radiance photons cut short")),
                 }

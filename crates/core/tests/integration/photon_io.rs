@@ -135,6 +135,26 @@ fn forged_settings_with_a_valid_checksum_are_clear_errors() {
     }
 }
 
+/// Photons with a NaN position or infinite power, in a file whose checksum is valid, once
+/// loaded silently and poisoned every estimate that gathered them.
+#[test]
+fn forged_photons_with_a_valid_checksum_are_clear_errors() {
+    use parallax_core::cache_file;
+    let (scene, _, _, path) = saved("forged-photons.pxpm");
+    let hash = io::scene_hash(&scene);
+    let good = std::fs::read(&path).unwrap();
+    let payload = cache_file::decode(&io::KIND, &path, &good, hash).unwrap().to_vec();
+    // The settings (34 bytes), the photon count (8), then the first photon: p, wi, power, n.
+    let first = 34 + 8;
+    for (offset, value) in [(first, f32::NAN), (first + 24, f32::INFINITY), (first + 24, -1.0)] {
+        let mut forged = payload.clone();
+        forged[offset..offset + 4].copy_from_slice(&value.to_le_bytes());
+        let bytes = cache_file::encode(&io::KIND, hash, &forged);
+        let err = io::decode(&path, &bytes, hash).expect_err("a forged photon").to_string();
+        assert!(err.contains("photon is not finite or has negative power"), "{value} at {offset}: {err}");
+    }
+}
+
 #[test]
 fn damaged_truncated_and_foreign_files_are_errors() {
     let (scene, _, _, path) = saved("damaged.pxpm");

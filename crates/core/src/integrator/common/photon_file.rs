@@ -36,6 +36,12 @@ pub fn load_photon_file<C>(
             wanted
         );
     }
+    if file.map.is_empty() {
+        tracing::warn!(
+            "{}: the photon map holds no photon; the render will have no indirect light",
+            path.display()
+        );
+    }
     tracing::info!(
         "loaded photon map {} ({} photons{}), photon phase skipped",
         path.display(),

@@ -84,6 +84,12 @@ impl Integrator for DecompIntegrator {
         let loaded_far = match &self.files.load_cache {
             Some(path) => {
                 let far = report.timed("cache_load", || far_io::load(path, scene))?;
+                if far.is_empty() {
+                    tracing::warn!(
+                        "{}: the far-field cache holds no sample; the far field will be black",
+                        path.display()
+                    );
+                }
                 tracing::info!(
                     "loaded far-field cache {} ({} samples), shading-point and far-field phases skipped",
                     path.display(),
