@@ -64,12 +64,8 @@ pub struct RenderArgs {
     /// Light paths to keep, by length as Mitsuba counts it: `all`; `direct` (emitters seen
     /// and direct light, Mitsuba's `max_depth` = 2); `indirect` (the rest). With one seed,
     /// `direct` + `indirect` = `all`.
-    #[arg(long, default_value = "all", value_name = "all|direct|indirect", value_parser = parse_component)]
+    #[arg(long, default_value = "all", value_name = "all|direct|indirect")]
     pub component: Component,
-}
-
-pub fn parse_component(s: &str) -> Result<Component, String> {
-    s.parse()
 }
 
 fn default_output(scene: &Path) -> PathBuf {

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use parallax_core::render::{CacheReport, PhotonMapReport, Source};
+use parallax_core::render::{CacheEntries, CacheReport, PhotonMapReport, Source};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -101,9 +101,9 @@ pub struct CacheStats {
 
 impl From<&CacheReport> for CacheStats {
     fn from(r: &CacheReport) -> Self {
-        let (records, samples) = match r.entry_name {
-            "records" => (Some(r.entries), None),
-            _ => (None, Some(r.entries)),
+        let (records, samples) = match r.entries {
+            CacheEntries::Records(n) => (Some(n), None),
+            CacheEntries::Samples(n) => (None, Some(n)),
         };
         CacheStats { source: r.source.into(), file: r.file.clone(), saved: r.saved.clone(), records, samples }
     }

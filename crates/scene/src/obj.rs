@@ -285,7 +285,7 @@ mod tests {
         assert!(err.starts_with("/o/a.obj: line 2"), "{err}");
     }
 
-    /// A lamp whose `Ke` is inf or NaN once rendered black without a word.
+    /// A lamp whose `Ke` is inf or NaN is an error, not a light that renders black.
     #[test]
     fn non_finite_emission_is_an_error_and_negative_is_clamped_with_a_warning() {
         for ke in ["inf inf inf", "nan 1 1", "1 -inf 1"] {

@@ -156,10 +156,6 @@ use reference::{find_reference, NoiseFloor, Reference};
 use results::write_results;
 use summary::summary;
 
-fn parse_component(s: &str) -> Result<Component, String> {
-    s.parse()
-}
-
 /// A run is on the noise floor below this multiple of the floor.
 const FLOOR_FACTOR: f64 = 2.0;
 
@@ -223,7 +219,7 @@ pub struct SceneBenchArgs {
     /// Light paths every run keeps (`render --component`). `indirect` measures the methods
     /// on what they differ in: the reference is then `ref.exr` minus `direct.exr` beside
     /// the scene (a given `--reference` must already be an indirect image).
-    #[arg(long, default_value = "all", value_name = "all|direct|indirect", value_parser = parse_component)]
+    #[arg(long, default_value = "all", value_name = "all|direct|indirect")]
     pub component: Component,
     /// Run every finished step this many times in all, round after round over the whole
     /// ladder, and time each by the median repetition (the images are the same each time).

@@ -213,7 +213,7 @@ fn bad_input_gives_clear_errors() {
         "unknown integrator",
     );
     fails_with(&["render", s, "--spp", "0"], "--spp");
-    // `--time-limit 1e300` once panicked converting to a `Duration`.
+    // A limit beyond what a `Duration` holds is an error, not a panic.
     for value in ["1e300", "inf", "nan", "-1", "0"] {
         let arg = format!("--time-limit={value}");
         fails_with(&["render", s, &arg, "-o", scratch("x.exr").to_str().unwrap()], "--time-limit must be");

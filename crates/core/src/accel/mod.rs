@@ -49,11 +49,6 @@ impl AccelKind {
         ("brute", AccelKind::Brute),
     ];
 
-    /// The backend's name (`embree`, `bvh`, `obvhs`, `brute`).
-    pub fn name(self) -> &'static str {
-        Self::NAMES.iter().find(|(_, k)| *k == self).map_or("bvh", |(n, _)| n)
-    }
-
     /// The fastest backend available in this build.
     pub fn best_available() -> Self {
         if embree_available() {

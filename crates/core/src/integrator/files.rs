@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-pub use crate::render::phases::{CacheReport, PhotonMapReport, Source};
+pub use crate::render::phases::{CacheEntries, CacheReport, PhotonMapReport, Source};
 
 /// Where a render's photon map and cache come from and go; all optional.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -18,9 +18,9 @@ pub struct CacheFiles {
 }
 
 /// The methods that read a photon map file.
-pub const PHOTON_FILE_METHODS: [&str; 3] = ["photon", "decomp", "irrcache"];
+const PHOTON_FILE_METHODS: [&str; 3] = ["photon", "decomp", "irrcache"];
 /// The methods that keep a cache file.
-pub const CACHE_FILE_METHODS: [&str; 2] = ["decomp", "irrcache"];
+const CACHE_FILE_METHODS: [&str; 2] = ["decomp", "irrcache"];
 
 impl CacheFiles {
     /// Whether `method` can use these files, and if not, why.

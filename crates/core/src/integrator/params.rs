@@ -309,63 +309,56 @@ impl Params {
     /// The value of `spec`'s parameter (its default when not given), checked against its
     /// type and range.
     pub fn read(&mut self, spec: &ParamSpec) -> Result<ParamValue, ParamError> {
-        let name = spec.name;
-        match (&spec.kind, &spec.default) {
-            (ParamKind::Integer(range), ParamValue::Integer(d)) => {
-                let v = self.integer(name, *d)?;
-                if !range.contains(v as f64) {
-                    return Err(self.out_of_range(name, format!("must be {}", range.describe())));
-                }
-                Ok(ParamValue::Integer(v))
-            }
-            (ParamKind::Float(range), ParamValue::Float(d)) => {
-                let v = self.float(name, *d)?;
-                if !range.contains(v) {
-                    return Err(self.out_of_range(name, format!("must be {}", range.describe())));
-                }
-                Ok(ParamValue::Float(v))
-            }
-            (ParamKind::Boolean, ParamValue::Boolean(d)) => Ok(ParamValue::Boolean(self.boolean(name, *d)?)),
-            (ParamKind::Choice(options), ParamValue::String(d)) => {
-                let d = options.iter().find(|o| **o == d.as_str()).copied().unwrap_or(options[0]);
-                Ok(ParamValue::String(self.choice(name, options, d)?.to_string()))
-            }
-            _ => unreachable!("the table of `{name}` pairs a kind with a default of another type"),
-        }
+        Ok(match spec.kind {
+            ParamKind::Integer(_) => ParamValue::Integer(self.read_integer(spec)?),
+            ParamKind::Float(_) => ParamValue::Float(self.read_float(spec)?),
+            ParamKind::Boolean => ParamValue::Boolean(self.read_boolean(spec)?),
+            ParamKind::Choice(_) => ParamValue::String(self.read_choice(spec)?.to_string()),
+        })
     }
 
-    /// An integer parameter read by its spec.
+    /// An integer parameter read by its spec, within its range.
     pub fn read_integer(&mut self, spec: &ParamSpec) -> Result<i64, ParamError> {
-        match self.read(spec)? {
-            ParamValue::Integer(v) => Ok(v),
-            _ => unreachable!("`{}` is an integer parameter", spec.name),
-        }
+        let (ParamKind::Integer(range), ParamValue::Integer(default)) = (&spec.kind, &spec.default) else {
+            unreachable!("`{}` is not an integer parameter with an integer default", spec.name)
+        };
+        let v = self.integer(spec.name, *default)?;
+        self.in_range(spec.name, range, v as f64)?;
+        Ok(v)
     }
 
-    /// A number parameter read by its spec.
+    /// A number parameter read by its spec, within its range.
     pub fn read_float(&mut self, spec: &ParamSpec) -> Result<f64, ParamError> {
-        match self.read(spec)? {
-            ParamValue::Float(v) => Ok(v),
-            _ => unreachable!("`{}` is a number parameter", spec.name),
-        }
+        let (ParamKind::Float(range), ParamValue::Float(default)) = (&spec.kind, &spec.default) else {
+            unreachable!("`{}` is not a number parameter with a number default", spec.name)
+        };
+        let v = self.float(spec.name, *default)?;
+        self.in_range(spec.name, range, v)?;
+        Ok(v)
     }
 
     /// A boolean parameter read by its spec.
     pub fn read_boolean(&mut self, spec: &ParamSpec) -> Result<bool, ParamError> {
-        match self.read(spec)? {
-            ParamValue::Boolean(v) => Ok(v),
-            _ => unreachable!("`{}` is a boolean parameter", spec.name),
-        }
+        let (ParamKind::Boolean, ParamValue::Boolean(default)) = (&spec.kind, &spec.default) else {
+            unreachable!("`{}` is not a boolean parameter with a boolean default", spec.name)
+        };
+        self.boolean(spec.name, *default)
     }
 
     /// A choice parameter read by its spec: one of its words.
     pub fn read_choice(&mut self, spec: &ParamSpec) -> Result<&'static str, ParamError> {
-        let ParamKind::Choice(options) = spec.kind else {
-            unreachable!("`{}` is a choice parameter", spec.name)
+        let (ParamKind::Choice(options), ParamValue::String(default)) = (&spec.kind, &spec.default) else {
+            unreachable!("`{}` is not a choice parameter with a word default", spec.name)
         };
-        match self.read(spec)? {
-            ParamValue::String(v) => Ok(options.iter().find(|o| **o == v).copied().unwrap_or(options[0])),
-            _ => unreachable!("`{}` is a choice parameter", spec.name),
+        let default = options.iter().find(|o| **o == default.as_str()).copied().unwrap_or(options[0]);
+        self.choice(spec.name, options, default)
+    }
+
+    fn in_range(&self, name: &'static str, range: &Range, v: f64) -> Result<(), ParamError> {
+        if range.contains(v) {
+            Ok(())
+        } else {
+            Err(self.out_of_range(name, format!("must be {}", range.describe())))
         }
     }
 

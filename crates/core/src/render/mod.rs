@@ -13,7 +13,7 @@ pub mod phases;
 pub use component::Component;
 pub use counters::{Entries, MethodCounts, NoCounts, RayCounters, Tally};
 pub use estimator::{PixelEstimator, NO_PIXEL};
-pub use phases::{CacheReport, PhaseReport, PhotonMapReport, Source};
+pub use phases::{CacheEntries, CacheReport, PhaseReport, PhotonMapReport, Source};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;

@@ -68,7 +68,14 @@ pub struct CacheReport {
     pub source: Source,
     pub file: Option<PathBuf>,
     pub saved: Option<PathBuf>,
-    /// What the cache holds, by the name of its entries.
-    pub entries: u64,
-    pub entry_name: &'static str,
+    pub entries: CacheEntries,
+}
+
+/// What a cache holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CacheEntries {
+    /// Far-field samples (`decomp`).
+    Samples(u64),
+    /// Irradiance records (`irrcache`).
+    Records(u64),
 }

@@ -114,7 +114,7 @@ fn a_map_of_another_scene_is_a_clear_error() {
 }
 
 /// A file whose checksum is valid but whose settings are not: a hostile file, not a damaged
-/// one. A `lookup` of 2^62 once made the first search allocate that many slots.
+/// one. A `lookup` of 2^62 must not reach the search, which allocates `lookup` slots.
 #[test]
 fn forged_settings_with_a_valid_checksum_are_clear_errors() {
     let (scene, integrator, map, path) = saved("forged.pxpm");
@@ -135,8 +135,8 @@ fn forged_settings_with_a_valid_checksum_are_clear_errors() {
     }
 }
 
-/// Photons with a NaN position or infinite power, in a file whose checksum is valid, once
-/// loaded silently and poisoned every estimate that gathered them.
+/// Photons with a NaN position or infinite or negative power, in a file whose checksum is
+/// valid, are refused: loaded, they would poison every estimate that gathers them.
 #[test]
 fn forged_photons_with_a_valid_checksum_are_clear_errors() {
     use parallax_core::cache_file;

@@ -261,7 +261,7 @@ mod tests {
         assert!(m.transform_point3(DVec3::X).abs_diff_eq(DVec3::new(1.0, 1.0, 0.0), 1e-12));
         let err = transform(r#"<matrix value="1 2 3"/>"#).unwrap_err().to_string();
         assert!(err.contains("16"), "{err}");
-        // A projective matrix was once read as affine without a word.
+        // A projective matrix is refused, not read as affine.
         let err =
             transform(r#"<matrix value="1 0 0 0  0 1 0 0  0 0 1 0  0 0 0.5 1"/>"#).unwrap_err().to_string();
         assert!(err.starts_with("t.xml:1:") && err.contains("projective"), "{err}");

@@ -55,7 +55,7 @@ use super::{DecompCounts, DecompIntegrator, FarField, NearField};
 use crate::cache_file::CacheFileError;
 use crate::integrator::common::photon_file::{load_photon_file, save_photon_file};
 use crate::integrator::common::{visible_points_layer, CachedIndirectPaths};
-use crate::integrator::files::{CacheReport, PhotonMapReport, Source};
+use crate::integrator::files::{CacheEntries, CacheReport, PhotonMapReport, Source};
 use crate::integrator::method::Integrator;
 use crate::photon_map::{PhotonMap, PhotonSettings};
 use crate::render::{self, Cancel, PhaseReport, ProgressSink, RenderOutcome, RenderSettings};
@@ -233,8 +233,7 @@ impl Integrator for DecompIntegrator {
             source: if preloaded_far.is_some() { Source::Loaded } else { Source::Built },
             file: self.files.load_cache.clone(),
             saved: cache_saved,
-            entries: far.len() as u64,
-            entry_name: "samples",
+            entries: CacheEntries::Samples(far.len() as u64),
         });
         Ok(outcome)
     }

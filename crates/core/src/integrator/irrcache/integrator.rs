@@ -59,7 +59,9 @@ use crate::integrator::common::{
     first_diffuse_vertex, visible_points_layer, CachedIndirectPaths, CoarseRadiance, DiffuseVertex,
     IndirectIrradiance, PathEstimator, PathSettings, PhotonCoarse, PhotonMapParams, PixelFootprint,
 };
-use crate::integrator::files::{CacheFiles, CacheReport, PhotonMapReport, Source as FileSource};
+use crate::integrator::files::{
+    CacheEntries, CacheFiles, CacheReport, PhotonMapReport, Source as FileSource,
+};
 use crate::integrator::method::Integrator;
 use crate::integrator::params::{ParamError, ParamSpec, Params, Range};
 use crate::photon_map::PhotonMap;
@@ -385,8 +387,7 @@ impl IrrCacheIntegrator {
             source: if preloaded_cache.is_some() { FileSource::Loaded } else { FileSource::Built },
             file: self.files.load_cache.clone(),
             saved: cache_saved,
-            entries: cache.len() as u64,
-            entry_name: "records",
+            entries: CacheEntries::Records(cache.len() as u64),
         };
         Ok(Preprocessed { map, cache, photon_map, cache_report })
     }
